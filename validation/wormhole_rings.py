@@ -28,12 +28,26 @@ NAME = "wormhole_rings"
 TITLE = "Wormhole disc edge and Einstein rings vs camera distance (Ellis, DNEG)"
 
 
+#: W / M of the Dneg wormhole, the closed form of JVFT15 eq. (7) (wormhole.md 1):
+#: (pi / 2 sqrt 2) tan(pi / 2 sqrt 2) - ln sec(pi / 2 sqrt 2) = 1.4295268...; the refs' table
+#: was computed with it (the paper prints 1.42953)
+WIDTH_PER_MASS = (math.pi / (2 * math.sqrt(2)) * math.tan(math.pi / (2 * math.sqrt(2)))
+                  + math.log(math.cos(math.pi / (2 * math.sqrt(2)))))
+
+
+def lensing_mass(t):
+    """M of a table row: given, or from its lensing width W by the closed form."""
+    if isinstance(t.get("lensing_mass"), float):
+        return t["lensing_mass"]
+    return t["lensing_width"] / WIDTH_PER_MASS
+
+
 def _metric(t):
     from metrics._wormhole import DnegWormhole, EllisWormhole
 
     if t["metric"] == "ellis":
         return EllisWormhole.create(1.0)
-    return DnegWormhole.create(1.0, t["half_length"], t["lensing_mass"])
+    return DnegWormhole.create(1.0, t["half_length"], lensing_mass(t))
 
 
 def measure(t):
@@ -49,10 +63,13 @@ def measure(t):
         rays = trace_plane(metric, l_c, psi)
         return np.where(which == 0, rays.side < 0, rays.delta_chi > math.pi)
 
-    # 31 interior points per bracket: the padded batch (256 slots) costs the same as 3
+    # 31 interior points per bracket: the padded batch (256 slots) costs the same as 3. The
+    # E-ring bracket runs from the edge to 1.5 rad: Delta phi falls monotonically from infinity
+    # there to ~ pi - psi, and far cameras of wide lenses have the ring at ~10x the edge
+    # (Dneg a = 1, M = 0.5 at l_c - a = 100: 5.69 vs 0.58 deg)
     edge, ring, far_ring = _common.multisect(
         predicate, [0.5 * edge_exact, edge_exact + 1e-9, 1e-6],
-        [min(1.5 * edge_exact, 1.5), min(edge_exact * 6, 1.5), edge_exact - 1e-9],
+        [min(1.5 * edge_exact, 1.5), 1.5, edge_exact - 1e-9],
         tol=1e-10, points=31)
     return np.degrees([edge, ring, far_ring]), math.degrees(edge_exact)
 
@@ -66,15 +83,17 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     for t in table:
         (edge, ering, farring), edge_exact = measure(t)
         measured.append((t["l_minus_a"], edge, ering, farring))
-        label = (f"{t['metric']} a={t['half_length']:g} M={t['lensing_mass']:g}, "
-                 f"l_c-a={t['l_minus_a']:g}")
-        why = "the refs print 5 decimals (deg); the rounded M of DNEG rows moves rings ~1e-5"
-        rows.append(_common.row(f"edge (deg), {label}", t["edge_deg"], edge, 2e-5,
-                                source=t["source"], why=why))
-        rows.append(_common.row(f"E-ring (deg), {label}", t["ering_deg"], ering, 6e-5,
-                                source=t["source"], why=why))
-        rows.append(_common.row(f"far-ring (deg), {label}", t["farring_deg"], farring, 6e-5,
-                                source=t["source"], why=why))
+        size = ("" if t["metric"] == "ellis" else
+                f" a={t['half_length']:g} " + (f"M={t['lensing_mass']:g}"
+                                               if isinstance(t["lensing_mass"], float)
+                                               else f"W={t['lensing_width']:g}"))
+        label = f"{t['metric']}{size}, l_c-a={t['l_minus_a']:g}"
+        why = ("half a unit of the refs' fifth decimal (deg), plus 1e-6 for the refs' own "
+               "1e-8 agreement and our 1e-10 rad multisection")
+        for key, value in (("edge", edge), ("E-ring", ering), ("far-ring", farring)):
+            rows.append(_common.row(f"{key} (deg), {label}", t[key.replace("-", "").lower()
+                                                                + "_deg"], value, 6e-6,
+                                    source=t["source"], why=why))
         rows.append(_common.row(f"edge vs arcsin(rho / r_c) (deg), {label}", edge_exact, edge,
                                 1e-7, source="exact predicate (wormhole.md 2)",
                                 why="multisection to 1e-10 rad"))
