@@ -189,6 +189,9 @@ def describe(meta) -> str:
                 '{type = "blackbody", temperature = "4500 K", scale = 1})')
     if kind == "choice":
         return "one of " + ", ".join(f'"{c}"' for c in meta.get("choices") or ())
+    if kind == "number_or_choice":
+        return ("a number" + _range_text(meta) + ", a numeric string, or "
+                + " or ".join(f'"{c}"' for c in meta.get("choices") or ()))
     if kind.startswith("table:"):
         plugin_kind = kind.split(":", 1)[1]
         return f"a {plugin_kind} table with a type ({', '.join(names(plugin_kind)) or 'none'})"
@@ -443,6 +446,15 @@ def read_param(value, meta, ctx, path):
             reason = (_suggest(value, choices) or "not one of them") if isinstance(value, str) \
                 else f"a {_type_word(value)}"
             raise ctx.error(path, expected=describe(meta), found=value, reason=reason)
+        return value, value
+    if kind == "number_or_choice":
+        # a plain TOML number, or a string (a keyword of ``choices`` or a number such as
+        # "6 M") that the plugin's own parser reads
+        if _is_number(value):
+            _check_range(ctx, path, meta, float(value), value)
+            return float(value), value
+        if not isinstance(value, str):
+            raise _wrong_type(ctx, path, meta, value)
         return value, value
     if kind == "rgb":
         return _read_rgb(value, meta, ctx, path)

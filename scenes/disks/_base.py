@@ -54,7 +54,9 @@ _EDGE_TOLERANCE = 1e-12
 
 
 def inner_radius_param():
-    return param("isco", kind="str", static=True,
+    # number_or_choice: a plain TOML number (as the texture disk's docstring shows) or a
+    # string; parse_inner_radius reads the strings ("isco", "6.5", "6 M") in from_params
+    return param("isco", kind="number_or_choice", choices=("isco",), min=0.0, static=True,
                  doc='inner edge: "isco" (the prograde ISCO of the spacetime) or a number (M), '
                      'never inside the ISCO')
 
@@ -86,6 +88,54 @@ def beaming_param():
 def gravitational_shift_param():
     return param(True, kind="bool", static=True,
                  doc="include the direction-independent part 1/u^t of g in the shifts")
+
+
+#: the parameter rows every disk shares, for the plugins' docstring tables
+SHARED_PARAMETER_ROWS = """\
+    | ``inner_radius`` | number or str (static) | "isco" | "isco" or a number (M), never inside the ISCO |
+    | ``outer_radius`` | float | 20.0 | outer edge (M) |
+    | ``opacity`` | float | 1.0 | alpha in [0, 1] |
+    | ``doppler_color`` | bool (static) | false | T -> g T |
+    | ``beaming`` | bool (static) | false | radiance times g^4 |
+    | ``gravitational_shift`` | bool (static) | true | include 1/u^t in g for the above |"""
+
+
+#: the line of a plugin's docstring table that :func:`disk_fields` replaces by the shared rows
+_SHARED_ROWS_MARKER = "    (shared disk parameters: _base.SHARED_PARAMETER_ROWS)"
+
+
+def _shared_fields():
+    """(name, annotation, field) of the parameters and hole fields every disk has."""
+    return (
+        ("inner_radius", "object", inner_radius_param()),
+        ("outer_radius", "object", outer_radius_param()),
+        ("opacity", "object", opacity_param()),
+        ("brightness", "object", brightness_param()),
+        ("doppler_color", "bool", doppler_color_param()),
+        ("beaming", "bool", beaming_param()),
+        ("gravitational_shift", "bool", gravitational_shift_param()),
+        # the hole's a/M and M (set by ``for_spacetime``; not scene-file parameters)
+        ("spin", "object", 0.0),
+        ("mass", "object", 1.0),
+    )
+
+
+def disk_fields(cls):
+    """Class decorator, under ``@pytree_dataclass``: append the fields every disk shares
+    (``inner_radius``, ``outer_radius``, ``opacity``, ``brightness``, ``doppler_color``,
+    ``beaming``, ``gravitational_shift``, and the hole's ``spin`` and ``mass``) after the
+    class's own, so each plugin declares only its emission parameters. The abstract class
+    keeps no fields (equinox's abstract/final pattern)."""
+    annotations = dict(cls.__dict__.get("__annotations__", {}))
+    for name, annotation, default in _shared_fields():
+        if name in annotations:
+            raise TypeError(f"{cls.__name__} declares the shared disk field {name!r}")
+        annotations[name] = annotation
+        setattr(cls, name, default)
+    cls.__annotations__ = annotations
+    if cls.__doc__:
+        cls.__doc__ = cls.__doc__.replace(_SHARED_ROWS_MARKER, SHARED_PARAMETER_ROWS)
+    return cls
 
 
 def parse_inner_radius(value):

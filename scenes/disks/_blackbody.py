@@ -12,6 +12,7 @@ from . import _base
 
 @register("disk", "blackbody")
 @pytree_dataclass
+@_base.disk_fields
 class BlackbodyDisk(_base.AbstractDisk):
     """A thin disk glowing as a blackbody of one ``temperature`` everywhere, with uniform
     rest-frame luminance ``brightness`` (DNGR = James et al. 2015, CQG 32 065001, section 4.1:
@@ -21,13 +22,8 @@ class BlackbodyDisk(_base.AbstractDisk):
     | parameter | kind | default | meaning |
     |---|---|---|---|
     | ``temperature`` | temperature | 4500 K | the disk's temperature |
-    | ``inner_radius`` | str (static) | "isco" | "isco" or a number (M), never inside the ISCO |
-    | ``outer_radius`` | float | 20.0 | outer edge (M) |
-    | ``opacity`` | float | 1.0 | alpha in [0, 1] |
+    (shared disk parameters: _base.SHARED_PARAMETER_ROWS)
     | ``brightness`` | float | 1.0 | rest-frame luminance |
-    | ``doppler_color`` | bool (static) | false | T -> g T |
-    | ``beaming`` | bool (static) | false | radiance times g^4 |
-    | ``gravitational_shift`` | bool (static) | true | include 1/u^t in g for the above |
 
     ```toml
     [disk]
@@ -39,16 +35,6 @@ class BlackbodyDisk(_base.AbstractDisk):
     """
 
     temperature: object = param(4500.0, kind="temperature", min=0.0, doc="temperature (K)")
-    inner_radius: object = _base.inner_radius_param()
-    outer_radius: object = _base.outer_radius_param()
-    opacity: object = _base.opacity_param()
-    brightness: object = _base.brightness_param()
-    doppler_color: bool = _base.doppler_color_param()
-    beaming: bool = _base.beaming_param()
-    gravitational_shift: bool = _base.gravitational_shift_param()
-    #: the hole's a/M and M (set by ``for_spacetime``; not scene-file parameters)
-    spin: object = 0.0
-    mass: object = 1.0
 
     def rest_frame(self, r, phi):
         temperature_k = jnp.full(jnp.shape(r), 1.0) * self.temperature

@@ -13,6 +13,7 @@ from ._page_thorne_flux import page_thorne_flux, page_thorne_peak_radius
 
 @register("disk", "page_thorne")
 @pytree_dataclass
+@_base.disk_fields
 class PageThorneDisk(_base.AbstractDisk):
     """A thin disk radiating the Page-Thorne flux F(r) as a blackbody at T_eff = (F/sigma)^(1/4).
 
@@ -27,13 +28,8 @@ class PageThorneDisk(_base.AbstractDisk):
     | parameter | kind | default | meaning |
     |---|---|---|---|
     | ``peak_temperature`` | temperature | 6000 K | T at the flux maximum |
-    | ``inner_radius`` | str (static) | "isco" | "isco" or a number (M), never inside the ISCO |
-    | ``outer_radius`` | float | 20.0 | outer edge (M) |
-    | ``opacity`` | float | 1.0 | alpha in [0, 1] |
+    (shared disk parameters: _base.SHARED_PARAMETER_ROWS)
     | ``brightness`` | float | 1.0 | luminance at the flux maximum (rest frame) |
-    | ``doppler_color`` | bool (static) | false | T -> g T |
-    | ``beaming`` | bool (static) | false | radiance times g^4 |
-    | ``gravitational_shift`` | bool (static) | true | include 1/u^t in g for the above |
 
     ```toml
     [disk]
@@ -48,16 +44,6 @@ class PageThorneDisk(_base.AbstractDisk):
 
     peak_temperature: object = param(6000.0, kind="temperature", min=0.0,
                                      doc="effective temperature at the flux maximum (K)")
-    inner_radius: object = _base.inner_radius_param()
-    outer_radius: object = _base.outer_radius_param()
-    opacity: object = _base.opacity_param()
-    brightness: object = _base.brightness_param()
-    doppler_color: bool = _base.doppler_color_param()
-    beaming: bool = _base.beaming_param()
-    gravitational_shift: bool = _base.gravitational_shift_param()
-    #: the hole's a/M and M (set by ``for_spacetime``; not scene-file parameters)
-    spin: object = 0.0
-    mass: object = 1.0
 
     def peak_flux(self):
         """F_max, the flux at its peak radius (units of Mdot / M^2)."""

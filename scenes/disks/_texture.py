@@ -42,6 +42,7 @@ def disk_uv(r, phi, inner_edge, outer_radius):
 
 @register("disk", "texture")
 @pytree_dataclass
+@_base.disk_fields
 class TextureDisk(_base.AbstractDisk):
     """A thin disk whose rest-frame radiance is an image mapped onto (r, phi), or, without an
     image, DNGR's paint-swatch pattern (James et al. 2015, Fig. 13: "no frequency shifts, I_nu
@@ -59,13 +60,8 @@ class TextureDisk(_base.AbstractDisk):
     | ``path`` | path (static) | none | image (EXR linear; PNG/JPEG sRGB); none: swatches |
     | ``rings`` | int (static) | 6 | swatch rings (radial cells) |
     | ``sectors`` | int (static) | 24 | swatch sectors (azimuthal cells) |
-    | ``inner_radius`` | str (static) | "isco" | "isco" or a number (M), never inside the ISCO |
-    | ``outer_radius`` | float | 20.0 | outer edge (M) |
-    | ``opacity`` | float | 1.0 | alpha in [0, 1] |
+    (shared disk parameters: _base.SHARED_PARAMETER_ROWS)
     | ``brightness`` | float | 1.0 | radiance scale |
-    | ``doppler_color`` | bool (static) | false | tint by the colour of 6500 g K |
-    | ``beaming`` | bool (static) | false | radiance times g^4 |
-    | ``gravitational_shift`` | bool (static) | true | include 1/u^t in g for the above |
 
     ```toml
     [disk]                  # DNGR Fig. 13
@@ -79,16 +75,6 @@ class TextureDisk(_base.AbstractDisk):
                          doc="image on (phi, r): EXR, PNG or JPEG; none for the swatches")
     rings: int = param(6, kind="int", min=1, static=True, doc="swatch rings")
     sectors: int = param(24, kind="int", min=1, static=True, doc="swatch sectors")
-    inner_radius: object = _base.inner_radius_param()
-    outer_radius: object = _base.outer_radius_param()
-    opacity: object = _base.opacity_param()
-    brightness: object = _base.brightness_param()
-    doppler_color: bool = _base.doppler_color_param()
-    beaming: bool = _base.beaming_param()
-    gravitational_shift: bool = _base.gravitational_shift_param()
-    #: the hole's a/M and M (set by ``for_spacetime``; not scene-file parameters)
-    spin: object = 0.0
-    mass: object = 1.0
     #: linear Rec.709 texels (H, W, 3); from ``path`` or the swatches if not given
     texels: object = None
 

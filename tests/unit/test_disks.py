@@ -17,6 +17,7 @@ from scipy import integrate
 import metrics
 from scenes._color import TABLE_RELATIVE_ACCURACY, blackbody_rgb, luminance
 from scenes._registry import lookup, parameters
+from scenes.disks._base import parse_inner_radius
 from scenes.disks import (
     BlackbodyDisk,
     PageThorneDisk,
@@ -396,6 +397,50 @@ def test_loader_builds_disk_tables():
     disk, _ = build_plugin("disk", {"type": "page_thorne", "peak_temperature": "7000 K",
                                     "beaming": True}, ("disk",), ctx)
     assert disk.peak_temperature == 7000.0 and disk.beaming and disk.inner_radius == "isco"
+
+
+@pytest.mark.parametrize("cls", [PageThorneDisk, BlackbodyDisk, TextureDisk])
+def test_docstring_snippets_load_with_a_plain_number_inner_radius(cls, tmp_path):
+    # Each disk's documented TOML snippet loads as written (the texture disk's has the plain
+    # number inner_radius = 9.26, which the loader once refused as "not a string"), and a
+    # plain number, a numeric string and "isco" all reach the disk as they should.
+    import tomllib
+
+    from scenes._loader import _Context, build_plugin
+
+    snippet = cls.__doc__.split("```toml", 1)[1].split("```", 1)[0]
+    table = tomllib.loads(snippet)["disk"]
+    ctx = _Context(file=None, base_dir=tmp_path, lines={}, origins={})
+    disk, source = build_plugin("disk", table, ("disk",), ctx)
+    assert isinstance(disk, cls) and disk.inner_radius == parse_inner_radius(
+        table["inner_radius"])
+    for value, expected in ((7, 7.0), (9.26, 9.26), ("9.26", 9.26), ("isco", "isco")):
+        disk, source = build_plugin("disk", {**table, "inner_radius": value}, ("disk",), ctx)
+        assert disk.inner_radius == expected and source["inner_radius"] == value
+
+
+def test_loader_refuses_bad_inner_radius_with_the_key_path(tmp_path):
+    # A TOML number is read as M; true, an array, a negative number or a stray word are
+    # refused at load time with the file, line and key path (DESIGN.md: bad input fails here)
+    from scenes._errors import SceneError
+    from scenes._loader import load
+
+    head = ('[spacetime]\ntype = "kerr"\nspin = 0.6\n[camera]\ntype = "kerr"\nr = 30.0\n'
+            '[sky]\ntype = "constant"\n[disk]\ntype = "blackbody"\nouter_radius = 20.0\n')
+    path = tmp_path / "scene.toml"
+    path.write_text(head + "inner_radius = 8\n")
+    assert load(path).disk.inner_radius == 8.0
+    # the loader's own checks name the key and its line (12); the disk's parser (a word that
+    # is neither "isco" nor a number) names the [disk] table and quotes the value
+    for bad, where, reason in (("true", "scene.toml:12: disk.inner_radius", "(a bool"),
+                               ("[8.0]", "scene.toml:12: disk.inner_radius", "(a list)"),
+                               ("-2.0", "scene.toml:12: disk.inner_radius", "below the minimum"),
+                               ('"inner"', "scene.toml", "'inner'")):
+        path.write_text(head + f"inner_radius = {bad}\n")
+        with pytest.raises(SceneError) as info:
+            load(path)
+        text = str(info.value)
+        assert where in text and reason in text, text
 
 
 def test_texture_from_png_file(tmp_path):
