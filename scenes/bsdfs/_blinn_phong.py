@@ -11,10 +11,9 @@ from geodesic._vec import dot, normalize
 from metrics import pytree_dataclass
 from scenes._registry import param, register
 
-from ._phong import lobe_probability
-from ._sampling import (INV_PI, cosine_power, cosine_power_pdf, finish_sample, flip_z, reflect, rgb,
-                        safe_divide, same_side, side_sign, square_to_cosine_hemisphere,
-                        square_to_cosine_power)
+from ._diffuse_specular import mixture_eval, mixture_pdf, mixture_sample
+from ._sampling import cosine_power, cosine_power_pdf, flip_z, reflect, safe_divide, side_sign, \
+    square_to_cosine_power
 
 
 @register("bsdf", "blinn_phong")
@@ -65,31 +64,21 @@ class BlinnPhong(AbstractBSDF):
         return flip_z(wo, sign), flip_z(wi, sign)
 
     def eval(self, wo, wi):
-        batch = wo.shape[:-1]
-        kd = rgb(self.diffuse_reflectance, batch)
-        ks = rgb(self.specular_reflectance, batch)
         wo_up, wi_up = self._upper(wo, wi)
         h = normalize(wo_up + wi_up)
         n = self.exponent
         lobe = (n + 8.0) / (8.0 * jnp.pi) * cosine_power(h[..., 2], n)
-        f = kd * INV_PI + ks * lobe[..., None]
-        return jnp.where(same_side(wo, wi)[..., None], f, 0.0)
+        return mixture_eval(self, wo, wi, lobe)
 
     def pdf(self, wo, wi):
-        p_spec = lobe_probability(self.diffuse_reflectance, self.specular_reflectance)
         wo_up, wi_up = self._upper(wo, wi)
         h = normalize(wo_up + wi_up)
         pdf_h = cosine_power_pdf(h[..., 2], self.exponent)
-        pdf_spec = safe_divide(pdf_h, 4.0 * jnp.abs(dot(wo_up, h)))
-        p = (1.0 - p_spec) * jnp.abs(wi[..., 2]) * INV_PI + p_spec * pdf_spec
-        return jnp.where(same_side(wo, wi), p, 0.0)
+        # the half vector's density carried to wi (Walter et al. 2007, eq. 14)
+        return mixture_pdf(self, wo, wi, safe_divide(pdf_h, 4.0 * jnp.abs(dot(wo_up, h))))
 
     def sample(self, wo, u):
-        sign = side_sign(wo)
-        wo_up = flip_z(wo, sign)
-        p_spec = lobe_probability(self.diffuse_reflectance, self.specular_reflectance)
-        h = square_to_cosine_power(u[..., :2], self.exponent)
-        wi_spec = reflect(wo_up, h)
-        wi_diff = square_to_cosine_hemisphere(u[..., :2])
-        wi_up = jnp.where((u[..., 2] < p_spec)[..., None], wi_spec, wi_diff)
-        return finish_sample(self, wo, flip_z(wi_up, sign))
+        def reflect_about_half_vector(wo_up, u2):
+            return reflect(wo_up, square_to_cosine_power(u2, self.exponent))
+
+        return mixture_sample(self, wo, u, reflect_about_half_vector)

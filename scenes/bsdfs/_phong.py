@@ -11,18 +11,9 @@ from geodesic._vec import dot
 from metrics import pytree_dataclass
 from scenes._registry import param, register
 
-from ._sampling import (INV_PI, cosine_power, cosine_power_pdf, finish_sample, flip_z,
-                        reflect_about_normal, rgb, rotate_to_axis, same_side, side_sign,
-                        square_to_cosine_hemisphere, square_to_cosine_power)
-
-
-def lobe_probability(diffuse, specular):
-    """Probability of sampling the specular lobe: mean(ks) / (mean(kd) + mean(ks)), 0.5 when
-    both vanish (then every weight is 0 anyway). Depends on the parameters only."""
-    wd = jnp.mean(jnp.asarray(diffuse, dtype=jnp.float64))
-    ws = jnp.mean(jnp.asarray(specular, dtype=jnp.float64))
-    total = wd + ws
-    return jnp.where(total > 0.0, ws / jnp.where(total > 0.0, total, 1.0), 0.5)
+from ._diffuse_specular import mixture_eval, mixture_pdf, mixture_sample
+from ._sampling import cosine_power, cosine_power_pdf, reflect_about_normal, rotate_to_axis, \
+    square_to_cosine_power
 
 
 @register("bsdf", "phong")
@@ -72,26 +63,16 @@ class Phong(AbstractBSDF):
         return dot(wi, reflect_about_normal(wo))
 
     def eval(self, wo, wi):
-        batch = wo.shape[:-1]
-        kd = rgb(self.diffuse_reflectance, batch)
-        ks = rgb(self.specular_reflectance, batch)
         n = self.exponent
         lobe = (n + 2.0) / (2.0 * jnp.pi) * cosine_power(self._cos_alpha(wo, wi), n)
-        f = kd * INV_PI + ks * lobe[..., None]
-        return jnp.where(same_side(wo, wi)[..., None], f, 0.0)
+        return mixture_eval(self, wo, wi, lobe)
 
     def pdf(self, wo, wi):
-        p_spec = lobe_probability(self.diffuse_reflectance, self.specular_reflectance)
-        p = ((1.0 - p_spec) * jnp.abs(wi[..., 2]) * INV_PI
-             + p_spec * cosine_power_pdf(self._cos_alpha(wo, wi), self.exponent))
-        return jnp.where(same_side(wo, wi), p, 0.0)
+        return mixture_pdf(self, wo, wi, cosine_power_pdf(self._cos_alpha(wo, wi), self.exponent))
 
     def sample(self, wo, u):
-        sign = side_sign(wo)
-        wo_up = flip_z(wo, sign)
-        p_spec = lobe_probability(self.diffuse_reflectance, self.specular_reflectance)
-        lobe_local = square_to_cosine_power(u[..., :2], self.exponent)
-        wi_spec = rotate_to_axis(lobe_local, reflect_about_normal(wo_up))
-        wi_diff = square_to_cosine_hemisphere(u[..., :2])
-        wi_up = jnp.where((u[..., 2] < p_spec)[..., None], wi_spec, wi_diff)
-        return finish_sample(self, wo, flip_z(wi_up, sign))
+        def about_mirror(wo_up, u2):  # a cos^n lobe about the mirror direction
+            return rotate_to_axis(square_to_cosine_power(u2, self.exponent),
+                                  reflect_about_normal(wo_up))
+
+        return mixture_sample(self, wo, u, about_mirror)
