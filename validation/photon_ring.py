@@ -11,7 +11,13 @@ at r_o = 1e4, inclination 85 deg), rays at image points (alpha_c, beta_c)(1 + de
 outside the curve are traced by ``geodesic.trace`` and their crossings of the equatorial plane
 counted (one per half theta-orbit). The count steps up by one each time delta shrinks by
 e^gamma: the delta_n where it steps are located by multisection in ln delta, and
-gamma = ln(delta_n / delta_(n+1)) for the two smallest steps (the asymptotic regime).
+gamma = ln(delta_n / delta_(n+1)) for the last two steps (the smallest delta: the asymptotic
+regime, where the corrections, measured ~3 delta_n, are below 1e-5).
+
+The rays are integrated with DOP853 at rtol 1e-13: an integration error acts like an extra
+offset from the critical curve, and at delta ~ 1e-8 the default rtol 1e-10 moved the last
+step's gamma by up to 6e-3 (a = 0.5, r = 2.64349: 3.02997 against 3.023926; rtol 1e-13 gives
+3.02392).
 """
 
 from __future__ import annotations
@@ -29,6 +35,8 @@ NAME = "photon_ring"
 TITLE = "Photon-ring Lyapunov exponents gamma (Schwarzschild pi; Kerr, Johnson et al. 2020)"
 THETA_O = np.radians(85.0)
 R_OBSERVER = 1e4
+#: multisection resolution in ln delta
+LN_DELTA_TOL = 1e-5
 
 
 def lyapunov_gamma(r, a):
@@ -51,6 +59,13 @@ def critical_point(a, r):
     b, q = (float(v) for v in metrics.spherical_photon_orbit(r, a))
     beta2 = q + a * a * np.cos(THETA_O) ** 2 - b * b / np.tan(THETA_O) ** 2
     return -b / np.sin(THETA_O), np.sqrt(beta2) if beta2 > 0 else np.nan
+
+
+def _tight():
+    from geodesic._integrate import IntegratorSettings
+
+    # the integration error must stay far below the smallest offset delta = 1e-8 (docstring)
+    return IntegratorSettings(method="dop853", rtol=1e-13, atol=1e-15)
 
 
 def crossing_counts(spin, alpha, beta):
@@ -77,7 +92,7 @@ def crossing_counts(spin, alpha, beta):
         r_plus = float(metric.horizon_radius())
         stops = Stops(r_escape=2 * R_OBSERVER,
                       disk=DiskStop(r_plus * 1.001, 1e9, terminal=False))
-        hits = trace(metric, beams, stops, TraceSettings(beams=False))
+        hits = trace(metric, beams, stops, TraceSettings(beams=False, integrator=_tight()))
         counts[sel] = np.asarray(hits.event_count)[:, hits.event("disk")]
     return counts
 
@@ -109,12 +124,12 @@ def measure(cases, n_grid):
 
     steps = _common.multisect(lambda v, w: predicate(v, w) > predicate(
         np.array([brackets[i][1] for i in w]), w), [b[1] for b in brackets],
-        [b[2] for b in brackets], tol=1e-4, points=3)
+        [b[2] for b in brackets], tol=LN_DELTA_TOL, points=3)
     gammas = []
     for i in range(len(cases)):
         mine = np.sort(steps[case == i])[::-1]  # from large to small delta
         diffs = mine[:-1] - mine[1:]
-        gammas.append(float(np.mean(diffs[-2:])) if len(diffs) else np.nan)
+        gammas.append(float(diffs[-1]) if len(diffs) else np.nan)
     return np.array(gammas), counts
 
 
@@ -139,9 +154,10 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     gammas, counts = measure(cases, 16 if quick else 24)
     for t, (a, r), g in zip(table, cases, gammas):
         rows.append(_common.row(f"gamma from successive windings, a={a:g}, r={r:.5f}",
-                                lyapunov_gamma(r, a), g, 3e-3, source=t["source"],
-                                why="asymptotic O(delta) corrections and the 1e-4 step "
-                                    "resolution in ln delta"))
+                                lyapunov_gamma(r, a), g, 1e-4, source=t["source"],
+                                why="2e-5 from the 1e-5 step resolution in ln delta, O(delta) "
+                                    "corrections ~3 delta < 1e-5 and integration (rtol 1e-13) "
+                                    "~1e-5 at the last step; margin 2x"))
 
     def draw(plt):
         fig, ax = plt.subplots(figsize=(5, 3.5))
