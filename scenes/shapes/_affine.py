@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from geodesic._base import SurfaceHit
 from geodesic._vec import normalize
 
 #: the default ``to_world``: the identity, as a hashable nested tuple
@@ -95,3 +96,28 @@ def intersect_object_z0(world_from_object, origin, direction, t_min):
     # on the plane exactly (o_z + t d_z rounds to ~1e-16 o_z otherwise)
     p = p.at[..., 2].set(0.0)
     return jnp.where(crosses, t, jnp.inf), p, crosses
+
+
+def object_z0_normal(world_from_object, flip_normals, shape):
+    """World unit normal (broadcast to ``shape``) of the object z = 0 plane: the image of
+    object +z by the inverse transpose of ``world_from_object``, negated if ``flip_normals``."""
+    n = normal_to_world(inverse(world_from_object), jnp.array([0.0, 0.0, 1.0]))
+    return jnp.broadcast_to((-1.0 if flip_normals else 1.0) * n, shape)
+
+
+def intersect_object_z0_region(world_from_object, flip_normals, origin, direction, t_min,
+                               inside, uv_of):
+    """The :class:`SurfaceHit` of a region of the object z = 0 plane (rectangle, disk).
+
+    ``inside(p)`` (*b,) says which object-space crossings p (*b, 3) are on the shape and
+    ``uv_of(p)`` (*b, 2) gives their surface parameters (clipped to [0, 1]); misses get
+    t = +inf, the placeholder normal and uv = 0 (see :func:`intersect_object_z0`).
+    """
+    origin = jnp.asarray(origin, dtype=jnp.float64)
+    t, p, crosses = intersect_object_z0(world_from_object, origin, direction, t_min)
+    hit = crosses & inside(p)
+    normal = jnp.where(hit[..., None], object_z0_normal(world_from_object, flip_normals,
+                                                        origin.shape),
+                       miss_normal(origin.shape))
+    uv = jnp.where(hit[..., None], jnp.clip(uv_of(p), 0.0, 1.0), 0.0)
+    return SurfaceHit(t=jnp.where(hit, t, jnp.inf), normal=normal, uv=uv)

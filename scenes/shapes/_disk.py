@@ -11,8 +11,8 @@ from geodesic._base import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register
-from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0, inverse,
-                      miss_normal, normal_to_world, plane_area_factor)
+from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0_region,
+                      object_z0_normal, plane_area_factor)
 
 
 @register("shape", "disk")
@@ -50,25 +50,24 @@ class Disk(AbstractShape):
                                static=True)
 
     def _world_normal(self, shape):
-        object_from_world = inverse(as_matrix(self.to_world))
-        n = normal_to_world(object_from_world, jnp.array([0.0, 0.0, 1.0]))
-        return jnp.broadcast_to((-1.0 if self.flip_normals else 1.0) * n, shape)
+        return object_z0_normal(as_matrix(self.to_world), self.flip_normals, shape)
 
     @jax.jit
     def intersect(self, origin, direction, t_min) -> SurfaceHit:
         """Nearest hit with t > t_min of ``origin + t direction`` (*b, 3); t = +inf on a miss."""
-        origin = jnp.asarray(origin, dtype=jnp.float64)
-        t, p, crosses = intersect_object_z0(as_matrix(self.to_world), origin, direction, t_min)
-        r2 = p[..., 0] ** 2 + p[..., 1] ** 2
         inner = jnp.asarray(self.inner_radius, dtype=jnp.float64)
-        hit = crosses & (r2 <= 1.0) & (r2 >= inner**2)
-        normal = jnp.where(hit[..., None], self._world_normal(origin.shape),
-                           miss_normal(origin.shape))
-        phi = jnp.arctan2(p[..., 1], p[..., 0])
-        phi = jnp.where(phi < 0, phi + 2.0 * math.pi, phi)
-        uv = jnp.stack([jnp.sqrt(r2), phi / (2.0 * math.pi)], axis=-1)
-        uv = jnp.where(hit[..., None], jnp.clip(uv, 0.0, 1.0), 0.0)
-        return SurfaceHit(t=jnp.where(hit, t, jnp.inf), normal=normal, uv=uv)
+
+        def inside(p):
+            r2 = p[..., 0] ** 2 + p[..., 1] ** 2
+            return (r2 <= 1.0) & (r2 >= inner**2)
+
+        def uv_of(p):  # (r, phi / 2 pi), phi in [0, 2 pi)
+            phi = jnp.arctan2(p[..., 1], p[..., 0])
+            phi = jnp.where(phi < 0, phi + 2.0 * math.pi, phi)
+            return jnp.stack([jnp.hypot(p[..., 0], p[..., 1]), phi / (2.0 * math.pi)], axis=-1)
+
+        return intersect_object_z0_region(as_matrix(self.to_world), self.flip_normals, origin,
+                                          direction, t_min, inside, uv_of)
 
     @jax.jit
     def sample_area(self, u):

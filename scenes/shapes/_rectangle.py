@@ -9,8 +9,8 @@ from geodesic._base import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register
-from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0, inverse,
-                      miss_normal, normal_to_world, plane_area_factor)
+from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0_region,
+                      object_z0_normal, plane_area_factor)
 
 
 @register("shape", "rectangle")
@@ -40,20 +40,15 @@ class Rectangle(AbstractShape):
                                static=True)
 
     def _world_normal(self, shape):
-        object_from_world = inverse(as_matrix(self.to_world))
-        n = normal_to_world(object_from_world, jnp.array([0.0, 0.0, 1.0]))
-        return jnp.broadcast_to((-1.0 if self.flip_normals else 1.0) * n, shape)
+        return object_z0_normal(as_matrix(self.to_world), self.flip_normals, shape)
 
     @jax.jit
     def intersect(self, origin, direction, t_min) -> SurfaceHit:
         """Nearest hit with t > t_min of ``origin + t direction`` (*b, 3); t = +inf on a miss."""
-        origin = jnp.asarray(origin, dtype=jnp.float64)
-        t, p, crosses = intersect_object_z0(as_matrix(self.to_world), origin, direction, t_min)
-        hit = crosses & (jnp.abs(p[..., 0]) <= 1.0) & (jnp.abs(p[..., 1]) <= 1.0)
-        normal = jnp.where(hit[..., None], self._world_normal(origin.shape),
-                           miss_normal(origin.shape))
-        uv = jnp.where(hit[..., None], jnp.clip(0.5 * (p[..., :2] + 1.0), 0.0, 1.0), 0.0)
-        return SurfaceHit(t=jnp.where(hit, t, jnp.inf), normal=normal, uv=uv)
+        return intersect_object_z0_region(
+            as_matrix(self.to_world), self.flip_normals, origin, direction, t_min,
+            inside=lambda p: (jnp.abs(p[..., 0]) <= 1.0) & (jnp.abs(p[..., 1]) <= 1.0),
+            uv_of=lambda p: 0.5 * (p[..., :2] + 1.0))
 
     @jax.jit
     def sample_area(self, u):
