@@ -100,6 +100,24 @@ class MinkowskiSpherical(AbstractMetric):
                            [zero, zero, 1.0 / r**2, zero],
                            [zero, zero, zero, 1.0 / (r * sin_theta) ** 2]])
 
+    def hamiltonian_rhs(self, x_up, p_down):
+        """Closed form of Hamilton's equations for
+        H = 1/2 [-p_t^2 + p_r^2 + p_theta^2 / r^2 + p_phi^2 / (r^2 sin^2 theta)], written with
+        q = p_phi / sin theta so that a ray in a meridian plane (p_phi = 0) has finite
+        derivatives on the axis, beams included (the autodiff default's second derivatives
+        of 1 / (r sin)^2 underflow there to 0 * inf)."""
+        xp = namespace(x_up, p_down)
+        r, theta = x_up[..., 1], x_up[..., 2]
+        p_t, p_r, p_theta, p_phi = (p_down[..., i] for i in range(4))
+        r = away_from_zero(xp, r, SIN_FLOOR)
+        inv_st = 1.0 / away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
+        q = p_phi * inv_st
+        zero = xp.zeros_like(r)
+        dx_up = vector(xp, [-p_t, p_r, p_theta / r**2, q * inv_st / r**2])
+        dp_down = vector(xp, [zero, (p_theta**2 + q**2) / r**3,
+                              q**2 * xp.cos(theta) * inv_st / r**2, zero])
+        return dx_up, dp_down
+
     def conserved(self, x_up, p_down):
         xp = namespace(x_up, p_down)
         out = super().conserved(x_up, p_down)

@@ -105,12 +105,16 @@ class Schwarzschild(AbstractMetric):
         r = away_from_zero(xp, r, DENOMINATOR_FLOOR)
         f = away_from_zero(xp, self._f(xp, r), DENOMINATOR_FLOOR)
         df_dr = 2.0 * m / r**2
-        st = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
+        inv_st = 1.0 / away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
         ct = xp.cos(theta)
-        dx_up = vector(xp, [-p_t / f, f * p_r, p_theta / r**2, p_phi / (r * st) ** 2])
+        # p_phi / sin theta: 0 on the axis for a ray in a meridian plane (p_phi = 0), so the
+        # 1 / sin^n terms and their derivatives (the beam's jvp) stay 0 * finite there; as
+        # p_phi^2 / (r^2 sin^3) the jvp's 1 / denominator^2 underflows (1e-356) to 0 * inf
+        q = p_phi * inv_st
+        dx_up = vector(xp, [-p_t / f, f * p_r, p_theta / r**2, q * inv_st / r**2])
         dp_r = -0.5 * (p_t**2 * df_dr / f**2 + df_dr * p_r**2
-                       - 2.0 * p_theta**2 / r**3 - 2.0 * p_phi**2 / (r**3 * st**2))
-        dp_theta = p_phi**2 * ct / (r**2 * st**3)
+                       - 2.0 * p_theta**2 / r**3 - 2.0 * q**2 / r**3)
+        dp_theta = q**2 * ct * inv_st / r**2
         zero = xp.zeros_like(r)
         return dx_up, vector(xp, [zero, dp_r, dp_theta, zero])
 

@@ -110,13 +110,17 @@ class AbstractSphericalWormhole(AbstractMetric):
         r, slope = self.radius_and_slope(x_up[..., 1])
         theta = x_up[..., 2]
         p_t, p_l, p_theta, p_phi = (p_down[..., i] for i in range(4))
-        sin_theta = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
+        inv_sin = 1.0 / away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
         cos_theta = xp.cos(theta)
-        b2_total = p_theta**2 + (p_phi / sin_theta) ** 2
-        dx_up = vector(xp, [-p_t, p_l, p_theta / r**2, p_phi / (r * sin_theta) ** 2])
+        # q = p_phi / sin theta is 0 on the axis for a ray in a meridian plane: written with
+        # it, the 1 / sin^n terms and their jvp (the beam) are 0 * finite there (as
+        # p_phi^2 / sin^3 the jvp's 1 / denominator^2 underflows to 0 * inf)
+        q = p_phi * inv_sin
+        b2_total = p_theta**2 + q**2
+        dx_up = vector(xp, [-p_t, p_l, p_theta / r**2, q * inv_sin / r**2])
         zero = xp.zeros_like(r)
-        dp_down = vector(xp, [zero, b2_total * slope / r**3,
-                              p_phi**2 * cos_theta / (r**2 * sin_theta**3), zero])
+        dp_down = vector(xp, [zero, b2_total * slope / r**3, q**2 * cos_theta * inv_sin / r**2,
+                              zero])
         return dx_up, dp_down
 
     # --------------------------------------------------------------------------- stop tests
