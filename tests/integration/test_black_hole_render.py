@@ -11,6 +11,7 @@ look exactly along the camera's horizontal and vertical planes through the hole.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import jax.numpy as jnp
@@ -83,8 +84,8 @@ def _strip(spin, frame, n, along, r_c=10.0, view_deg=90.0):
     frame) or of the two central columns (``"column"``: 2 x n, X = +-1/2 pitch) of an n x n
     (n odd) frame with a ``view_deg`` field of view: the same pixel centres at 1/n of the
     cost (pixels are independent). The column is taken half a pixel off the meridian plane
-    because rays exactly in it cross the axis theta = 0, where the engine's Boyer-Lindquist
-    integration fails (status 9; see test_rays_exactly_through_the_axis_do_not_fail)."""
+    because rays exactly in it cross the axis theta = 0, where their beams are singular in
+    Boyer-Lindquist (see test_beams_exactly_through_the_axis_match_their_neighbours)."""
     half = math.tan(math.radians(view_deg) / 2)
     width, height = (n, 1) if along == "row" else (2, n)
     fov = 2.0 * math.atan(half * width / n)  # the horizontal field of the strip
@@ -186,7 +187,7 @@ def test_star_flux_is_kept_by_a_far_schwarzschild_lens():
     (>= 5 Einstein radii, theta_E = sqrt(4 M / r_c) = 1.15 deg) in a 40 deg frame: their
     point-lens magnification is 1 + 2 / u^4 < 1.003. The image's total flux, sum over pixels
     of L Omega_pixel, must equal sum F mu (stars module docstring (a)) to 2 %."""
-    # even width: no pixel column lies exactly in the meridian plane (see the xfail test)
+    # even width: no pixel column lies exactly in the meridian plane (axis beams: xfail)
     width, height = 24, 17
     r_c = 1e4
     scene = _scene(0.0, r=r_c, theta="90 deg", frame="static", fov="40 deg", width=width,
@@ -225,7 +226,7 @@ def test_star_flux_is_kept_by_a_far_schwarzschild_lens():
 def test_camera_near_the_axis_has_no_nan_and_no_seam():
     """theta_c = 1 deg, a = 0.9, ZAMO at r = 12 looking at the hole: the rays of the two
     central columns pass over the axis above the hole, on either side of it (the even width
-    puts the camera's meridian plane between them; rays exactly in it: the xfail test
+    puts the camera's meridian plane between them; rays exactly in it: the axis tests
     below). The frame is the 6 central columns of a 22 x 21, 90 deg view. All channels must
     be finite, every ray must end on the sky or the horizon, and the maps must be smooth
     across the axis: no fold of theta, no jump of phi, no kink in the beam."""
@@ -267,18 +268,86 @@ def test_camera_near_the_axis_has_no_nan_and_no_seam():
         np.testing.assert_allclose(values[:, 1], values[:, 4], rtol=rtol, err_msg=name)
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: a ray exactly in a meridian plane reaches "
-                   "theta = 0 and fails in Boyer-Lindquist (status 9 or 8); the trace must "
-                   "cross the axis (fold theta, or Kerr-Schild near the axis: DESIGN.md)")
+@functools.cache
+def _axis_strip():
+    """The 3 central columns (1 pixel pitch apart) of a 31 x 31, 90 deg frame, a = 0, static
+    camera at r = 10: the middle column lies exactly in the meridian plane phi = 0, pi, so
+    its sky rays pass over the poles; its neighbours are mirror images of each other."""
+    n = 31
+    fov = 2.0 * math.atan(3.0 / n)
+    channels = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=3,
+                                height=n))
+    film = (2.0 * (np.arange(n) + 0.5) / n - 1.0)  # tan(45 deg) = 1: film Y of each row
+    return {name: values[::-1].T for name, values in channels.items()}, np.arctan(film)
+
+
 @pytest.mark.slow
-def test_rays_exactly_through_the_axis_do_not_fail():
-    """A 1 x 31 strip, the central column of a 90 deg frame, a = 0, static camera at r = 10:
-    its sky rays lie in the meridian plane phi = 0, pi and pass over the poles. They must end
-    on the sky (or the horizon) like their neighbours half a pixel away, with Synge's edge."""
-    fov = 2.0 * math.atan(1.0 / 31)
-    status = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=1,
-                              height=31))["status"]
+def test_rays_exactly_through_the_axis_end_where_their_neighbours_do():
+    """The middle column's rays cross the axis (the renderer's Mino flow carries them over
+    it). They end on the sky or the horizon like their neighbours, with Synge's edge, in the
+    meridian plane, and where the central row's rays (which never near the axis) end, turned
+    by 90 deg about the camera's radial direction (a = 0: spherical symmetry), to 1e-6 rad."""
+    channels, angles = _axis_strip()
+    status = channels["status"]
     assert set(np.unique(status)) <= {int(Status.SKY), int(Status.HORIZON)}, status
+    np.testing.assert_array_equal(status[1], status[0])  # same statuses as the neighbours
+    np.testing.assert_array_equal(status[1], status[2])
+    # Synge: sin psi = (3 sqrt 3 / r) sqrt(1 - 2 / r), edge within one local pixel pitch
+    psi = math.asin(3.0 * math.sqrt(3.0) / 10.0 * math.sqrt(1.0 - 2.0 / 10.0))
+    (left, pitch_l), (right, pitch_r) = _edges(status[1] == int(Status.HORIZON), angles)
+    assert abs(-left - psi) <= pitch_l and abs(right - psi) <= pitch_r, (left, right, psi)
+
+    sky = status[1] == int(Status.SKY)
+    theta, phi = channels["sky.theta"], channels["sky.phi"]
+    direction = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
+                          np.cos(theta)], axis=-1)  # (3, rows, 3)
+    middle = direction[1, sky]
+    # in the meridian plane: y = 0 to rounding (phi is 0 or pi)
+    np.testing.assert_allclose(middle[:, 1], 0.0, atol=1e-9)
+    # the neighbours are mirror images (y -> -y) of each other at a = 0, to rounding
+    mirrored = direction[2, sky] * np.array([1.0, -1.0, 1.0])
+    np.testing.assert_allclose(direction[0, sky], mirrored, atol=1e-9)
+    # the independent number: at a = 0 the middle column is the central row turned by 90 deg
+    # about the camera's radial direction (spherical symmetry), and the central row's rays
+    # stay in the equatorial plane, far from the axis. Pixel j of the column (film Y) and
+    # pixel j of the row (film X) look at the same angle from the hole; the turn is +-90 deg
+    # (the film's handedness), one sign for all rows. 1e-6 rad: the renderer's tolerances
+    # keep sky directions within 3e-7 rad of a tight reference (geodesic/_trace.py)
+    n = status.shape[1]
+    fov = 2.0 * math.atan(1.0)
+    row = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=n,
+                           height=1))
+    assert np.array_equal(row["status"][0], status[1])
+    row_direction = np.stack([np.sin(row["sky.theta"][0]) * np.cos(row["sky.phi"][0]),
+                              np.sin(row["sky.theta"][0]) * np.sin(row["sky.phi"][0]),
+                              np.cos(row["sky.theta"][0])], axis=-1)[sky]
+    errors = []
+    for sign in (1.0, -1.0):
+        for order in (slice(None), slice(None, None, -1)):  # film Y up vs X right
+            candidate = row_direction[order]
+            turned = np.stack([candidate[:, 0], sign * candidate[:, 2],
+                               -sign * candidate[:, 1]], axis=-1)
+            errors.append(np.max(np.linalg.norm(middle - turned, axis=-1)))
+    assert min(errors) < 1e-6, errors
+
+
+@pytest.mark.xfail(strict=True, reason="engine bug: the deviation vectors of a ray exactly "
+                   "through the axis are singular in Boyer-Lindquist (d(delta phi)/dlambda = "
+                   "g^phiphi delta p_phi ~ 1/sin^2 theta has a non-integrable pole at the "
+                   "crossing), so its beam ellipse and magnification are garbage: beam.major "
+                   "up to 7e2 rad, magnification 1e-5 instead of ~1 (see the final report)")
+@pytest.mark.slow
+def test_beams_exactly_through_the_axis_match_their_neighbours():
+    """The middle column's beam (ellipse, magnification) equals its neighbours' to first
+    order: they are mirror images, and the map is smooth across the meridian plane."""
+    channels, _ = _axis_strip()
+    sky = channels["status"][1] == int(Status.SKY)
+    for name in ("beam.major", "magnification"):
+        values = channels[name][:, sky]
+        # 30 %: the neighbours are a pixel away where the map is steep (the near-pole
+        # caustic), so first-order equality is loose; a garbage beam is off by 1e2-1e5
+        np.testing.assert_allclose(values[1], 0.5 * (values[0] + values[2]), rtol=0.3,
+                                   err_msg=name)
 
 
 # ------------------------------------------------------------------------------ filtering
@@ -290,25 +359,32 @@ def _psnr(image, reference):
 
 @pytest.mark.slow
 def test_beams_at_1spp_beat_point_sampling_on_dngr_fig4():
-    """dngr_fig4 at 32 x 16: 1 spp beams against a 16 spp point-sampled reference (the issue
-    asks for a 256 spp reference and 16 spp rivals; 16 spp is what the engine's speed allows
-    here: ~10 k rays). The beam image must be nearer the reference than 1 spp point sampling,
-    and no worse than 4 spp point sampling."""
+    """dngr_fig4 at 32 x 16, the issue's numbers: 1 spp beams against a 256 spp point-sampled
+    reference (131 k rays; ~4 min of the test's ~9 on the shared 2-core machine, most of the
+    rest compilation), rivals 1 spp and 16 spp point-sampled. The beam image must be nearer
+    the reference (PSNR) than 1 spp point sampling, and no worse than 16 spp.
+
+    Measured (this machine): beams 23.4 dB, point 1 spp 9.0 dB, point 16 spp 22.6 dB (16 spp
+    against a reference of the same seed; the reference here has its own seed, so its 256
+    samples are independent of the rivals')."""
     width, height = 32, 16
     size = [f"camera.width={width}", f"camera.height={height}"]
 
-    def rgb(spp, beams):
-        scene = load("dngr_fig4", overrides=size + [f"render.spp={spp}",
+    def rgb(spp, beams, seed=0):
+        scene = load("dngr_fig4", overrides=size + [f"render.spp={spp}", f"render.seed={seed}",
                                                     f"render.beams={str(beams).lower()}"])
         c = _channels(scene)
         return np.stack([c["R"], c["G"], c["B"]], axis=-1)
 
-    reference = rgb(16, False)
+    # the reference's noise: its PSNR against the rivals must not be limited by it. A 256 spp
+    # mean has 1/16 of the 16 spp image's noise variance, so it caps the 16 spp score ~0.3 dB
+    # below its true value: small beside the margins measured above
+    reference = rgb(256, False, seed=1)
     psnr_beam = _psnr(rgb(1, True), reference)
     psnr_point_1 = _psnr(rgb(1, False), reference)
-    psnr_point_4 = _psnr(rgb(4, False), reference)
+    psnr_point_16 = _psnr(rgb(16, False), reference)
     assert psnr_beam > psnr_point_1, (psnr_beam, psnr_point_1)
-    assert psnr_beam >= psnr_point_4, (psnr_beam, psnr_point_4)
+    assert psnr_beam >= psnr_point_16, (psnr_beam, psnr_point_16)
 
 
 # ------------------------------------------------------------------------------ the CLI
