@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -258,14 +259,17 @@ def load_check(name):
 
 def run_checks(names, *, quick, out, stream=sys.stdout):
     """Run the named checks (all if empty), print each table to ``stream``, write every
-    check's JSON and ``<out>/report.json`` (all results, for the docs' validation page).
+    check's JSON and ``<out>/report.json`` (all results, for the docs' validation page; its
+    ``complete`` is true when ``names`` is empty, i.e. every check ran).
     Returns the exit code: 0 if every check passed or was skipped, 1 otherwise. An exception
     inside a check makes that check FAIL (with the error as its note), not the run."""
     import platform
     import traceback
 
     out = Path(out)
+    complete = not names  # every check, as ``beamtracer validate`` without names
     names = list(names) or check_names()
+    run_timer = Timer()
     results = []
     for name in names:
         timer = Timer()
@@ -283,11 +287,15 @@ def run_checks(names, *, quick, out, stream=sys.stdout):
     failed = [r["name"] for r in results if r["status"] == FAIL]
     skipped = [r["name"] for r in results if r["status"] == SKIP]
     passed = len(results) - len(failed) - len(skipped)
-    report = {"quick": bool(quick), "created": time.strftime("%Y-%m-%d %H:%M:%S"),
-              "python": platform.python_version(), "checks": results}
+    report = {"quick": bool(quick), "complete": complete,
+              "created": time.strftime("%Y-%m-%d %H:%M:%S"),
+              "seconds": round(run_timer.seconds, 1), "python": platform.python_version(),
+              "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+              "checks": results}
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.json").write_text(json.dumps(_jsonable(report), indent=1) + "\n")
     print(f"{passed} passed, {len(failed)} failed, {len(skipped)} skipped"
-          + (f" (failed: {', '.join(failed)})" if failed else ""), file=stream)
+          + (f" (failed: {', '.join(failed)})" if failed else "")
+          + f" in {report['seconds']:.0f} s", file=stream)
     print(f"wrote {out / 'report.json'}", file=stream)
     return 1 if failed else 0

@@ -3,8 +3,10 @@
 * ``<!-- generated: scene-reference -->``: every registered plugin (``scenes._registry``):
   its parameters (name, kind, unit, default, bounds, doc line), its doc line, a TOML snippet.
 * ``<!-- generated: presets -->``: the shipped presets with the commands that render them.
-* ``<!-- generated: validation-report -->``: the tables of the last ``beamtracer validate``
-  run, read from ``out/validation/report.json`` (or ``$BEAMTRACER_VALIDATION_REPORT``).
+* ``<!-- generated: validation-report -->``: the tables of the last full ``beamtracer
+  validate`` run (every check, not ``--quick``): ``$BEAMTRACER_VALIDATION_REPORT`` when set,
+  else the newer of ``out/validation/report.json`` (if it is such a run) and the committed
+  ``docs/validation-report.json``.
 * ``on_config``: adds ``architecture.md`` to the navigation when the file exists.
 
 Nothing here prints; mkdocs reports errors.
@@ -16,6 +18,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 MARKERS = ("scene-reference", "presets", "validation-report")
@@ -66,12 +69,27 @@ def _toml_value(field, meta):
     return text
 
 
+def _join_inline_tables(lines):
+    """Join a line that leaves an inline table ``{...}`` open with the next ones: TOML 1.0
+    (tomllib) allows no newline inside an inline table, and docstrings wrap long ones."""
+    out, pending, depth = [], "", 0
+    for line in lines:
+        pending = f"{pending} {line}" if pending else line
+        code = re.sub(r'"[^"]*"', "", line.split(" #", 1)[0])  # braces outside strings
+        depth += code.count("{") - code.count("}")
+        if depth <= 0:
+            out.append(pending)
+            pending, depth = "", 0
+    if pending:
+        out.append(pending)
+    return "\n".join(out)
+
+
 def _snippet(kind, name, cls):
     doc = cls.__doc__ or ""
     if "```toml" in doc:
         body = doc.split("```toml", 1)[1].split("```", 1)[0]
-        lines = [line.strip() for line in body.strip().splitlines()]
-        return "\n".join(lines)
+        return _join_inline_tables([line.strip() for line in body.strip().splitlines()])
     from scenes._registry import parameters
 
     table = {"spacetime": "[spacetime]", "camera": "[camera]", "sky": "[sky]",
@@ -151,20 +169,57 @@ def _fmt(value):
     return f"{value:.4e}"
 
 
-def validation_report(root):
-    path = Path(os.environ.get("BEAMTRACER_VALIDATION_REPORT",
-                               root / "out" / "validation" / "report.json"))
-    if not path.is_file():
+COMMITTED_REPORT = Path("docs") / "validation-report.json"
+LAST_RUN_REPORT = Path("out") / "validation" / "report.json"
+
+
+def _read_report(path):
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def report_path(root):
+    """The report the validation page is generated from (module docstring), or None."""
+    root = Path(root)
+    if os.environ.get("BEAMTRACER_VALIDATION_REPORT"):
+        return Path(os.environ["BEAMTRACER_VALIDATION_REPORT"])
+    candidates = []
+    for path in (root / LAST_RUN_REPORT, root / COMMITTED_REPORT):
+        report = _read_report(path)
+        if report and report.get("complete") and not report.get("quick"):
+            candidates.append((report.get("created", ""), path))
+    return max(candidates)[1] if candidates else None
+
+
+def _duration(seconds):
+    if seconds is None:
+        return "?"
+    minutes, rest = divmod(int(round(seconds)), 60)
+    return f"{minutes:.0f} min {rest:02d} s" if minutes else f"{rest} s"
+
+
+def validation_report(root, path=None):
+    path = report_path(root) if path is None else Path(path)
+    report = _read_report(path) if path is not None else None
+    if report is None:
         return ("*No validation report yet.* Run `.venv/bin/beamtracer validate` (or "
                 "`make validate`), which writes `out/validation/report.json`, then rebuild the "
                 "docs.\n")
-    report = json.loads(path.read_text())
     checks = report.get("checks", [])
     n_pass = sum(c["status"] == "PASS" for c in checks)
     n_fail = sum(c["status"] == "FAIL" for c in checks)
     n_skip = sum(c["status"] == "SKIP" for c in checks)
-    out = [f"Run of {report.get('created', '?')} ({'quick' if report.get('quick') else 'full'}"
-           f" set, Python {report.get('python', '?')}): **{n_pass} passed, {n_fail} failed, "
+    try:
+        shown = Path(path).resolve().relative_to(Path(root).resolve())
+    except ValueError:
+        shown = Path(path)
+    kind = "quick" if report.get("quick") else "full"
+    every = ", every check" if report.get("complete") else ""
+    out = [f"Run of {report.get('created', '?')} ({kind} set{every}; wall time "
+           f"{_duration(report.get('seconds'))} on {report.get('machine', '?')}; Python "
+           f"{report.get('python', '?')}; from `{shown}`): **{n_pass} passed, {n_fail} failed, "
            f"{n_skip} skipped**.\n",
            "| check | status | seconds |", "|---|---|---|"]
     out += [f"| [{c['name']}](#{c['name'].replace('_', '-')}) | {c['status']} | "
@@ -173,14 +228,15 @@ def validation_report(root):
     for c in checks:
         out.append(f"## {c['name']}\n\n{_escape(c['title'])} — **{c['status']}**\n")
         if c["rows"]:
-            out.append("| quantity | reference | ours | tolerance | status | source |")
-            out.append("|---|---|---|---|---|---|")
+            out.append("| quantity | reference | ours | tolerance | status | source | why this "
+                       "tolerance |")
+            out.append("|---|---|---|---|---|---|---|")
             for r in c["rows"]:
                 tol = "-" if r["tolerance"] is None else (
                     f"{r['tolerance']:.2g}" + (" rel" if r["relative"] else ""))
                 out.append(f"| {_escape(r['quantity'])} | {_fmt(r['reference'])} | "
                            f"{_fmt(r['ours'])} | {tol} | {r['status']} | "
-                           f"{_escape(r['source'] or r['why'])} |")
+                           f"{_escape(r['source'])} | {_escape(r['why'])} |")
             out.append("")
         for note in c.get("notes", []):
             out.append(f"* {_escape(note)}")
