@@ -9,9 +9,9 @@ histogram; then the accuracy against a reference traced with Hamilton's equation
 between the sky directions (rad), status mismatches, and the largest relative error of the
 beam's semi-axes; and the peak memory (ru_maxrss).
 
-    .venv/bin/python benchmarks/bench_kerr.py --size 128
+    .venv/bin/python benchmarks/bench_kerr.py --size 128   # the renderer's settings
     .venv/bin/python benchmarks/bench_kerr.py --size 128 --flow hamiltonian --rtol 1e-10 \
-        --deviation-weight 1          # the old defaults
+        --deviation-weight 1 --locate   # the engine's tight defaults (TraceSettings())
 
 CPU time (process_time, all threads) is printed beside wall time because the machine may be
 shared; compare settings within one run.
@@ -32,7 +32,7 @@ import metrics  # noqa: E402
 from geodesic._beams import observer_beams  # noqa: E402
 from geodesic._integrate import IntegratorSettings  # noqa: E402
 from geodesic._stops import Stops  # noqa: E402
-from geodesic._trace import TraceSettings, trace  # noqa: E402
+from geodesic._trace import RENDER_TRACE_SETTINGS, TraceSettings, trace  # noqa: E402
 
 
 def camera_views(size, fov_deg):
@@ -80,8 +80,11 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=512)
     parser.add_argument("--rtol", type=float, default=None,
-                        help="default: the TraceSettings default")
+                        help="default: the render settings' (RENDER_TRACE_SETTINGS)")
+    parser.add_argument("--locate", action="store_true",
+                        help="locate the sky and horizon crossings (root search)")
     parser.add_argument("--flow", default=None, help="auto | mino | hamiltonian")
+    parser.add_argument("--method", default=None, help="dopri5 | dop853")
     parser.add_argument("--deviation-weight", type=float, default=None)
     parser.add_argument("--max-step-fraction", type=float, default=-1.0,
                         help="negative: the default; 0: no cap")
@@ -101,11 +104,13 @@ def main():
     x = np.tile([0.0, 30.0, np.radians(80.0), 0.0], (n, 1))
     pixel_radius = np.radians(30.0) / opts.size / 2
     beams = observer_beams(metric, x, view, pixel_radius=pixel_radius)
-    base = TraceSettings()
+    base = RENDER_TRACE_SETTINGS  # what the renderer uses
     changes = dict(slots=opts.slots)
     integrator = base.integrator
     if opts.rtol is not None:
         integrator = IntegratorSettings(rtol=opts.rtol, atol=opts.rtol * 1e-2)
+    if opts.method is not None:
+        integrator = IntegratorSettings(**{**integrator.__dict__, "method": opts.method})
     if opts.event_tol is not None:
         integrator = IntegratorSettings(**{**integrator.__dict__, "event_tol": opts.event_tol})
     changes["integrator"] = integrator
@@ -115,6 +120,8 @@ def main():
         changes["deviation_error_weight"] = opts.deviation_weight
     if opts.max_step_fraction >= 0:
         changes["max_step_fraction"] = opts.max_step_fraction or None
+    if opts.locate:
+        changes["locate_sky_and_horizon"] = True
     if opts.chunk is not None:
         changes["chunk"] = opts.chunk
     base = TraceSettings(**{**base.__dict__, **changes})
@@ -125,7 +132,8 @@ def main():
           f"r_escape 1000, flow {base.flow}, rtol {base.integrator.rtol:g}, atol "
           f"{base.integrator.atol:g}, deviation weight {base.deviation_error_weight:g}, "
           f"max step fraction {base.max_step_fraction}, slots {base.slots}, chunk "
-          f"{base.chunk}, {jax.device_count()} device(s)")
+          f"{base.chunk}, sky/horizon located {base.locate_sky_and_horizon}, "
+          f"{jax.device_count()} device(s)")
     for name, with_beams in kinds:
         settings = TraceSettings(**{**base.__dict__, "beams": with_beams})
         # the first call compiles for this many rays (the on-device queue's length is part

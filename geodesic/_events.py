@@ -14,7 +14,7 @@ and momentum, say), a crossing direction, and what a crossing means:
   steps smaller than the feature, e.g. with ``max_step``) and records the first one's state.
 
 The crossing is searched for only between the endpoints of an accepted step: a sign change of g
-there is bracketed and located on the step's continuous extension by the Illinois variant of
+there is bracketed and (unless the event has ``locate=False``) located on the step's continuous extension by the Illinois variant of
 regula falsi (Dowell & Jarratt, BIT 11 (1971) 168-174), to ``event_tol`` in the step fraction
 theta = (t - t_n)/h. The reported point is the bracket's far end, so g has already changed sign
 there (a terminal state is on the far side of its surface by at most ``event_tol |h|`` in t).
@@ -47,6 +47,11 @@ class Event:
     * ``where``: optional where(y, args) -> (n,) bool, evaluated at the located crossing
       state; a crossing counts only where it is True (e.g. a plane crossed inside a disk's
       annulus). A crossing it rejects is ignored: not terminal, not counted, not recorded.
+    * ``locate``: find the crossing on the step's continuous extension (True), or take the
+      end of the step in which g changed sign (False: the state is then past the surface by
+      up to one step). For surfaces where only the fact of the crossing matters (the horizon;
+      the escape sphere, beyond which the sky map is asymptotic anyway), False saves the
+      root search, which is a large part of the cost of a step in which some ray stops.
     """
 
     fn: Callable
@@ -55,6 +60,7 @@ class Event:
     terminal: bool = True
     name: str = ""
     where: Callable | None = None
+    locate: bool = True
 
     def __post_init__(self):
         if self.direction not in (-1, 0, 1):

@@ -426,14 +426,30 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
             [crossed(ev, g[:, j], g_new[:, j]) for j, ev in enumerate(events)], axis=-1
         ) & accept[:, None]
 
-        def search():
-            interp = _dense_interpolant(tab, rhs, args, y, y_new, ks, h)
-            return _locate(events, args, interp, g, g_new, cross, settings)
+        # the root search runs only for the events that locate their crossings, and only in
+        # steps where one of them was crossed; the others stop at the end of the step
+        located = [j for j, ev in enumerate(events) if ev.locate]
+        theta_cols = [jnp.where(cross[:, j], 1.0, jnp.inf) for j in range(len(events))]
+        y_at_cols = [y_new for _ in events]
+        if located:
+            sub_events = tuple(events[j] for j in located)
+            sub_cross = cross[:, located]
 
-        def skip():
-            return jnp.full(g.shape, jnp.inf, y.dtype), jnp.zeros(g.shape + (d,), y.dtype)
+            def search():
+                interp = _dense_interpolant(tab, rhs, args, y, y_new, ks, h)
+                return _locate(sub_events, args, interp, g[:, located], g_new[:, located],
+                               sub_cross, settings)
 
-        theta, y_at = jax.lax.cond(jnp.any(cross), search, skip)
+            def skip():
+                return (jnp.full(sub_cross.shape, jnp.inf, y.dtype),
+                        jnp.zeros(sub_cross.shape + (d,), y.dtype))
+
+            sub_theta, sub_y_at = jax.lax.cond(jnp.any(sub_cross), search, skip)
+            for k, j in enumerate(located):
+                theta_cols[j] = sub_theta[:, k]
+                y_at_cols[j] = sub_y_at[:, k]
+        theta = jnp.stack(theta_cols, axis=-1)
+        y_at = jnp.stack(y_at_cols, axis=1)
         if any(ev.where is not None for ev in events):
             # crossings outside an event's region of validity never happened
             valid = jnp.stack([

@@ -127,6 +127,11 @@ def in_disk(y, args):
 
 HORIZON_EVENT = Event(horizon_level, direction=-1, status=Status.HORIZON, name="horizon")
 ESCAPE_EVENT = Event(escape_level, direction=+1, status=Status.SKY, name="sky")
+# the same surfaces without the root search: the ray stops at the end of the step that
+# crossed (inside the horizon stop radius, or beyond the escape sphere by at most the step
+# cap, e.g. r < 1.5 r_escape for max_step_fraction 0.5; the sky map is asymptotic from there)
+_HORIZON_UNLOCATED = dataclasses.replace(HORIZON_EVENT, locate=False)
+_ESCAPE_UNLOCATED = dataclasses.replace(ESCAPE_EVENT, locate=False)
 _DISK_TERMINAL = Event(plane_level, direction=0, status=Status.DISK, terminal=True,
                        name="disk", where=in_disk)
 _DISK_CROSSING = Event(plane_level, direction=0, status=Status.DISK, terminal=False,
@@ -165,19 +170,25 @@ def _in_flow(event: Event, flow) -> Event:
     return dataclasses.replace(event, fn=fn, where=where)
 
 
-def build_events(stops: Stops, flow=None) -> tuple[Event, ...]:
+def build_events(stops: Stops, flow=None, locate_sky_and_horizon: bool = True
+                 ) -> tuple[Event, ...]:
     """The integrator events for ``stops``, in a fixed order: horizon, sky, disk, extra.
 
     The built-in surfaces read x_up, through ``flow.position`` where a flow's state does not
     start with it; user level sets get (x_up, p_down) through ``flow.ray_from_state``
     (``flow`` None: the (x_up, p_down) layout of Hamilton's equations).
+    ``locate_sky_and_horizon=False`` stops rays at the end of the step that crossed the
+    horizon or the escape sphere instead of at the located crossing (cheaper; see
+    :class:`geodesic._events.Event` ``locate``).
     """
     if flow is not None and flow.name == "hamiltonian":
         flow = None  # its state is (x_up, p_down) already
+    horizon, escape = ((HORIZON_EVENT, ESCAPE_EVENT) if locate_sky_and_horizon
+                       else (_HORIZON_UNLOCATED, _ESCAPE_UNLOCATED))
     events = []
     if stops.horizon:
-        events.append(_in_flow(HORIZON_EVENT, flow))
-    events.append(_in_flow(ESCAPE_EVENT, flow))
+        events.append(_in_flow(horizon, flow))
+    events.append(_in_flow(escape, flow))
     if stops.disk is not None:
         events.append(_in_flow(_DISK_TERMINAL if stops.disk.terminal else _DISK_CROSSING, flow))
     events += [_level_set_event(ls, flow) for ls in stops.extra]

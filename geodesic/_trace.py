@@ -66,6 +66,10 @@ class TraceSettings:
       norm relative to the ray's (1: all alike; 0: steps are chosen for the central ray
       alone, DNGR's choice, and the deviations ride along). Ignored when
       ``integrator.error_weights`` is given.
+    * ``locate_sky_and_horizon``: stop a ray exactly on the horizon stop radius or the escape
+      sphere (True), or at the end of the step that crossed it (False: no root search, and
+      the sky map is asymptotic beyond r_escape anyway; the renderer's choice). The disk and
+      user level sets are always located.
     """
 
     integrator: IntegratorSettings = IntegratorSettings()
@@ -76,6 +80,7 @@ class TraceSettings:
     max_step_fraction: float | None = 0.5
     flow: str = "hamiltonian"
     deviation_error_weight: float = 1.0
+    locate_sky_and_horizon: bool = True
 
 
 #: fast settings for rendering: the Carter/Mino flow where the metric has it, steps chosen for
@@ -85,7 +90,7 @@ class TraceSettings:
 #: defaults.
 RENDER_TRACE_SETTINGS = TraceSettings(
     integrator=IntegratorSettings(rtol=2e-8, atol=2e-10), beams=True, flow="auto",
-    deviation_error_weight=0.0)
+    deviation_error_weight=0.0, locate_sky_and_horizon=False)
 
 
 @pytree_dataclass
@@ -221,7 +226,7 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     else:
         y0 = flow.state_from_ray(metric, x_up, p_down)
         rhs = flow.ray_rhs
-    events = build_events(stops, flow)
+    events = build_events(stops, flow, settings.locate_sky_and_horizon)
     fraction = settings.max_step_fraction
     args = trace_args(metric, stops, step_fraction=0.0 if fraction is None else fraction)
     max_step_fn = None if fraction is None else flow.max_step

@@ -413,3 +413,25 @@ def test_schwarzschild_deflection_darwin():
     np.testing.assert_allclose(deflection, _darwin(periastron), rtol=1e-8)
     # and to the published table, which is rounded to 1e-9 absolute
     np.testing.assert_allclose(deflection, published, rtol=0, atol=1.5e-9)
+
+
+def test_unlocated_event_stops_at_the_end_of_the_crossing_step():
+    # the ball landing with fixed steps h = 0.3 and locate=False: the ray stops at the end of
+    # the first step past the surface (t = 7 h = 2.1 for the landing at t* = 2), not at t*;
+    # the same event with locate=True finds t*
+    unlocated = dataclasses.replace(_FALL, locate=False)
+    y0 = jnp.asarray([[0.0, 1.0]])  # y = t - t^2 / 2 lands at t* = 2
+    settings = IntegratorSettings(adaptive=False)
+    res = integrate(ball, y0, 100.0, settings, events=(unlocated,), h0=0.3)
+    t_star = 1.0 + math.sqrt(1.0)
+    steps = math.ceil(t_star / 0.3)
+    assert int(res.status[0]) == Status.DISK
+    assert int(res.n_accepted[0]) == steps
+    # the dense output is exact for this quadratic, so the step end is y(steps h) to 1e-12
+    t_end = steps * 0.3
+    assert abs(float(res.t[0]) - t_end) < 1e-12
+    np.testing.assert_allclose(np.asarray(res.y[0]), [t_end - t_end ** 2 / 2, 1.0 - t_end],
+                               atol=1e-12)
+    assert float(res.y[0, 0]) < 0  # past the surface by up to one step
+    located = integrate(ball, y0, 100.0, settings, events=(_FALL,), h0=0.3)
+    assert abs(float(located.t[0]) - t_star) < 1e-10

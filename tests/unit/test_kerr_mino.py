@@ -139,3 +139,35 @@ def test_trace_mino_matches_hamiltonian(kerr_beams):
         np.testing.assert_allclose(np.asarray(c_end[key]), np.asarray(c_ref[key]), rtol=tol,
                                    atol=tol)
     assert np.max(np.asarray(mino.constraint)) < 1e-9
+
+
+def test_render_settings_keep_sky_points_and_beams(kerr_beams):
+    # RENDER_TRACE_SETTINGS (Mino flow, rtol 2e-8, deviations out of step control, sky and
+    # horizon stops not located: rays end at the step past r_escape) against the tight
+    # Hamiltonian reference: the same statuses, sky points within 1e-6 rad (the bound the
+    # settings were chosen for; bench_kerr measures ~3e-7 over a frame), beam axes within
+    # 1e-4 relative (measured 4e-5), and the end points of sky rays beyond r_escape but
+    # within the step cap (r grows by less than a factor 2 per Mino step there)
+    from geodesic._trace import RENDER_TRACE_SETTINGS
+
+    metric, beams = kerr_beams
+    stops = Stops(r_escape=1e3)
+    tight = IntegratorSettings(method="dop853", rtol=1e-13, atol=1e-15)
+    ref = trace(metric, beams, stops, TraceSettings(integrator=tight, flow="hamiltonian"))
+    fast = trace(metric, beams, stops, RENDER_TRACE_SETTINGS)
+    status = np.asarray(ref.status)
+    np.testing.assert_array_equal(np.asarray(fast.status), status)
+    sky = status == 0
+
+    def unit(h):
+        return np.stack([np.sin(h.sky_theta) * np.cos(h.sky_phi),
+                         np.sin(h.sky_theta) * np.sin(h.sky_phi), np.cos(h.sky_theta)], -1)
+
+    assert np.max(np.linalg.norm(unit(fast) - unit(ref), axis=-1)[sky]) < 1e-6
+    for field in ("beam_major", "beam_minor"):
+        rel = np.asarray(getattr(fast, field))[sky] / np.asarray(getattr(ref, field))[sky] - 1
+        assert np.max(np.abs(rel)) < 1e-4, field
+    r_end = np.asarray(fast.x_up[:, 1])[sky]
+    assert np.all((r_end >= 1e3) & (r_end < 2e3)), r_end
+    horizon = metric.horizon_radius() * (1 + stops.horizon_epsilon)
+    assert np.all(np.asarray(fast.x_up[:, 1])[~sky] <= horizon)
