@@ -259,8 +259,9 @@ def load_check(name):
 
 def run_checks(names, *, quick, out, stream=sys.stdout):
     """Run the named checks (all if empty), print each table to ``stream``, write every
-    check's JSON and ``<out>/report.json`` (all results, for the docs' validation page; its
-    ``complete`` is true when ``names`` is empty, i.e. every check ran).
+    check's JSON and ``<out>/report.json`` (all results without their ``data`` arrays, for
+    the docs' validation page; its ``complete`` is true when ``names`` is empty, i.e. every
+    check ran).
     Returns the exit code: 0 if every check passed or was skipped, 1 otherwise. An exception
     inside a check makes that check FAIL (with the error as its note), not the run."""
     import platform
@@ -291,7 +292,8 @@ def run_checks(names, *, quick, out, stream=sys.stdout):
               "created": time.strftime("%Y-%m-%d %H:%M:%S"),
               "seconds": round(run_timer.seconds, 1), "python": platform.python_version(),
               "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-              "checks": results}
+              # the per-check arrays ("data") stay in <name>.json: the report holds the rows
+              "checks": [{k: v for k, v in r.items() if k != "data"} for r in results]}
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.json").write_text(json.dumps(_jsonable(report), indent=1) + "\n")
     print(f"{passed} passed, {len(failed)} failed, {len(skipped)} skipped"

@@ -7,7 +7,8 @@
   validate`` run (every check, not ``--quick``): ``$BEAMTRACER_VALIDATION_REPORT`` when set,
   else the newer of ``out/validation/report.json`` (if it is such a run) and the committed
   ``docs/validation-report.json``.
-* ``on_config``: adds ``architecture.md`` to the navigation when the file exists.
+* ``on_config``: adds ``architecture.md`` and ``backends.md`` to the navigation when the
+  files exist.
 
 Nothing here prints; mkdocs reports errors.
 """
@@ -24,12 +25,17 @@ from pathlib import Path
 MARKERS = ("scene-reference", "presets", "validation-report")
 
 
+#: pages other developers own, added to the navigation when they exist (title, file, where)
+OPTIONAL_PAGES = (("Architecture", "architecture.md", 1), ("Backends", "backends.md", None))
+
+
 def on_config(config, **kwargs):
     docs = Path(config["docs_dir"])
     nav = config.get("nav")
-    if nav is not None and (docs / "architecture.md").is_file():
-        if not any(isinstance(item, dict) and "Architecture" in item for item in nav):
-            nav.insert(1, {"Architecture": "architecture.md"})
+    for title, page, where in OPTIONAL_PAGES:
+        if nav is not None and (docs / page).is_file():
+            if not any(isinstance(item, dict) and title in item for item in nav):
+                nav.insert(len(nav) if where is None else where, {title: page})
     return config
 
 
@@ -222,7 +228,8 @@ def validation_report(root, path=None):
            f"{report.get('python', '?')}; from `{shown}`): **{n_pass} passed, {n_fail} failed, "
            f"{n_skip} skipped**.\n",
            "| check | status | seconds |", "|---|---|---|"]
-    out += [f"| [{c['name']}](#{c['name'].replace('_', '-')}) | {c['status']} | "
+    # the toc extension's slug of "## name" keeps the underscores
+    out += [f"| [{c['name']}](#{c['name']}) | {c['status']} | "
             f"{c['seconds']:.1f} |" for c in checks]
     out.append("")
     for c in checks:

@@ -136,6 +136,9 @@ def test_mkdocs_build_strict(tmp_path):
                            str(tmp_path / "site")], cwd=ROOT, capture_output=True, text=True,
                           timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
+    # links mkdocs only reports at INFO level (strict does not fail on them)
+    assert "no such anchor" not in done.stderr and "not found among documentation" not in \
+        done.stderr, done.stderr
     page = (tmp_path / "site" / "scene-reference" / "index.html").read_text()
     # the reference is generated from the registry: every kind and a few known types appear
     for text in ("spacetime.kerr", "camera.kerr", "disk.page_thorne", "bsdf.lambertian"):

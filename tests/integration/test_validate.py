@@ -36,6 +36,10 @@ def test_quick_subset_passes_and_writes_report(tmp_path, capsys):
     assert code == 0, printed
     report = json.loads((tmp_path / "report.json").read_text())
     assert [c["name"] for c in report["checks"]] == QUICK
+    # named checks: not the complete set (the docs page only takes complete full runs); the
+    # run's wall time is recorded; the per-check arrays stay in <name>.json
+    assert report["complete"] is False and report["quick"] is True and report["seconds"] > 0
+    assert all("data" not in c for c in report["checks"])
     for check in report["checks"]:
         assert check["status"] == "PASS" and check["quick"]
         assert (tmp_path / f"{check['name']}.json").is_file()
