@@ -4,7 +4,10 @@ Conventions as :mod:`geodesic._trace` (G = c = M = 1, signature -+++, the metric
 backward tracing in the affine parameter). Both backends take the same metric, beams, stops
 and :class:`geodesic._trace.TraceSettings` and return :class:`geodesic._trace.GeodesicHits`
 (jax arrays, or torch tensors for torch), held to the same answers by
-``tests/unit/test_backends.py`` (DESIGN.md "Backends", STYLE.md L4).
+``tests/unit/test_backends.py`` (DESIGN.md "Backends", STYLE.md L4). The sky map and beam
+ellipse are one source for both (:mod:`geodesic._sky_map`, on the array namespace). The
+curved renderers trace with ``scene.settings.backend``; the flat path tracer integrates no ODE
+(straight lines), so there the choice changes nothing (docs/backends.md).
 
 Differentiation with respect to metric parameters (spin, ...) or the initial state:
 
@@ -37,16 +40,40 @@ class JaxBackend:
     name = "jax"
 
 
+#: the backends ``render.backend`` / ``--backend`` / :func:`trace` accept by name
+BACKEND_NAMES = ("jax", "torch")
+
+
+class BackendUnavailableError(ValueError):
+    """The chosen backend's packages are not installed (bad input, not an internal error:
+    the CLI exits with code 2 and this message)."""
+
+
+def require_backend(name: str) -> None:
+    """Raise :class:`BackendUnavailableError` (naming the pip command) when backend ``name``
+    cannot be imported; ValueError for an unknown name."""
+    if name not in BACKEND_NAMES:
+        raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKEND_NAMES)}")
+    if name == "torch":
+        try:
+            import torch  # noqa: F401
+            import torchdiffeq  # noqa: F401
+        except ImportError as error:
+            raise BackendUnavailableError(
+                f"backend \"torch\" needs PyTorch and torchdiffeq, which are not installed "
+                f"({error}): pip install torch torchdiffeq") from error
+
+
 def resolve_backend(backend):
-    """A backend object from ``"jax"``, ``"torch"`` or a backend object (ValueError else)."""
+    """A backend object from ``"jax"``, ``"torch"`` or a backend object (ValueError else;
+    :class:`BackendUnavailableError` when torch is asked for but not installed)."""
     if isinstance(backend, str):
+        require_backend(backend)
         if backend == "jax":
             return JaxBackend()
-        if backend == "torch":
-            from ._backend_torch import TorchBackend
+        from ._backend_torch import TorchBackend
 
-            return TorchBackend()
-        raise ValueError(f"unknown backend {backend!r}; known: jax, torch")
+        return TorchBackend()
     if getattr(backend, "name", None) in ("jax", "torch"):
         return backend
     raise ValueError(f"not a backend: {backend!r}")
@@ -81,7 +108,8 @@ def _trace_jax_differentiable(metric, beams, stops, settings):
 
     from ._integrate import integrate
     from ._null_rhs import beam_rhs, hamiltonian_diagnostic, pack, ray_rhs
-    from ._sky_map import ellipse_from_jacobian, fold_poles, sky_angles, sky_jacobian
+    from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
+                           sky_angles, sky_jacobian)
     from ._status import Status
     from ._stops import build_events, trace_args
 
@@ -116,13 +144,12 @@ def _trace_jax_differentiable(metric, beams, stops, settings):
     if with_beams:
         jac = sky_jacobian(metric, x_end, p_end, dx_end, dp_end)
         s1, s2, angle = ellipse_from_jacobian(jac)
-        det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
         ok = sky & jnp.isfinite(s1) & jnp.isfinite(s2) & jnp.isfinite(angle)
         radius = jnp.broadcast_to(jnp.asarray(beams.pixel_radius, jnp.float64), (n,))
         beam = dict(beam_major=jnp.where(ok, s1 * radius, zero),
                     beam_minor=jnp.where(ok, s2 * radius, zero),
                     beam_angle=jnp.where(ok, angle, zero),
-                    magnification=jnp.where(ok, 1.0 / jnp.maximum(jnp.abs(det), 1e-300), zero))
+                    magnification=jnp.where(ok, magnification_from_jacobian(jac), zero))
     return GeodesicHits(
         x_up=x_end, p_down=p_end, status=res.status, affine=res.t, steps=res.n_accepted,
         rejected=res.n_rejected, constraint=res.diag_max, dx_up=dx_end, dp_down=dp_end,

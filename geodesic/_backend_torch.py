@@ -14,7 +14,8 @@ needs its own stop (STYLE.md L4). The design here, in three passes:
    d lambda / d tau = -s(x), s = sqrt(r^2 + 1) (1 - r_h / r) (Sundman 1912; so one tau-step
    is a fixed fraction of every ray's radius, like the jax backend's |h| <= 0.5 r cap, which
    becomes ``max_step`` in tau, and a ray falling in slows down like r - r_h instead of
-   forcing tiny steps on the whole batch: see :func:`_sundman`). The state carries lambda as a 9th component. torchdiffeq's step
+   forcing tiny steps on the whole batch: see :func:`_sundman`). The state carries lambda
+   as a 9th component. torchdiffeq's step
    callbacks watch each ray's level sets (horizon, escape sphere, disk, user level sets, the
    lambda budget) after every accepted step; a ray that crossed one is frozen: the RHS is
    multiplied by the ``active`` mask, evaluated on the ray's last good state, and left out
@@ -23,13 +24,19 @@ needs its own stop (STYLE.md L4). The design here, in three passes:
    itself (torchdiffeq's default rms over the whole batch would let one ray's error hide
    among many: it can be sqrt(n) times the tolerance). A ray whose error stays non-finite
    for ``max_rejects_in_row`` rejections is frozen as FAILED; when no ray is active the
-   callback ends the solve.
+   callback ends the solve. A crossing of a level set with a ``where`` (the disk plane) is a
+   stop only if ``where`` holds at the *located* crossing (pass 2), as in jax; the others
+   go on from there in another round of passes 1 and 2.
 2. *Locate each stop per ray* (no autograd). For the frozen rays, the crossing lies inside
    their last accepted step [tau_n, tau_n + dtau]: Newton's method on sigma in (0, dtau] with
    the bracket kept (bisection when Newton leaves it), where each iterate re-integrates the
    step from the ray's state at tau_n with the per-ray clock d y / d u = sigma_i G(y),
    u in [0, 1] (one batched odeint for all crossing rays), and dg/dsigma = grad g . G by jvp.
    So the stop is located to solver accuracy, not to the accuracy of a dense interpolant.
+   The located state is then pushed (by ~1e-14 relative) onto the far side of its surface,
+   as the jax integrator reports the bracket's far end: a ray restarted from a stop (the
+   renderer continues the light transmitted through a disk from the crossing) does not
+   meet the same surface again in its first step.
 3. *Replay for gradients* (only when an input requires grad). From the initial state, each
    ray is integrated to its own stop with d y / d u = tau*_i G(y), u in [0, 1] (no events, no
    masks, a smooth problem), by ``odeint`` (autograd through the solver) or, with
@@ -57,10 +64,15 @@ import torchdiffeq
 from metrics._autodiff_torch import hamiltonian_rhs, to_torch
 from metrics._base import CARTESIAN_CHARTS, SPHERICAL_CHARTS
 
+from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
+                       sky_angles, sky_jacobian)
 from ._status import Status
 
 _METHODS = {"dopri5": "dopri5", "dop853": "dopri8", "dopri8": "dopri8"}
 _T_END = 1e30  # the Sundman-clock span: the solve ends through the callbacks, not here
+#: rounds of "crossed a level set outside its ``where`` (the disk plane beyond the annulus):
+#: go on from the crossing"; a ray crossing the plane more often ends as the last round left it
+_MAX_WHERE_RESTARTS = 16
 
 
 class _float64_default:
@@ -106,7 +118,7 @@ def as_tensor(value):
     with their autograd graph)."""
     if isinstance(value, torch.Tensor):
         return value if value.dtype == torch.float64 else value.to(torch.float64)
-    return torch.as_tensor(np.asarray(value, dtype=np.float64))
+    return torch.as_tensor(np.array(value, dtype=np.float64))  # a writable copy
 
 
 # ------------------------------------------------------------------------------ the flow
@@ -123,18 +135,29 @@ def _sundman(metric, x_up):
 
 def sundman_rhs(metric, y):
     """dy/dtau for states y (n, 9) = (x_up, p_down, lambda), or (n, 25) with two deviation
-    vectors: the backward Hamiltonian flow times s(x) = sqrt(r^2 + 1) (d lambda/d tau = -s)."""
-    x_up, p_down = y[:, :4], y[:, 4:8]
-    dx_up, dp_down = hamiltonian_rhs(metric, x_up, p_down)
-    speed = -_sundman(metric, x_up)[:, None]
-    parts = [dx_up, dp_down, torch.ones_like(dx_up[:, :1])]
-    if y.shape[1] > 9:
-        def flow(x, p):
-            return torch.cat(hamiltonian_rhs(metric, x, p), dim=-1)
+    vectors: the backward Hamiltonian flow times s(x) = sqrt(r^2 + 1) (d lambda/d tau = -s).
 
-        for k in range(2):
-            dev = y[:, 9 + 8 * k: 17 + 8 * k]
-            parts.append(torch.func.jvp(flow, (x_up, p_down), (dev[:, :4], dev[:, 4:]))[1])
+    With deviations, one ``torch.func.jvp`` on the batch stacked twice (2n rows, the two
+    deviation vectors as tangents) gives the flow (its primal) and both linearised flows:
+    each torch op costs ~the same for n or 2n rows here (Python dispatch dominates), so this
+    is cheaper than a primal call and two jvps."""
+    x_up, p_down = y[:, :4], y[:, 4:8]
+    speed = -_sundman(metric, x_up)[:, None]
+    if y.shape[1] <= 9:
+        dx_up, dp_down = hamiltonian_rhs(metric, x_up, p_down)
+        return speed * torch.cat([dx_up, dp_down, torch.ones_like(dx_up[:, :1])], dim=-1)
+    n = y.shape[0]
+    deviations = torch.cat([y[:, 9:17], y[:, 17:25]], dim=0)  # (2n, 8)
+    primals = (torch.cat([x_up, x_up], dim=0), torch.cat([p_down, p_down], dim=0))
+    tangents = (deviations[:, :4], deviations[:, 4:])
+    # torch.func.jvp composes with an outer autograd (the replay pass of gradients) but runs
+    # some ops' forward derivatives through Python decompositions; without an outer graph
+    # the double-backward jvp of torch.autograd.functional is ~3x faster (measured)
+    jvp = torch.func.jvp if torch.is_grad_enabled() else torch.autograd.functional.jvp
+    (dx_up, dp_down), (d_dx, d_dp) = jvp(lambda x, p: hamiltonian_rhs(metric, x, p),
+                                         primals, tangents)
+    parts = [dx_up[:n], dp_down[:n], torch.ones_like(dx_up[:n, :1]),
+             d_dx[:n], d_dp[:n], d_dx[n:], d_dp[n:]]
     return speed * torch.cat(parts, dim=-1)
 
 
@@ -219,8 +242,6 @@ def _crossed(levels, g_old, g_new, y_new):
         rising = (g_old[:, j] < 0) & (g_new[:, j] >= 0)
         falling = (g_old[:, j] > 0) & (g_new[:, j] <= 0)
         c = rising if lv.direction > 0 else falling if lv.direction < 0 else rising | falling
-        if lv.where is not None:
-            c = c & lv.where(y_new)
         cols.append(c)
     return torch.stack(cols, dim=-1)
 
@@ -248,6 +269,12 @@ class _Watcher(_Flow):
         self.diag_max = diag0
 
     def norm(self, scaled_error):
+        if scaled_error.shape[-1] > 9 and self.settings.deviation_error_weight != 1.0:
+            # TraceSettings.deviation_error_weight, as in jax: 0 chooses the steps for the
+            # central ray alone (DNGR's choice) and the deviation vectors ride along
+            weights = torch.ones(scaled_error.shape[-1], dtype=scaled_error.dtype)
+            weights[9:] = self.settings.deviation_error_weight
+            scaled_error = scaled_error * weights
         self.ray_err, value = _ray_norm(scaled_error, self.active)
         return value
 
@@ -363,6 +390,22 @@ def _locate(metric, levels, watcher, rows, rtol, atol, method, iterations):
         y_far = _solve(_Flow(metric, y_s, scale=hi), y_s, rtol, atol, method)
         y_out = torch.where(unconverged[:, None], y_far, y_out)
         sigma_out = torch.where(unconverged, hi, sigma_out)
+    # report the stop on the far side of its surface, as the jax integrator does (the
+    # bracket's far end): a ray restarted from it (the renderer's transmitted part past a
+    # disk) must not cross the same surface again in its first step. Newton's root sits on
+    # either side by rounding; a push of twice its remaining step (plus 1e-14 of the bracket)
+    # along the flow moves the state by ~1e-14 relative
+    for _ in range(4):
+        g, rate = _event_rate(metric, levels, y_out, ones, j)
+        near = (torch.sign(g) == torch.sign(g_lo)) & (g != 0)
+        if not bool(near.any()):
+            break
+        ahead = -g / rate
+        ahead = torch.where(torch.isfinite(ahead) & (ahead > 0), 2.0 * ahead,
+                            torch.zeros_like(ahead))
+        push = torch.where(near, ahead + 1e-14 * span, torch.zeros_like(span))
+        y_out = y_out + sundman_rhs(metric, y_out) * push[:, None]
+        sigma_out = sigma_out + push
     return y_out, watcher.bracket_t[rows] + sigma_out
 
 
@@ -370,6 +413,36 @@ def _params_requiring_grad(metric):
     return [getattr(metric, f.name) for f in dataclasses.fields(metric)
             if isinstance(getattr(metric, f.name), torch.Tensor)
             and getattr(metric, f.name).requires_grad]
+
+
+def _advance_and_locate(metric, y_start, levels, settings, backend, failed):
+    """Passes 1 and 2 (module docstring) for states y_start (n, 9 or 25) under no_grad: the
+    watcher (statuses, events, counts), the final states and their Sundman times. Rays
+    marked ``failed`` start frozen as FAILED."""
+    method = backend.method or _METHODS[settings.integrator.method]
+    rtol, atol = settings.integrator.rtol, settings.integrator.atol
+    fraction = settings.max_step_fraction
+    h0 = torch.abs(metric.hamiltonian(y_start[:, :4], y_start[:, 4:8]))
+    watcher = _Watcher(metric, y_start, levels, settings, backend,
+                       _level_values(levels, y_start), h0)
+    watcher._freeze(failed, y_start, torch.zeros(()), int(Status.FAILED))
+    t = torch.tensor([0.0, _T_END], dtype=torch.float64)
+    options = dict(norm=watcher.norm, max_step=math.inf if fraction is None else fraction)
+    try:
+        if bool(watcher.active.any()):
+            y_last = torchdiffeq.odeint(watcher, y_start, t, rtol=rtol, atol=atol,
+                                        method=method, options=options)[-1]
+            watcher._freeze(watcher.active, y_last, torch.tensor(_T_END),
+                            int(Status.MAX_STEPS))
+    except _AllStopped:
+        pass
+    y_end, tau_end = watcher.y_safe.clone(), watcher.t_end.clone()
+    rows = torch.nonzero(watcher.event >= 0)[:, 0]
+    if len(rows):
+        y_hit, tau_hit = _locate(metric, levels, watcher, rows, rtol, atol, method,
+                                 backend.newton_iterations)
+        y_end[rows], tau_end[rows] = y_hit, tau_hit
+    return watcher, y_end, tau_end
 
 
 def integrate_torch(metric, y0, stops, settings, backend: TorchBackend):
@@ -394,124 +467,46 @@ def _integrate_torch(metric, y0, stops, settings, backend: TorchBackend):
         y_start = y0.detach()
         finite = torch.isfinite(y_start).all(dim=-1)
         y_start = torch.where(finite[:, None], y_start, torch.zeros_like(y_start))
-        h0 = torch.abs(metric.hamiltonian(y_start[:, :4], y_start[:, 4:8]))
-        watcher = _Watcher(metric, y_start, levels, settings, backend,
-                           _level_values(levels, y_start), h0)
-        watcher._freeze(~finite, y_start, torch.zeros(()), int(Status.FAILED))
-        t = torch.tensor([0.0, _T_END], dtype=torch.float64)
-        options = dict(norm=watcher.norm, max_step=math.inf if fraction is None else fraction)
-        try:
-            if bool(watcher.active.any()):
-                y_last = torchdiffeq.odeint(watcher, y_start, t, rtol=rtol, atol=atol,
-                                            method=method, options=options)[-1]
-                watcher._freeze(watcher.active, y_last, torch.tensor(_T_END),
-                                int(Status.MAX_STEPS))
-        except _AllStopped:
-            pass
-        y_end, tau_end = watcher.y_safe.clone(), watcher.t_end.clone()
-        rows = torch.nonzero(watcher.event >= 0)[:, 0]
-        if len(rows):
-            y_hit, tau_hit = _locate(metric, levels, watcher, rows, rtol, atol, method,
-                                     backend.newton_iterations)
-            y_end[rows], tau_end[rows] = y_hit, tau_hit
+        watcher, y_end, tau_end = _advance_and_locate(metric, y_start, levels, settings,
+                                                      backend, ~finite)
+        status, event = watcher.status.clone(), watcher.event.clone()
+        n_accepted, n_rejected = watcher.n_accepted.clone(), watcher.n_rejected.clone()
+        diag_max = watcher.diag_max.clone()
+        # a level set's ``where`` (the disk's annulus) is judged at the located crossing, as
+        # in jax; a crossing it rejects is no stop: those rays go on from there (the located
+        # state is past the surface, so they do not meet it again at once)
+        for _ in range(_MAX_WHERE_RESTARTS):
+            rejected = torch.zeros(n, dtype=torch.bool)
+            for j, lv in enumerate(levels):
+                if lv.where is not None:
+                    rejected = rejected | ((event == j) & ~lv.where(y_end))
+            rows = torch.nonzero(rejected)[:, 0]
+            if not len(rows):
+                break
+            again, y_again, tau_again = _advance_and_locate(
+                metric, y_end[rows], levels, settings, backend,
+                torch.zeros(len(rows), dtype=torch.bool))
+            y_end[rows], tau_end[rows] = y_again, tau_end[rows] + tau_again
+            status[rows], event[rows] = again.status, again.event
+            n_accepted[rows] += again.n_accepted
+            n_rejected[rows] += again.n_rejected
+            diag_max[rows] = torch.maximum(diag_max[rows], again.diag_max)
     params = _params_requiring_grad(metric)
     if torch.is_grad_enabled() and (y0.requires_grad or params):
         scale = tau_end.detach()
         y0 = torch.where(finite[:, None], y0, y_start)
         y1 = _solve(_Flow(metric, y0, scale=scale), y0, rtol, atol, method,
                     adjoint=backend.adjoint, adjoint_params=params)
-        j = watcher.event.clamp(min=0)
+        j = event.clamp(min=0)
         g, rate = _event_rate(metric, levels, y1, scale, j)
-        has_event = watcher.event >= 0
+        has_event = event >= 0
         rate = torch.where(has_event, rate.detach(), torch.ones_like(rate))
         delta = torch.where(has_event, -g / rate, torch.zeros_like(g))
         y_end = y1 + (sundman_rhs(metric, y1) * scale[:, None]) * delta[:, None]
     diag = torch.abs(metric.hamiltonian(y_end[:, :4], y_end[:, 4:8])).detach()
     return dict(y=torch.cat([y_end[:, :8], y_end[:, 9:]], dim=-1), affine=y_end[:, 8],
-                status=watcher.status, event=watcher.event, steps=watcher.n_accepted,
-                rejected=watcher.n_rejected,
-                constraint=torch.maximum(watcher.diag_max, diag), names=[lv.name for lv in levels])
-
-
-# ------------------------------------------------------------------------ sky map (torch)
-def fold_poles(x_up, p_down, dx_up=None, dp_down=None):
-    """:func:`geodesic._sky_map.fold_poles` on tensors: theta back into [0, pi] (phi + pi,
-    p_theta and the deviations' theta parts reflected), phi into [0, 2 pi)."""
-    theta = torch.remainder(x_up[:, 2], 2.0 * math.pi)
-    flip = theta > math.pi
-    sign = torch.where(flip, -1.0, 1.0).to(x_up.dtype)
-    theta = torch.where(flip, 2.0 * math.pi - theta, theta)
-    phi = torch.remainder(x_up[:, 3] + torch.where(flip, math.pi, 0.0), 2.0 * math.pi)
-    x_up = torch.stack([x_up[:, 0], x_up[:, 1], theta, phi], dim=-1)
-    p_down = torch.stack([p_down[:, 0], p_down[:, 1], sign * p_down[:, 2], p_down[:, 3]], -1)
-    if dx_up is not None:
-        mirror = torch.ones(4, dtype=x_up.dtype).repeat(x_up.shape[0], 1)
-        mirror[:, 2] = sign
-        dx_up, dp_down = dx_up * mirror[:, None], dp_down * mirror[:, None]
-    return x_up, p_down, dx_up, dp_down
-
-
-def _norm(v):
-    return torch.sqrt(torch.clamp(torch.sum(v * v, dim=-1), min=1e-300))
-
-
-def asymptotic_direction(metric, x_up, p_down):
-    """:func:`geodesic._sky_map.asymptotic_direction` (same formula, its docstring) on
-    tensors: the unit Cartesian direction (n, 3) of the ray's point on the sky."""
-    energy = torch.abs(p_down[:, 0])
-    energy = torch.where(energy > 0, energy, torch.ones_like(energy))
-    if metric.chart in CARTESIAN_CHARTS:
-        position = x_up[:, 1:4]
-        r = _norm(position)
-        x_hat = position / r[:, None]
-        radial = torch.sum(p_down[:, 1:4] * x_hat, dim=-1)
-        tangential = p_down[:, 1:4] - radial[:, None] * x_hat
-        tangential = tangential * torch.where(radial >= 0, 1.0, -1.0)[:, None]
-        ang = r * _norm(tangential)
-    else:
-        r = metric.radius(x_up)
-        theta, phi = x_up[:, 2], x_up[:, 3]
-        st, ct, sp, cp = torch.sin(theta), torch.cos(theta), torch.sin(phi), torch.cos(phi)
-        x_hat = torch.stack([st * cp, st * sp, ct], dim=-1)
-        e_theta = torch.stack([ct * cp, ct * sp, -st], dim=-1)
-        e_phi = torch.stack([-sp, cp, torch.zeros_like(sp)], dim=-1)
-        outward = torch.where(p_down[:, 1] >= 0, 1.0, -1.0)
-        st_safe = torch.where(st >= 0, torch.clamp(st, min=1e-60), torch.clamp(st, max=-1e-60))
-        l_theta, l_phi = outward * p_down[:, 2], outward * p_down[:, 3] / st_safe
-        tangential = l_theta[:, None] * e_theta + l_phi[:, None] * e_phi
-        ang = torch.sqrt(torch.clamp(l_theta**2 + l_phi**2, min=1e-300))
-    e_dir = tangential / _norm(tangential)[:, None]
-    sin_beta = torch.clamp(ang / (energy * torch.clamp(r, min=1e-300)), 0.0, 1.0)
-    cos_beta = torch.sqrt(torch.clamp(1.0 - sin_beta**2, min=0.0))
-    n_inf = cos_beta[:, None] * x_hat + sin_beta[:, None] * e_dir
-    return n_inf / _norm(n_inf)[:, None]
-
-
-def sky_angles(metric, x_up, p_down):
-    """(theta_inf, phi_inf), each (n,): theta in [0, pi], phi in [0, 2 pi) (radians)."""
-    n_inf = asymptotic_direction(metric, x_up, p_down)
-    rho = torch.sqrt(torch.clamp(n_inf[:, 0] ** 2 + n_inf[:, 1] ** 2, min=1e-300))
-    theta = torch.atan2(rho, n_inf[:, 2])
-    phi = torch.remainder(torch.atan2(n_inf[:, 1], n_inf[:, 0]), 2.0 * math.pi)
-    return theta, torch.where(phi >= 2.0 * math.pi, phi - 2.0 * math.pi, phi)
-
-
-def sky_ellipse(metric, x_up, p_down, dx_up, dp_down):
-    """Beam ellipse (s1, s2 signed, angle) and magnification 1/|det J| from the deviations,
-    as :func:`geodesic._sky_map.sky_jacobian` and ``ellipse_from_jacobian``."""
-    theta, _ = sky_angles(metric, x_up, p_down)
-    cols = []
-    for k in range(2):
-        _, (d_theta, d_phi) = torch.func.jvp(lambda x, p: sky_angles(metric, x, p),
-                                             (x_up, p_down), (dx_up[:, k], dp_down[:, k]))
-        cols.append(torch.stack([d_theta, torch.sin(theta) * d_phi], dim=-1))
-    jac = torch.stack(cols, dim=-1)
-    a, b, c, d = jac[:, 0, 0], jac[:, 0, 1], jac[:, 1, 0], jac[:, 1, 1]
-    e, f, g, h = 0.5 * (a + d), 0.5 * (a - d), 0.5 * (c + b), 0.5 * (c - b)
-    q, r = torch.sqrt(e * e + h * h), torch.sqrt(f * f + g * g)
-    angle = torch.remainder(0.5 * (torch.atan2(g, f) + torch.atan2(h, e)), math.pi)
-    magnification = 1.0 / torch.clamp(torch.abs(a * d - b * c), min=1e-300)
-    return q + r, q - r, angle, magnification
+                status=status, event=event, steps=n_accepted, rejected=n_rejected,
+                constraint=torch.maximum(diag_max, diag), names=[lv.name for lv in levels])
 
 
 def trace_torch(metric, beams, stops, settings, backend: TorchBackend):
@@ -548,7 +543,9 @@ def _trace_torch(metric, beams, stops, settings, backend):
     zero = torch.zeros_like(theta)
     fields = dict(sky_theta=torch.where(sky, theta, zero), sky_phi=torch.where(sky, phi, zero))
     if with_beams:
-        s1, s2, angle, mag = sky_ellipse(tmetric, x_end, p_end, dx_end, dp_end)
+        jac = sky_jacobian(tmetric, x_end, p_end, dx_end, dp_end)
+        s1, s2, angle = ellipse_from_jacobian(jac)
+        mag = magnification_from_jacobian(jac)
         ok = sky & torch.isfinite(s1) & torch.isfinite(s2) & torch.isfinite(angle)
         radius = torch.broadcast_to(as_tensor(beams.pixel_radius), status.shape)
         fields.update(beam_major=torch.where(ok, s1 * radius, zero),

@@ -21,6 +21,15 @@ for a beam of the pixel's own size), ``magnification``, ``redshift`` (g at the f
 1 elsewhere), ``hit.r``, ``hit.phi`` (first disk hit), ``steps`` and ``constraint`` (summed and
 maximal over the ray's segments). With spp > 1 the colour is the mean of spp jittered
 sub-beams, each spp^-1/2 the size of the pixel's beam.
+
+**Backends.** ``scene.settings.backend`` ("jax" or "torch", :mod:`geodesic._backend`) picks
+the integrator of every trace; the camera's beams, the sky and disk shading stay jax (they do
+not integrate anything). Trace settings default to
+:data:`geodesic._trace.RENDER_TRACE_SETTINGS`; the torch backend has no Mino-time flow and
+integrates Hamilton's equations at the same tolerances (``flow`` is ignored there), and
+honours ``deviation_error_weight``. The disk is a terminal stop; the transmitted part of a ray
+restarts from the crossing, which both backends report just past the plane, so the restart
+does not meet the same crossing again.
 """
 
 from __future__ import annotations
@@ -32,12 +41,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._backend import resolve_backend, to_numpy
+from ._backend import trace as trace_on
 from ._beams import Beams
 from ._progress import NoProgress
 from ._render import Image, _tile_order, assemble_image, jittered_positions, version
 from ._status import Status
 from ._stops import DiskStop, Stops
-from ._trace import RENDER_TRACE_SETTINGS, trace
+from ._trace import RENDER_TRACE_SETTINGS
 
 #: beams traced per batch: bounds memory (the engine's own working batch is smaller)
 BATCH_BEAMS = 1 << 14
@@ -69,9 +80,11 @@ def _camera_beams(camera, pixel_xy, radius_scale):
                  dp_down=beams.dp_down, pixel_radius=beams.pixel_radius * radius_scale), energy
 
 
-def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_settings):
+def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_settings,
+                 backend):
     """Radiance (n, 3) and the lensing-map channels (dict of (n,)) of beams through
-    ``pixel_xy``; ``footprint_scale`` widens the sky filter relative to the traced beam."""
+    ``pixel_xy``; ``footprint_scale`` widens the sky filter relative to the traced beam;
+    ``backend`` traces (a backend object of :func:`geodesic._backend.resolve_backend`)."""
     settings = scene.settings
     beams, camera_energy = _camera_beams(scene.camera, jnp.asarray(pixel_xy), radius_scale)
     n = beams.x_up.shape[0]
@@ -84,8 +97,16 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     active = np.arange(n)
     first_disk = np.ones(n, dtype=bool)
     for crossing in range(settings.max_crossings + 1):
-        hits = trace(scene.spacetime, jax.tree_util.tree_map(lambda a: a[active], beams),
-                     stops, trace_settings)
+        rows = active
+        if backend.name == "jax" and active.size < min(n, trace_settings.slots):
+            # jax compiles one program per padded batch shape below ``slots``: re-tracing
+            # the few rays that go on through the disk padded (by repeats) to the first
+            # pass's size reuses its program instead of compiling a new one per crossing
+            rows = np.resize(active, min(n, trace_settings.slots))
+        hits = to_numpy(trace_on(scene.spacetime,
+                                 jax.tree_util.tree_map(lambda a: a[rows], beams),
+                                 stops, trace_settings, backend=backend))
+        hits = jax.tree_util.tree_map(lambda a: a[:active.size], hits)
         status = np.asarray(hits.status)
         if channels["status"] is None:
             channels["status"] = status.astype(np.float64)
@@ -149,10 +170,16 @@ def _scatter_beams(beams, rows, new, n):
     return Beams(pixel_radius=jnp.asarray(radius), **fields)
 
 
-def render_spacetime(scene, *, progress=None) -> Image:
-    """Render a scene whose camera is an :class:`geodesic._base.AbstractBeamCamera`."""
+def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
+    """Render a scene whose camera is an :class:`geodesic._base.AbstractBeamCamera`.
+
+    ``trace_settings``: a :class:`geodesic._trace.TraceSettings` for every trace (None:
+    :data:`geodesic._trace.RENDER_TRACE_SETTINGS`), e.g. tight tolerances to compare the
+    backends. Raises :class:`geodesic._backend.BackendUnavailableError` when the scene's
+    backend is not installed."""
     progress = progress or NoProgress()
     settings = scene.settings
+    backend = resolve_backend(settings.backend)
     camera = scene.camera
     width, height, spp = int(camera.width), int(camera.height), settings.spp
     disk = scene.disk
@@ -162,7 +189,7 @@ def render_spacetime(scene, *, progress=None) -> Image:
                                                           terminal=True))
     # Mino-time Kerr flow at the tolerance that keeps sky directions within 1e-6 rad of a
     # tight reference (benchmarks/bench_kerr.py measures it)
-    trace_settings = RENDER_TRACE_SETTINGS
+    trace_settings = RENDER_TRACE_SETTINGS if trace_settings is None else trace_settings
     # the camera's pixel_radius is the equal-area disc of one pixel, pitch / sqrt(pi);
     # the sky filter spans beam_radius_pixels pitches (DNGR A.3)
     footprint_scale = settings.beam_radius_pixels * math.sqrt(math.pi)
@@ -177,7 +204,8 @@ def render_spacetime(scene, *, progress=None) -> Image:
         for first in range(0, order.size, BATCH_BEAMS):
             pixels = order[first:first + BATCH_BEAMS]
             radiance, channels = _shade_batch(scene, centres[first:first + BATCH_BEAMS], 1.0,
-                                              footprint_scale, stops, trace_settings)
+                                              footprint_scale, stops, trace_settings,
+                                              backend)
             for name, values in channels.items():
                 maps.setdefault(name, np.zeros(width * height))[pixels] = values
             progress.update(pixels.size)
@@ -188,7 +216,7 @@ def render_spacetime(scene, *, progress=None) -> Image:
             for sample in range(spp):
                 xy = jittered_positions(pixels, sample, settings.seed, width, spp)
                 sub, _ = _shade_batch(scene, xy, 1.0 / math.sqrt(spp), footprint_scale, stops,
-                                      trace_settings)
+                                      trace_settings, backend)
                 total += sub
                 progress.update(pixels.size)
             rgb[pixels] = total / spp

@@ -22,12 +22,14 @@ g delta there. Channels: ``sky.theta``, ``sky.phi`` (phi in [0, 2 pi)); ``beam.m
 Omega_sky = mu_static / g^2; ``redshift`` = g (1 for a static camera); ``steps`` and
 ``constraint`` 0 (no integration per pixel); ``hit.r``, ``hit.phi`` 0.
 
-**General path** (``render.wormhole_fast_path = false``, the reference): every pixel's beam
-(``camera.beams``) is traced in 3-D by :func:`geodesic._trace.trace` on the metric's own
-Hamiltonian (JVFT15 A.7) with dop853 at rtol 1e-12; the sky point is read from the escaping
-ray's momentum, D = sgn(l)(-p_l) e_r + (-p_theta / r) e_theta + (-p_phi / (r sin theta)) e_phi
-(refs wormhole.md 2; valid in both universes, the remaining bending beyond r ~ 1e4 rho is
-below 1e-8 rad), and the beam ellipse from the jvp of D along the deviation vectors.
+**General path** (``render.wormhole_fast_path = false``, the reference; and always with
+``render.backend = "torch"``, since the table is built and looked up by jax code only): every
+pixel's beam (``camera.beams``) is traced in 3-D by :func:`geodesic._backend.trace` on the
+scene's backend, through the metric's own Hamiltonian (JVFT15 A.7), with dop853 (torch:
+dopri8) at rtol 1e-12; the sky point, the beam ellipse and the magnification are the trace's
+own (:mod:`geodesic._sky_map`, the asymptotic direction of the escaping ray in either
+universe; the remaining bending beyond r ~ 1e4 rho is below 1e-8 rad), the same code as for
+the black holes.
 
 Shading (both paths): the sky's radiance filtered over the beam's footprint
 (``sky.incoming_beam``; footprint radius ``beam_radius_pixels`` pixel pitches, DNGR A.3), or
@@ -54,15 +56,16 @@ import numpy as np
 
 from metrics import pytree_dataclass
 
+from ._backend import resolve_backend, to_numpy
+from ._backend import trace as trace_on
 from ._base import AbstractSky
 from ._integrate import IntegratorSettings
 from ._progress import NoProgress
 from ._render import Image, assemble_image, jittered_positions, version
-from ._sky_map import ellipse_from_jacobian
 from ._spherical_table import build_spherical_table
 from ._status import Status
 from ._stops import Stops
-from ._trace import TraceSettings, trace
+from ._trace import TraceSettings
 
 #: pixels per batch of the fast path (and per sky-lookup chunk: one compiled shape)
 BATCH_PIXELS = 1 << 15
@@ -216,67 +219,40 @@ def _fast_batch(table, scene, pixel_xy, radius_scale):
 
 
 # --------------------------------------------------------------------------- general path
-def _sky_direction(metric, x_up, p_down):
-    """Unit sky direction D (n, 3) of escaped rays, from the momentum (module docstring)."""
-    l, theta, phi = x_up[:, 1], x_up[:, 2], x_up[:, 3]
-    r = metric.radius(x_up)
-    st, ct, sp, cp = jnp.sin(theta), jnp.cos(theta), jnp.sin(phi), jnp.cos(phi)
-    e_r = jnp.stack([st * cp, st * sp, ct], axis=-1)
-    e_theta = jnp.stack([ct * cp, ct * sp, -st], axis=-1)
-    e_phi = jnp.stack([-sp, cp, jnp.zeros_like(sp)], axis=-1)
-    sin_safe = jnp.where(jnp.abs(st) > 1e-300, st, 1e-300)
-    side = jnp.where(l >= 0, 1.0, -1.0)
-    d = ((side * -p_down[:, 1])[:, None] * e_r + (-p_down[:, 2] / r)[:, None] * e_theta
-         + (-p_down[:, 3] / (r * sin_safe))[:, None] * e_phi)
-    return d / jnp.linalg.norm(d, axis=-1, keepdims=True)
-
-
-@jax.jit
-def _general_sky(metric, x_up, p_down, dx_up, dp_down, pixel_radius):
-    direction = _sky_direction(metric, x_up, p_down)
-    theta = jnp.arccos(jnp.clip(direction[:, 2], -1.0, 1.0))
-    phi = jnp.mod(jnp.arctan2(direction[:, 1], direction[:, 0]), 2.0 * math.pi)
-    ct, st, cp, sp = jnp.cos(theta), jnp.sin(theta), jnp.cos(phi), jnp.sin(phi)
-    e_theta = jnp.stack([ct * cp, ct * sp, -st], axis=-1)
-    e_phi = jnp.stack([-sp, cp, jnp.zeros_like(sp)], axis=-1)
-    columns = []
-    for k in range(2):
-        _, d_dir = jax.jvp(lambda x, p: _sky_direction(metric, x, p), (x_up, p_down),
-                           (dx_up[:, k], dp_down[:, k]))
-        columns.append(jnp.stack([jnp.sum(d_dir * e_theta, -1), jnp.sum(d_dir * e_phi, -1)],
-                                 axis=-1))
-    jac = jnp.stack(columns, axis=-1)  # d(theta, sin theta phi) / d(camera angle k)
-    s1, s2, angle = ellipse_from_jacobian(jac)
-    det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
-    return {"sky.theta": theta, "sky.phi": phi, "direction": direction,
-            "beam.major": s1 * pixel_radius, "beam.minor": s2 * pixel_radius,
-            "beam.angle": angle, "magnification": 1.0 / jnp.maximum(jnp.abs(det), 1e-300)}
-
-
 @jax.jit
 def _camera_beams(camera, pixel_xy, radius_scale):
     beams = camera.beams(pixel_xy)
-    return beams, camera.frequency_ratio(pixel_xy), beams.pixel_radius * radius_scale
+    beams = dataclasses.replace(beams, pixel_radius=beams.pixel_radius * radius_scale)
+    return beams, camera.frequency_ratio(pixel_xy)
 
 
-def _general_batch(scene, pixel_xy, radius_scale):
+def _unit_direction(theta, phi):
+    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)],
+                    axis=-1)
+
+
+def _general_batch(scene, pixel_xy, radius_scale, backend, trace_settings):
     metric, settings = scene.spacetime, scene.settings
-    beams, g, radius = _camera_beams(scene.camera, jnp.asarray(pixel_xy), radius_scale)
+    beams, g = _camera_beams(scene.camera, jnp.asarray(pixel_xy), radius_scale)
     stops = Stops(r_escape=settings.escape_radius, horizon=False)
-    hits = trace(metric, beams, stops, REFERENCE_TRACE)
-    status = np.asarray(hits.status)
-    sky = _general_sky(metric, hits.x_up, hits.p_down, hits.dx_up, hits.dp_down, radius)
+    hits = to_numpy(trace_on(metric, beams, stops, trace_settings, backend=backend))
+    status = hits.status
     escaped = status == int(Status.SKY)
-    side = np.where(escaped, np.asarray(metric.side(hits.x_up)), 0.0)
+    side = np.where(escaped, np.asarray(metric.side(jnp.asarray(hits.x_up))), 0.0)
     camera_side = 1.0 if float(scene.camera.l) >= 0 else -1.0
-    maps = {name: np.where(escaped[:, None] if np.ndim(v) == 2 else escaped, np.asarray(v), 0.0)
-            for name, v in sky.items()}
+    maps = {"sky.theta": hits.sky_theta, "sky.phi": hits.sky_phi,
+            "beam.major": hits.beam_major, "beam.minor": hits.beam_minor,
+            "beam.angle": hits.beam_angle, "magnification": hits.magnification}
+    maps = {name: np.where(escaped, np.asarray(v, dtype=np.float64), 0.0)
+            for name, v in maps.items()}
+    maps["direction"] = np.where(escaped[:, None],
+                                 _unit_direction(maps["sky.theta"], maps["sky.phi"]), 0.0)
     maps["side"] = side
     maps["status"] = np.where(escaped, np.where(side == camera_side, float(Status.SKY),
                                                 float(Status.FAR_SKY)), status.astype(float))
     maps["redshift"] = np.asarray(g)
     maps["steps"] = np.asarray(hits.steps, dtype=np.float64)
-    maps["constraint"] = np.asarray(hits.constraint)
+    maps["constraint"] = np.asarray(hits.constraint, dtype=np.float64)
     return maps
 
 
@@ -285,17 +261,22 @@ CHANNELS = ("status", "sky.theta", "sky.phi", "beam.major", "beam.minor", "beam.
             "magnification", "redshift", "hit.r", "hit.phi", "steps", "constraint")
 
 
-def render_wormhole(scene, *, progress=None) -> Image:
+def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
     """Render a scene whose spacetime is a spherical wormhole (module docstring).
 
-    Metadata as :func:`geodesic._render_spacetime.render_spacetime`'s, plus ``fast_path``
-    and ``table_seconds`` (time to build the 1-D table; 0 when it was cached or not used).
+    ``trace_settings``: the general path's :class:`geodesic._trace.TraceSettings` (None:
+    :data:`REFERENCE_TRACE`). With ``render.backend = "torch"`` the general path is used
+    whatever ``wormhole_fast_path`` says (the table is jax-only). Metadata as
+    :func:`geodesic._render_spacetime.render_spacetime`'s, plus ``fast_path`` and
+    ``table_seconds`` (time to build the 1-D table; 0 when it was cached or not used).
     """
     progress = progress or NoProgress()
     settings = scene.settings
     camera = scene.camera
     width, height, spp = int(camera.width), int(camera.height), settings.spp
-    fast = bool(getattr(settings, "wormhole_fast_path", True))
+    backend = resolve_backend(settings.backend)
+    trace_settings = REFERENCE_TRACE if trace_settings is None else trace_settings
+    fast = bool(getattr(settings, "wormhole_fast_path", True)) and backend.name == "jax"
     footprint_scale = settings.beam_radius_pixels * math.sqrt(math.pi)
     started = time.perf_counter()
     table, table_seconds = spherical_table_for(scene.spacetime, camera) if fast else (None, 0.0)
@@ -304,7 +285,7 @@ def render_wormhole(scene, *, progress=None) -> Image:
     def maps_of(xy, radius_scale):
         if fast:
             return _fast_batch(table, scene, xy, radius_scale)
-        return _general_batch(scene, xy, radius_scale)
+        return _general_batch(scene, xy, radius_scale, backend, trace_settings)
 
     n_pixels = width * height
     index = np.arange(n_pixels)

@@ -22,7 +22,10 @@ class RenderSettings:
     * ``seed``: the RNG seed; the same seed gives the same image bit for bit.
     * ``tile_size``: pixels per tile edge; tiles are the unit of progress and of compilation.
     * ``bounce_channels``: also write ``bounce.k``, the light that scattered exactly k times.
-    * ``backend``: "jax" (the only one in the flat path tracer so far).
+    * ``backend``: "jax" or "torch" (:mod:`geodesic._backend`): the integrator of curved
+      renders (black holes; wormholes, where torch uses the general 3-D path, not the jax
+      table). The flat path tracer integrates no ODE (straight lines, jax), so there the
+      choice changes nothing.
     * ``beams`` (curved scenes): filter sky lookups over each beam's footprint (else point
       lookups); ``beam_radius_pixels``: the footprint's radius in pixel pitches (DNGR: 2);
       ``escape_radius``: where rays join the celestial sphere (M); ``max_crossings``: how many

@@ -1,15 +1,28 @@
-"""The autodiff defaults of :class:`metrics.AbstractMetric`, jax backend.
+"""The autodiff defaults of :class:`metrics.AbstractMetric`: jax, and torch tensors dispatched.
 
-This is the only backend-specific module of ``metrics``; a torch version (torch.func.jvp /
-grad) goes beside it with the same three functions. Each ray is independent, so batched
-derivatives are taken with forward-mode jvps along the coordinate basis (no reshaping, any
-batch shape) or as the gradient of a sum over the batch.
+Each ray is independent, so batched derivatives are taken with forward-mode jvps along the
+coordinate basis (no reshaping, any batch shape) or as the gradient of a sum over the batch.
+The three functions here are jax's; an input that is a torch tensor is handed to the same
+function of :mod:`metrics._autodiff_torch` (torch.func), so the metric defaults
+(``dg_dd``, ``hamiltonian_rhs``, ``radial_velocity``) and the sky map's jvps
+(``geodesic._sky_map``) are one source for both backends. torch is never imported here:
+``array_api_compat.is_torch_array`` looks only at already-imported modules.
 """
 
 from __future__ import annotations
 
+import array_api_compat
 import jax
 import jax.numpy as jnp
+
+
+def _torch_twin(x):
+    """:mod:`metrics._autodiff_torch` when ``x`` is a torch tensor, else None."""
+    if array_api_compat.is_torch_array(x):
+        from . import _autodiff_torch
+
+        return _autodiff_torch
+    return None
 
 
 def coordinate_partials(fn, x_up):
@@ -17,6 +30,9 @@ def coordinate_partials(fn, x_up):
 
     ``fn`` maps (*b, 4) -> (*b, *out) ray by ray. Returns shape (4, *b, *out).
     """
+    twin = _torch_twin(x_up)
+    if twin is not None:
+        return twin.coordinate_partials(fn, x_up)
     basis = jnp.eye(4, dtype=x_up.dtype)
     tangents = jnp.broadcast_to(
         jnp.reshape(basis, (4,) + (1,) * (x_up.ndim - 1) + (4,)), (4,) + x_up.shape
@@ -26,9 +42,15 @@ def coordinate_partials(fn, x_up):
 
 def gradient_of_sum(fn, x):
     """Per-ray gradient d fn / d x of a per-ray scalar ``fn`` (*b, n) -> (*b,), shape (*b, n)."""
+    twin = _torch_twin(x)
+    if twin is not None:
+        return twin.gradient_of_sum(fn, x)
     return jax.grad(lambda y: jnp.sum(fn(y)))(x)
 
 
 def directional_derivative(fn, x, direction):
     """d/ds fn(x + s direction) at s = 0, ray by ray (one jvp)."""
+    twin = _torch_twin(x)
+    if twin is not None:
+        return twin.directional_derivative(fn, x, direction)
     return jax.jvp(fn, (x,), (direction,))[1]

@@ -1,9 +1,9 @@
 """The autodiff defaults of :class:`metrics.AbstractMetric`, torch backend (torch.func).
 
 The same three functions as :mod:`metrics._autodiff` (jax), with the same shapes and meaning,
-for float64 torch tensors; plus :func:`hamiltonian_rhs`, the default Hamiltonian flow for a
-metric without a closed form, and :func:`to_torch`, which turns a metric's float leaves into
-tensors. Conventions as in :mod:`metrics._base` (G = c = M = 1, signature -+++, ``x_up`` in the
+for float64 torch tensors (:mod:`metrics._autodiff` dispatches torch tensors here, so the
+metric defaults and the sky map run on tensors unchanged); plus :func:`hamiltonian_rhs` and
+:func:`to_torch`, which turns a metric's float leaves into tensors. Conventions as in :mod:`metrics._base` (G = c = M = 1, signature -+++, ``x_up`` in the
 metric's chart, covariant ``p_down``).
 
 Forward-mode ``torch.func.jvp`` along the coordinate basis gives per-ray partials for any
@@ -54,21 +54,11 @@ def directional_derivative(fn, x, direction):
 
 def hamiltonian_rhs(metric, x_up, p_down):
     """Hamilton's equations (dx^mu/dlambda, dp_mu/dlambda) = (g^{mu nu} p_nu, -dH/dx^mu) on torch
-    tensors, each (*b, 4).
-
-    A metric that overrides ``hamiltonian_rhs`` with a closed form (Kerr, Schwarzschild, the
-    wormholes, Minkowski) is used as it is (its formulas run on the array namespace); the
-    others get dH/dx by :func:`gradient_of_sum` of ``metric.hamiltonian`` (the torch twin of
-    :meth:`metrics.AbstractMetric.hamiltonian_rhs`, whose default calls the jax autodiff).
-    """
-    from ._base import AbstractMetric  # local: _base imports the jax autodiff module
-
-    if type(metric).hamiltonian_rhs is not AbstractMetric.hamiltonian_rhs:
-        return metric.hamiltonian_rhs(x_up, p_down)
-    g_uu = metric.g_uu(x_up)
-    dx_up = (g_uu @ p_down[..., None])[..., 0]
-    dh_dx = gradient_of_sum(lambda x: metric.hamiltonian(x, p_down), x_up)
-    return dx_up, -dh_dx
+    tensors, each (*b, 4): ``metric.hamiltonian_rhs`` itself. A closed form (Kerr,
+    Schwarzschild, the wormholes, Minkowski) runs on the array namespace; the default of
+    :class:`metrics.AbstractMetric` takes dH/dx through :mod:`metrics._autodiff`, which
+    hands torch tensors to :func:`gradient_of_sum` here."""
+    return metric.hamiltonian_rhs(x_up, p_down)
 
 
 def to_torch(metric, dtype=torch.float64, device=None):

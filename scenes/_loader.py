@@ -83,7 +83,8 @@ RENDER_PARAMS = {
     "seed": _meta("int", "RNG seed", min=0, max=2**32 - 1),
     "tile_size": _meta("int", "pixels per tile edge", min=1),
     "bounce_channels": _meta("bool", "also write the bounce.k channels"),
-    "backend": _meta("choice", "array backend", choices=("jax",)),
+    "backend": _meta("choice", "integrator backend of curved renders (flat scenes: no effect)",
+                     choices=("jax", "torch")),
 }
 
 _TRANSFORM_OPS = ("translate", "rotate", "scale", "matrix", "look_at")

@@ -36,7 +36,8 @@ def _build_parser() -> argparse.ArgumentParser:
     render.add_argument("--spp", type=int, help="samples per pixel (render.spp)")
     render.add_argument("--seed", type=int, help="random seed (render.seed)")
     render.add_argument("--max-depth", type=int, help="most scatterings per path")
-    render.add_argument("--backend", choices=["jax"], help="numerical backend (render.backend)")
+    render.add_argument("--backend", choices=["jax", "torch"],
+                        help="integrator backend of curved renders (render.backend)")
     render.add_argument("--bounces", action="store_true",
                         help="also write bounce.k channels (light scattered exactly k times)")
     render.add_argument("--set", dest="overrides", action="append", default=[],
@@ -102,6 +103,7 @@ def _exr_channels(image):
 
 
 def _command_render(args) -> int:
+    from geodesic._backend import require_backend
     from geodesic._film import write_exr
     from geodesic._preview import write_png
     from geodesic._render import render
@@ -113,6 +115,7 @@ def _command_render(args) -> int:
     try:
         exr_path, preview_path = _output_paths(args)
         scene = load(args.scene, overrides=_overrides_from_flags(args))
+        require_backend(scene.settings.backend)  # torch not installed: exit 2, pip hint
     except SceneError as error:
         print(f"beamtracer: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -107,6 +107,22 @@ def traced_shadow(spin):
     return hits.status == int(Status.HORIZON)
 
 
+def fit(target, start=0.3, steps=60, learning_rate=0.05):
+    """Adam on :func:`objective` from a/M = ``start``; returns the spins after each step."""
+    spin = torch.tensor(start, dtype=torch.float64, requires_grad=True)
+    optimiser = torch.optim.Adam([spin], lr=learning_rate)
+    history = []
+    for _ in range(steps):
+        optimiser.zero_grad()
+        loss = objective(spin, target)
+        loss.backward()
+        optimiser.step()
+        with torch.no_grad():
+            spin.clamp_(0.0, 0.998)
+        history.append((spin.item(), loss.item()))
+    return history
+
+
 def main():
     true_spin = 0.9
     target_hard = traced_shadow(true_spin)
@@ -114,18 +130,11 @@ def main():
     agree = np.mean((soft_true > 0.5) == target_hard)
     print(f"soft edge vs traced shadow at a = {true_spin}: {100 * agree:.1f}% of pixels agree")
     target = torch.as_tensor(target_hard.astype(np.float64))
-    spin = torch.tensor(0.3, dtype=torch.float64, requires_grad=True)
-    optimiser = torch.optim.Adam([spin], lr=0.05)
-    for step in range(60):
-        optimiser.zero_grad()
-        loss = objective(spin, target)
-        loss.backward()
-        optimiser.step()
-        with torch.no_grad():
-            spin.clamp_(0.0, 0.998)
-        if step % 10 == 0:
-            print(f"step {step:2d}  a/M = {spin.item():.4f}  loss = {loss.item():.5f}")
-    print(f"fitted a/M = {spin.item():.4f} (target {true_spin})")
+    history = fit(target)
+    for step in range(0, len(history), 10):
+        spin, loss = history[step]
+        print(f"step {step:2d}  a/M = {spin:.4f}  loss = {loss:.5f}")
+    print(f"fitted a/M = {history[-1][0]:.4f} (target {true_spin})")
 
 
 if __name__ == "__main__":

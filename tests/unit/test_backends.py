@@ -188,3 +188,162 @@ def test_smoothed_shadow_objective_gradient():
     # smooth in spin (closed-form margin, soft-min, sigmoid): FD error ~h^2 ~ 1e-10 relative
     assert float(spin.grad) == pytest.approx(float((up - down) / (2 * h)), rel=1e-6)
     assert float(spin.grad) < 0  # the loss falls toward the target spin 0.9
+
+
+# --------------------------------------------------------- one physics source: the sky map
+def _through_throat_beams(metric, l_camera, psi):
+    """Rays in the equatorial plane from a static camera at l_camera, psi (rad) from the
+    throat's direction toward +phi-hat: impact parameter b = r(l_c) sin psi."""
+    x = np.tile([0.0, l_camera, np.pi / 2, 0.0], (len(psi), 1))
+    view = np.stack([-np.cos(psi), 0.0 * psi, np.sin(psi)], axis=-1)
+    return observer_beams(metric, x, view, tetrad=metric.static_tetrad(jnp.asarray(x)))
+
+
+def _ellis_sweep(b, l_camera, rho=1.0):
+    """Polar angle swept from l_camera to l -> -inf by an Ellis ray of impact parameter
+    b < rho (r^2 = l^2 + rho^2, dphi/dl = b / (r sqrt(r^2 - b^2)); quadrature)."""
+    from scipy.integrate import quad
+
+    def rate(l):
+        r2 = l * l + rho * rho
+        return b / np.sqrt(r2 * (r2 - b * b))
+
+    parts = [quad(rate, -np.inf, 0.0, epsabs=1e-14, epsrel=1e-13),
+             quad(rate, 0.0, l_camera, epsabs=1e-14, epsrel=1e-13)]
+    return sum(value for value, _ in parts)
+
+
+def test_sky_point_in_the_lower_universe_matches_quadrature(backend):
+    # the sky map's asymptotic correction must turn the right way on the far side of the
+    # throat (it took the sign of p_l, which is the inward sense there: off by ~2 b / r_escape,
+    # 1e-3 rad at r_escape = 1e3)
+    metric, l_camera = metrics.EllisWormhole.create(), 3.0
+    psi = np.radians([4.0, 9.0, 14.0])
+    b = np.sqrt(l_camera**2 + 1.0) * np.sin(psi)
+    assert np.all(b < 1.0)  # all through the throat
+    beams = _through_throat_beams(metric, l_camera, psi)
+    hits = to_numpy(trace(metric, beams, STOPS, SETTINGS, backend=backend))
+    assert np.all(hits.status == Status.SKY)
+    assert np.all(hits.x_up[:, 1] < 0)  # ended in the lower universe
+    expected = np.mod([_ellis_sweep(bi, l_camera) for bi in b], 2 * np.pi)
+    # quadrature 1e-13; dop853 at rtol 1e-12; bending left beyond r_escape = 1e3 that the
+    # straight-line correction misses ~ b rho^2 / (6 r^3) ~ 1e-10: 1e-8 rad
+    np.testing.assert_allclose(hits.sky_phi, expected, atol=1e-8)
+    np.testing.assert_allclose(hits.sky_theta, np.pi / 2, atol=1e-8)
+
+
+def test_autodiff_defaults_dispatch_torch_tensors():
+    # Kerr-Schild has no closed-form derivatives: dg_dd, hamiltonian_rhs and radial_velocity
+    # come from metrics._autodiff, which must hand tensors to torch.func (jax cannot take
+    # them); two independent autodiff stacks agree to rounding (1e-12 relative)
+    from metrics._autodiff_torch import to_torch
+
+    metric = metrics.KerrSchild(spin=0.7)
+    rng = np.random.default_rng(3)
+    x = np.concatenate([np.zeros((5, 1)), rng.uniform(-6.0, 6.0, (5, 3))], axis=-1)
+    p = np.concatenate([-np.ones((5, 1)), rng.uniform(-0.5, 0.5, (5, 3))], axis=-1)
+    tmetric = to_torch(metric)
+    xt, pt = torch.as_tensor(x), torch.as_tensor(p)
+    pairs = [(metric.dg_dd(jnp.asarray(x)), tmetric.dg_dd(xt)),
+             (metric.radial_velocity(jnp.asarray(x), jnp.asarray(p)),
+              tmetric.radial_velocity(xt, pt))]
+    pairs += list(zip(metric.hamiltonian_rhs(jnp.asarray(x), jnp.asarray(p)),
+                      tmetric.hamiltonian_rhs(xt, pt)))
+    for jax_value, torch_value in pairs:
+        assert isinstance(torch_value, torch.Tensor)
+        np.testing.assert_allclose(torch_value.numpy(), np.asarray(jax_value), rtol=1e-12,
+                                   atol=1e-12)
+
+
+def test_restart_from_a_disk_stop_does_not_stop_again(backend):
+    # the renderer continues the light a semi-transparent disk transmits from the crossing:
+    # the stop must be reported on the far side of the plane, or the restarted ray meets
+    # the same crossing in its first step (|affine| ~ 1e-12 instead of a path's length)
+    from geodesic._beams import Beams
+    from geodesic._stops import DiskStop
+
+    metric = metrics.Schwarzschild()
+    psi = np.radians([10.0, 15.0, 20.0, 25.0])  # crossing the plane at r ~ 15 to 22
+    x = np.tile([0.0, 30.0, np.radians(80.0), 0.0], (len(psi), 1))
+    # looking down toward the disk plane (theta-hat points down at the equator's north side)
+    view = np.stack([-np.cos(psi), np.sin(psi), 0.0 * psi], axis=-1)
+    beams = observer_beams(metric, x, view, tetrad=metric.static_tetrad(jnp.asarray(x)))
+    stops = Stops(r_escape=1e3, disk=DiskStop(6.0, 25.0, terminal=True))
+    first = to_numpy(trace(metric, beams, stops, SETTINGS, backend=backend))
+    assert np.all(first.status == Status.DISK)
+    # the plane cos(theta) = 0 to the located accuracy
+    np.testing.assert_allclose(np.cos(first.x_up[:, 2]), 0.0, atol=1e-9)
+    again = Beams(x_up=first.x_up, p_down=first.p_down, dx_up=np.zeros((len(psi), 2, 4)),
+                  dp_down=np.zeros((len(psi), 2, 4)), pixel_radius=np.zeros(len(psi)))
+    second = to_numpy(trace(metric, again, stops, SETTINGS, backend=backend))
+    # a real second leg is at least ~r long (it falls in, or escapes, or loops round)
+    assert np.all(np.abs(second.affine) > 1.0), second.affine
+
+
+# ------------------------------------------------- gradient of a pixel w.r.t. the throat
+_L_CAMERA = 3.0
+_PSI, _TILT = np.radians(9.0), 0.5  # b = r_c sin psi = 0.49 rho: through the throat
+
+
+def _smooth_sky(theta, phi):
+    """A smooth test sky on the array namespace: 1 + 0.3 n_z + 0.2 n_x n_y (n the unit
+    direction of (theta, phi)); radiance of a pixel = this at its sky point (static camera,
+    g = 1)."""
+    from metrics._array import namespace
+
+    xp = namespace(theta, phi)
+    st = xp.sin(theta)
+    return 1.0 + 0.3 * xp.cos(theta) + 0.2 * st * st * xp.cos(phi) * xp.sin(phi)
+
+
+def _throat_pixel(rho, backend):
+    """Radiance of one pixel of a static camera at l = 3 looking 9 deg off the throat, seen
+    through it (lower sky), as a function of the Ellis throat radius rho."""
+    metric = metrics.EllisWormhole(throat_radius=rho)
+    x = np.array([[0.0, _L_CAMERA, np.pi / 2, 0.0]])
+    view = np.array([[-np.cos(_PSI), np.sin(_PSI) * np.sin(_TILT), np.sin(_PSI) * np.cos(_TILT)]])
+    if backend == "torch":
+        beams = observer_beams_torch(metric, x, view)
+        hits = trace(metric, beams, STOPS, SETTINGS, backend=TorchBackend())
+    else:
+        beams = observer_beams(metric, x, view, tetrad=metric.static_tetrad(jnp.asarray(x)))
+        hits = trace(metric, beams, STOPS, SETTINGS, backend=JaxBackend(differentiable=True))
+    assert int(hits.status[0]) == Status.SKY
+    return _smooth_sky(hits.sky_theta, hits.sky_phi)[0]
+
+
+@pytest.mark.parametrize("grad_backend", [
+    "torch",
+    # forward mode through the whole compiled loop: a long compile on a 2-core machine
+    pytest.param("jax", marks=pytest.mark.slow),
+])
+def test_pixel_gradient_wrt_throat_radius(grad_backend):
+    rho, h = 1.0, 1e-5
+    if grad_backend == "torch":
+        r = torch.tensor(rho, dtype=torch.float64, requires_grad=True)
+        _throat_pixel(r, "torch").backward()
+        derivative = float(r.grad)
+        with torch.no_grad():
+            values = [float(_throat_pixel(torch.tensor(rho + d, dtype=torch.float64), "torch"))
+                      for d in (h, -h)]
+    else:
+        import jax
+
+        derivative = float(jax.jvp(lambda r: _throat_pixel(r, "jax"), (rho,), (1.0,))[1])
+        values = [float(_throat_pixel(rho + d, "jax")) for d in (h, -h)]
+    finite_difference = (values[0] - values[1]) / (2 * h)
+    # FD truncation ~h^2 I''' ~ 1e-10, integration noise ~1e-12 / h ~ 1e-7: 1e-6 relative
+    assert derivative == pytest.approx(finite_difference, rel=1e-6)
+    assert abs(derivative) > 0.01  # the far sky's image moves with the throat
+
+
+@pytest.mark.slow
+def test_spin_fit_example_converges():
+    # the docs example (docs/backends.md, validation/fit_spin_example.py) end to end, its
+    # target the soft shadow's own hard image at a = 0.9: 60 Adam steps from a = 0.3 end at
+    # 0.904 (measured); a 24 x 24 pixel target pins the spin to ~1e-2, so 0.02
+    example = _fit_example()
+    target = (example.soft_shadow(torch.tensor(0.9, dtype=torch.float64)) > 0.5).double()
+    history = example.fit(target)
+    assert history[-1][0] == pytest.approx(0.9, abs=0.02)
+    assert history[-1][1] < history[0][1]
