@@ -66,6 +66,11 @@ class TraceSettings:
       norm relative to the ray's (1: all alike; 0: steps are chosen for the central ray
       alone, DNGR's choice, and the deviations ride along). Ignored when
       ``integrator.error_weights`` is given.
+    * ``min_rays``: pad every call to at least this many rays (padding rays finish at once),
+      so that all calls up to that size share one compiled program (the compiled shapes
+      depend on the queue's length and the working batch's). The renderer traces batches of
+      up to 16384 beams, then smaller and smaller sets of rays continuing through the disk:
+      without a floor each size would compile anew (~20 s for beams).
     * ``locate_sky_and_horizon``: stop a ray exactly on the horizon stop radius or the escape
       sphere (True), or at the end of the step that crossed it (False: no root search, and
       the sky map is asymptotic beyond r_escape anyway; the renderer's choice). The disk and
@@ -80,6 +85,7 @@ class TraceSettings:
     max_step_fraction: float | None = 0.5
     flow: str = "hamiltonian"
     deviation_error_weight: float = 1.0
+    min_rays: int = 0
     locate_sky_and_horizon: bool = True
 
 
@@ -90,7 +96,7 @@ class TraceSettings:
 #: defaults.
 RENDER_TRACE_SETTINGS = TraceSettings(
     integrator=IntegratorSettings(rtol=2e-8, atol=2e-10), beams=True, flow="auto",
-    deviation_error_weight=0.0, locate_sky_and_horizon=False)
+    deviation_error_weight=0.0, locate_sky_and_horizon=False, min_rays=1 << 14)
 
 
 @pytree_dataclass
@@ -234,6 +240,7 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     # pad small batches to a power of two (>= 16) so that traces of a few rays share one
     # compiled program; padding rays have an empty span (inactive from the start)
     n_shape = min(max(settings.slots, 1), max(16, 1 << max(n_rays - 1, 0).bit_length()))
+    n_shape = max(n_shape, settings.min_rays)
     n_pad = max(n_shape - n_rays, 0)
     span = np.full(n_rays + n_pad, -abs(settings.affine_max))
     span[n_rays:] = 0.0
@@ -242,9 +249,11 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
                            events=events, args=args, diagnostic=flow.diagnostic,
                            max_step_fn=max_step_fn, slots=settings.slots,
                            chunk=settings.chunk, progress=progress)
-    result = jax.tree_util.tree_map(lambda a: a[:n_rays], result)
+    # the sky map runs on the padded batch too (one compiled program per padded size), and
+    # everything is cut to the n_rays real rays at the end
     status = jnp.asarray(result.status)
-    pixel_radius = jnp.broadcast_to(jnp.asarray(beams.pixel_radius, jnp.float64), status.shape)
+    pixel_radius = jnp.broadcast_to(jnp.asarray(beams.pixel_radius, jnp.float64), (n_rays,))
+    pixel_radius = jnp.concatenate([pixel_radius, jnp.ones((n_pad,))])
     y_end = jnp.asarray(result.y)
     out = _finish(metric, y_end, status, with_beams, pixel_radius, flow)
     event_y = jnp.asarray(result.event_y)
@@ -257,9 +266,10 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     event_affine = jnp.reshape(flow.affine_of_state(
         jnp.reshape(event_y, (-1, event_y.shape[-1])), jnp.reshape(result.event_t, (-1,))),
         (-1, n_events))
-    return GeodesicHits(
+    hits = GeodesicHits(
         status=status, affine=affine, steps=jnp.asarray(result.n_accepted),
         rejected=jnp.asarray(result.n_rejected), constraint=jnp.asarray(result.diag_max),
         event_count=jnp.asarray(result.event_count), event_affine=event_affine,
         event_x_up=event_x, event_p_down=event_p,
         event_names=tuple(ev.name for ev in events), **out)
+    return jax.tree_util.tree_map(lambda a: a[:n_rays], hits)
