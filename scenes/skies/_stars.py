@@ -37,9 +37,10 @@ the orthographic tangent projection) overlaps, and within each band the phi wind
 asin(sin rho / sin theta) (the whole band when the cap holds a pole): one or two
 ``searchsorted`` ranges per band (two when the window crosses phi = 0). The candidates are
 then visited in chunks of ``chunk`` stars in a ``while_loop`` that runs until the busiest beam
-of the batch has seen all its candidates: **nothing is dropped**; the cost of a batch is set by
-its busiest beam (a beam covering the whole sky visits every star). ``candidate_counts`` gives
-the per-beam count for diagnostics.
+of a group has seen all its candidates: **nothing is dropped**. The beams are sorted by their
+candidate count and summed in groups of similar cost, so a beam covering half the sky (beside a
+critical curve) sets the cost of its own group only. ``candidate_counts`` gives the per-beam
+count for diagnostics.
 
 Directions are world-frame / chart angles as for every sky (``_image`` module docstring).
 """
@@ -161,20 +162,20 @@ def _weights(index: StarIndex, star, centre, axis_major, axis_minor, valid):
                      0.0)
 
 
-@functools.partial(jax.jit, static_argnames="chunk")
-def star_beam_radiance(index: StarIndex, theta, phi, major, minor, angle, *, chunk: int = 16):
-    """Filtered radiance (*b, 3) of the stars of ``index`` over beam footprints (*b,).
+def _visit_counts(n_visit, ranges):
+    """Candidate stars per beam (*b,) int: the summed lengths of its band ranges."""
 
-    See the module docstring (normalisation, candidate search, no drops). Beams with a
-    non-finite footprint get 0.
-    """
-    theta = jnp.asarray(theta, dtype=jnp.float64)
-    batch_shape = theta.shape
-    args = [jnp.reshape(jnp.asarray(a, dtype=jnp.float64), (-1,))
-            for a in (theta, phi, major, minor, angle)]
-    ok, theta, phi, major, minor, centre, axis_major, axis_minor = _beam_frame(*args)
+    def body(i, count):
+        (start_a, stop_a), (start_b, stop_b) = ranges(i)
+        return count + (stop_a - start_a) + (stop_b - start_b)
+
+    return jax.lax.fori_loop(0, jnp.max(n_visit), body, jnp.zeros(n_visit.shape, jnp.int64))
+
+
+def _star_sums(index: StarIndex, theta, phi, major, centre, axis_major, axis_minor, chunk):
+    """Unnormalised filter-weighted star flux (n, 3) of n beams: every candidate is visited,
+    in chunks of ``chunk`` stars, until the busiest beam of these n has seen all of its."""
     n_visit, ranges = _segments(index, theta, phi, major)
-    n_beams = theta.shape[0]
     offsets = jnp.arange(chunk)
 
     def visit_range(total, start, stop):
@@ -202,7 +203,46 @@ def star_beam_radiance(index: StarIndex, theta, phi, major, minor, angle, *, chu
         return i + 1, total
 
     _, total = jax.lax.while_loop(lambda carry: carry[0] < jnp.max(n_visit), band_body,
-                                  (jnp.asarray(0, dtype=jnp.int64), jnp.zeros((n_beams, 3))))
+                                  (jnp.asarray(0, dtype=jnp.int64),
+                                   jnp.zeros((theta.shape[0], 3))))
+    return total
+
+
+#: beams per group of :func:`star_beam_radiance` (groups of similar cost run one by one)
+GROUP_BEAMS = 256
+
+
+@functools.partial(jax.jit, static_argnames=("chunk", "group"))
+def star_beam_radiance(index: StarIndex, theta, phi, major, minor, angle, *, chunk: int = 16,
+                       group: int = GROUP_BEAMS):
+    """Filtered radiance (*b, 3) of the stars of ``index`` over beam footprints (*b,).
+
+    See the module docstring (normalisation, candidate search, no drops). Beams with a
+    non-finite footprint get 0. The beams are sorted by their number of candidate stars and
+    summed in groups of ``group`` (one after the other, ``lax.map``): a group's loops run as
+    long as its busiest beam needs, so the few huge footprints beside a critical curve (a
+    whole hemisphere of stars) cost their own group, not every beam of the batch.
+    """
+    theta = jnp.asarray(theta, dtype=jnp.float64)
+    batch_shape = theta.shape
+    args = [jnp.reshape(jnp.asarray(a, dtype=jnp.float64), (-1,))
+            for a in (theta, phi, major, minor, angle)]
+    ok, theta, phi, major, minor, centre, axis_major, axis_minor = _beam_frame(*args)
+    n_beams = theta.shape[0]
+    count = _visit_counts(*_segments(index, theta, phi, major))
+    order = jnp.argsort(-count)
+    n_groups = max(1, -(-n_beams // group))
+    pad = n_groups * group - n_beams
+
+    def grouped(a):
+        a = a[order]
+        # padding beams: copies of the cheapest beam (the last after sorting)
+        a = jnp.concatenate([a, jnp.broadcast_to(a[-1:], (pad,) + a.shape[1:])])
+        return jnp.reshape(a, (n_groups, group) + a.shape[1:])
+
+    inputs = tuple(grouped(a) for a in (theta, phi, major, centre, axis_major, axis_minor))
+    sums = jax.lax.map(lambda g: _star_sums(index, *g, chunk), inputs)
+    total = jnp.zeros((n_beams, 3)).at[order].set(jnp.reshape(sums, (-1, 3))[:n_beams])
     # a zero-size footprint (major = 0) holds no star: 0, not 0 / 0
     ok = ok & (major > 1e-150)
     rgb = total / jnp.where(ok, filter_integral(major, minor), 1.0)[:, None]
