@@ -37,8 +37,10 @@ import numpy as np
 from metrics import pytree_dataclass
 from metrics._base import SPHERICAL_CHARTS
 
+from ._axis_beams import beams_from_offsets, near_axis, offset_rays
 from ._integrate import IntegratorSettings, trace_batched
 from ._null_rhs import Flow, flow_for
+from ._parallel import default_threads, run_in_threads
 from ._sky_map import ellipse_from_jacobian, fold_poles, sky_angles, sky_jacobian
 from ._status import Status
 from ._stops import Stops, build_events, trace_args
@@ -71,6 +73,9 @@ class TraceSettings:
       depend on the queue's length and the working batch's). The renderer traces batches of
       up to 16384 beams, then smaller and smaller sets of rays continuing through the disk:
       without a floor each size would compile anew (~20 s for beams).
+    * ``threads``: trace the rays in this many equal parts at once, one host thread each
+      (XLA runs one compiled loop on one core; see :mod:`geodesic._parallel`). Results are
+      bitwise those of one thread. Parts smaller than ``slots`` rays are not split off.
     * ``locate_sky_and_horizon``: stop a ray exactly on the horizon stop radius or the escape
       sphere (True), or at the end of the step that crossed it (False: no root search, and
       the sky map is asymptotic beyond r_escape anyway; the renderer's choice). The disk and
@@ -86,6 +91,7 @@ class TraceSettings:
     flow: str = "hamiltonian"
     deviation_error_weight: float = 1.0
     min_rays: int = 0
+    threads: int = 1
     locate_sky_and_horizon: bool = True
 
 
@@ -96,7 +102,8 @@ class TraceSettings:
 #: defaults.
 RENDER_TRACE_SETTINGS = TraceSettings(
     integrator=IntegratorSettings(rtol=2e-8, atol=2e-10), beams=True, flow="auto",
-    deviation_error_weight=0.0, locate_sky_and_horizon=False, min_rays=1 << 14)
+    deviation_error_weight=0.0, locate_sky_and_horizon=False, min_rays=1 << 14,
+    threads=default_threads())
 
 
 @pytree_dataclass
@@ -218,12 +225,53 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
 
     **Returns:** :class:`GeodesicHits` (jax arrays).
     """
-    x_up = jnp.asarray(beams.x_up, jnp.float64)
-    p_down = jnp.asarray(beams.p_down, jnp.float64)
     with_beams = settings.beams
     if with_beams is None:
         with_beams = bool(np.any(np.asarray(beams.dp_down) != 0)
                           or np.any(np.asarray(beams.dx_up) != 0))
+    if with_beams and metric.chart in SPHERICAL_CHARTS:
+        axis = near_axis(beams.p_down, beams.dp_down, beams.pixel_radius)
+        if np.any(axis):
+            return _trace_with_axis_beams(metric, beams, stops, settings, axis, progress)
+    return _trace_core(metric, beams, stops, settings, with_beams, progress)
+
+
+def _rows(tree, rows):
+    return jax.tree_util.tree_map(lambda a: np.asarray(a)[rows], tree)
+
+
+def _trace_with_axis_beams(metric, beams, stops, settings, axis, progress):
+    """:func:`trace` when some beams pass near the polar axis (:mod:`geodesic._axis_beams`):
+    those are traced as five rays each, the others as beams; the results merged in order."""
+    n = int(np.shape(beams.x_up)[0])
+    axis_rows = np.flatnonzero(axis)
+    beam_rows = np.flatnonzero(~axis)
+    near = _rows(beams, axis_rows)
+    rays = dataclasses.replace(settings, beams=False)
+    hits5 = _trace_core(metric, offset_rays(near), stops, rays, False, None)
+    centres = _rows(hits5, np.arange(0, 5 * axis_rows.size, 5))
+    centres = dataclasses.replace(centres, **beams_from_offsets(hits5, near.pixel_radius))
+    if progress is not None:
+        progress(axis_rows.size, n)
+    if beam_rows.size == 0:
+        return jax.tree_util.tree_map(jnp.asarray, centres)
+    others = _trace_core(metric, _rows(beams, beam_rows), stops, settings, True,
+                         None if progress is None else
+                         lambda done, _total: progress(axis_rows.size + done, n))
+
+    def merge(a, b):
+        a, b = np.asarray(a), np.asarray(b)
+        out = np.empty((n,) + a.shape[1:], np.result_type(a, b))
+        out[beam_rows] = a
+        out[axis_rows] = b
+        return jnp.asarray(out)
+
+    return jax.tree_util.tree_map(merge, others, centres)
+
+
+def _trace_core(metric, beams, stops, settings, with_beams, progress):
+    x_up = jnp.asarray(beams.x_up, jnp.float64)
+    p_down = jnp.asarray(beams.p_down, jnp.float64)
     flow = flow_for(metric, settings.flow)
     if with_beams:
         y0 = flow.beam_state(metric, x_up, p_down, jnp.asarray(beams.dx_up, jnp.float64),
@@ -245,10 +293,15 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     span = np.full(n_rays + n_pad, -abs(settings.affine_max))
     span[n_rays:] = 0.0
     y0 = jnp.concatenate([y0, jnp.broadcast_to(y0[:1], (n_pad, y0.shape[1]))])
-    result = trace_batched(rhs, y0, span, _integrator_settings(settings, flow, with_beams),
-                           events=events, args=args, diagnostic=flow.diagnostic,
-                           max_step_fn=max_step_fn, slots=settings.slots,
-                           chunk=settings.chunk, progress=progress)
+    integrator = _integrator_settings(settings, flow, with_beams)
+
+    def run(y_part, span_part, progress_part):
+        return trace_batched(rhs, y_part, span_part, integrator, events=events, args=args,
+                             diagnostic=flow.diagnostic, max_step_fn=max_step_fn,
+                             slots=settings.slots, chunk=settings.chunk,
+                             progress=progress_part)
+
+    result = run_in_threads(run, y0, span, settings.threads, settings.slots, progress)
     # the sky map runs on the padded batch too (one compiled program per padded size), and
     # everything is cut to the n_rays real rays at the end
     status = jnp.asarray(result.status)

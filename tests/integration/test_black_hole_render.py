@@ -331,15 +331,13 @@ def test_rays_exactly_through_the_axis_end_where_their_neighbours_do():
     assert min(errors) < 1e-6, errors
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: the deviation vectors of a ray exactly "
-                   "through the axis are singular in Boyer-Lindquist (d(delta phi)/dlambda = "
-                   "g^phiphi delta p_phi ~ 1/sin^2 theta has a non-integrable pole at the "
-                   "crossing), so its beam ellipse and magnification are garbage: beam.major "
-                   "up to 7e2 rad, magnification 1e-5 instead of ~1 (see the final report)")
 @pytest.mark.slow
 def test_beams_exactly_through_the_axis_match_their_neighbours():
     """The middle column's beam (ellipse, magnification) equals its neighbours' to first
-    order: they are mirror images, and the map is smooth across the meridian plane."""
+    order: they are mirror images, and the map is smooth across the meridian plane. (The
+    deviation vectors of a ray exactly through the axis are singular in Boyer-Lindquist;
+    such beams are traced as offset rays, geodesic._axis_beams; before that this column had
+    beam.major up to 7e2 rad and magnification 1e-5.)"""
     channels, _ = _axis_strip()
     sky = channels["status"][1] == int(Status.SKY)
     for name in ("beam.major", "magnification"):

@@ -56,3 +56,29 @@ def test_queue_results_progress_and_one_program_per_size():
                          IntegratorSettings(rtol=1e-9, atol=1e-14), slots=16, chunk=7)
     assert _queued_chunk._cache_size() == compiled
     assert more.y.shape == (50, 2)
+
+
+def test_threads_give_bitwise_the_results_of_one_thread():
+    # 40 Schwarzschild beams (sky and horizon) in 3 threads of >= 8 rays against one thread:
+    # every field bitwise equal (parts share the compiled program; a ray's result does not
+    # depend on its neighbours), and the progress callback reaches the total
+    import metrics
+    from geodesic._beams import observer_beams
+    from geodesic._stops import Stops
+    from geodesic._trace import TraceSettings, trace
+
+    metric = metrics.Schwarzschild()
+    psi = np.radians(np.linspace(20.0, 40.0, 40))
+    view = np.stack([-np.cos(psi), 0 * psi, np.sin(psi)], axis=-1)  # equatorial
+    x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (len(psi), 1))
+    beams = observer_beams(metric, x, view, pixel_radius=1e-3)
+    one = trace(metric, beams, Stops(r_escape=1e3), TraceSettings(slots=8))
+    seen = []
+    three = trace(metric, beams, Stops(r_escape=1e3), TraceSettings(slots=8, threads=3),
+                  progress=lambda done, total: seen.append((done, total)))
+    assert set(np.asarray(one.status).tolist()) == {0, 2}
+    for name in ("status", "x_up", "p_down", "sky_theta", "sky_phi", "beam_major",
+                 "beam_minor", "magnification", "steps", "constraint"):
+        np.testing.assert_array_equal(np.asarray(getattr(three, name)),
+                                      np.asarray(getattr(one, name)), err_msg=name)
+    assert seen and seen[-1] == (40, 40)
