@@ -46,6 +46,11 @@ from ._status import Status
 from ._stops import Stops, build_events, trace_args
 
 
+#: rays queued on the device per call of the integrator's refill driver (a longer input is
+#: traced in parts of this size)
+QUEUE_RAYS = 1 << 16
+
+
 @dataclasses.dataclass(frozen=True)
 class TraceSettings:
     """Settings of :func:`trace` (static, hashable).
@@ -301,7 +306,18 @@ def _trace_core(metric, beams, stops, settings, with_beams, progress):
                              slots=settings.slots, chunk=settings.chunk,
                              progress=progress_part)
 
-    result = run_in_threads(run, y0, span, settings.threads, settings.slots, progress)
+    # at most QUEUE_RAYS rays wait on the device at a time (memory bounded by that, not by
+    # the number of rays); the results come back to the host after each part
+    n_total = int(y0.shape[0])
+    parts = []
+    for first in range(0, n_total, QUEUE_RAYS):
+        last = min(first + QUEUE_RAYS, n_total)
+        part_progress = None if progress is None else (
+            lambda done, _total, first=first: progress(min(first + done, n_rays), n_rays))
+        parts.append(run_in_threads(run, y0[first:last], span[first:last], settings.threads,
+                                    settings.slots, part_progress))
+    result = parts[0] if len(parts) == 1 else \
+        jax.tree_util.tree_map(lambda *a: np.concatenate(a), *parts)
     # the sky map runs on the padded batch too (one compiled program per padded size), and
     # everything is cut to the n_rays real rays at the end
     status = jnp.asarray(result.status)

@@ -82,3 +82,24 @@ def test_threads_give_bitwise_the_results_of_one_thread():
         np.testing.assert_array_equal(np.asarray(getattr(three, name)),
                                       np.asarray(getattr(one, name)), err_msg=name)
     assert seen and seen[-1] == (40, 40)
+
+
+def test_long_inputs_are_queued_in_parts_with_the_same_results(monkeypatch):
+    # 40 rays with at most 16 queued at a time (3 parts): bitwise the one-queue results
+    import geodesic._trace as trace_module
+    import metrics
+    from geodesic._beams import observer_beams
+    from geodesic._stops import Stops
+
+    metric = metrics.Schwarzschild()
+    psi = np.radians(np.linspace(20.0, 40.0, 40))
+    view = np.stack([-np.cos(psi), 0 * psi, np.sin(psi)], axis=-1)
+    x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (len(psi), 1))
+    beams = observer_beams(metric, x, view, pixel_radius=1e-3)
+    settings = trace_module.TraceSettings(slots=8)
+    one = trace_module.trace(metric, beams, Stops(r_escape=1e3), settings)
+    monkeypatch.setattr(trace_module, "QUEUE_RAYS", 16)
+    parts = trace_module.trace(metric, beams, Stops(r_escape=1e3), settings)
+    for name in ("status", "x_up", "sky_theta", "beam_major", "steps"):
+        np.testing.assert_array_equal(np.asarray(getattr(parts, name)),
+                                      np.asarray(getattr(one, name)), err_msg=name)
