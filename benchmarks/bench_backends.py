@@ -13,9 +13,17 @@ torchdiffeq steps the batch with one shared step size (the hardest active ray's)
 step is dispatched from Python op by op, so the frame costs (steps of its hardest ray) x
 (batch evaluation + Python overhead). See ``geodesic/_backend_torch.py``.
 
-Measured (2-core CPU shared with other jobs, 64 x 64, a/M = 0.9): jax 7.8 s with compile,
-2.4 s compiled (575 us/ray, 310 steps/ray mean, 900 max); torch 95 s (23 ms/ray, 3006 shared
-steps per ray mean); statuses agree on 100% of rays; ratio torch / jax = 40.
+Threads: torch runs with ``--torch-threads 1`` by default. Its elementwise ops on a few
+thousand rays gain little from intra-op threads, and on a machine whose cores are shared its
+OpenMP threads wait on each other: on this 2-core box under load, 2 threads made the 16 x 16
+frame 10 s -> 94-127 s and the 64 x 64 one 82 s -> 738 s (torch / jax 237).
+
+Measured (2-core CPU shared with other jobs, load ~3, 64 x 64, a/M = 0.9, rerun with
+the torch backend's render support): jax 8.5 s with compile, 2.3 s compiled (558 us/ray,
+310 steps/ray mean, 900 max); torch 82 s with 1 thread (20 ms/ray, 3006 shared steps per
+ray mean, 4110 max); statuses agree on 100% of rays; ratio torch / jax = 36 (was 40).
+The ratio is ~10x the steps (3006 shared vs 310 own per ray) times ~4x the cost of a
+Python-dispatched step over a compiled one.
 """
 
 from __future__ import annotations
@@ -58,8 +66,10 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--spin", type=float, default=0.9)
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="torch intra-op threads (default 1: see the module docstring)")
     args = parser.parse_args(argv)
-    torch.set_num_threads(max(1, torch.get_num_threads()))
+    torch.set_num_threads(args.torch_threads)
     metric = metrics.Kerr(spin=args.spin)
     beams = frame_beams(metric, args.size)
     stops, settings = Stops(r_escape=1e3), TraceSettings(beams=False)
