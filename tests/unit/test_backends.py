@@ -20,6 +20,10 @@ import pytest
 
 torch = pytest.importorskip("torch")
 pytest.importorskip("torchdiffeq")
+# one intra-op thread: small batches gain nothing from more, and on shared cores torch's
+# OpenMP threads wait on each other (benchmarks/bench_backends.py: 10x slower with 2)
+torch_module = __import__("torch")
+torch_module.set_num_threads(1)
 
 import metrics  # noqa: E402
 from geodesic._backend import JaxBackend, to_numpy, trace  # noqa: E402
