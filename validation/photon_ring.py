@@ -260,9 +260,10 @@ def ring_rows(quick):
         # complete subrings inside the strip, several (>= 5) pixels wide
         shown = [n for n in range(1, 6) if edges_ref[n - 1] < b_hi and
                  widths_ref[n - 1] / pitch >= 5]
-        # edges n <= 3 only: b_4 (strip B: 1.2e-5 M outside the shadow) came out 4e-7 M =
-        # 0.63 px inside, an offset from the render's own integration error (rtol 2e-8,
-        # amplified e^pi per half orbit), not from its pixels (see the notes)
+        # edges n <= 3 only: b_4 (strip B: 1.2e-5 M outside the shadow) came out 0.51 px
+        # (3.3e-7 M) inside, 0.01 px = 6e-9 M past the half-pixel bound; at that offset the
+        # render's own integration error (rtol 2e-8, amplified e^pi per half orbit) is not
+        # negligible against the pixel, so it is reported in the notes, not as a row
         for n in sorted(set(shown) | {m + 1 for m in shown}):
             if edges_ref[n - 1] < b_hi and n <= 3:
                 rows.append(_common.row(
@@ -289,7 +290,8 @@ def ring_rows(quick):
         if 4 in edges and name == "B":  # in strip A, b_4 is within a pixel of b_5
             notes.append(f"render {name}: edge b_4 measured {edges[4]:.9f}, Darwin "
                          f"{edges_ref[3]:.9f} ({(edges[4] - edges_ref[3]) / pitch:+.2f} px): not "
-                         "a row, the render's integration error sets this edge, not its pixels")
+                         "a row (half-pixel bound 0.5 px; the render's integration error is not "
+                         "negligible this close to the shadow edge)")
         notes.append(f"render {name}: {width} x 1 pixels of {pitch:.3g} M in b from the shadow "
                      f"edge to b = {b_hi:.4f}; pixels per subring {counts}")
     name, n, ours, tol = last
