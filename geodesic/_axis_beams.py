@@ -16,9 +16,9 @@ chart; they do not say what they do on the axis.
 **What.** A beam is *near the axis* when the change of L across its own disc is not small
 against L: |L| <= ``AXIS_MARGIN`` * pixel_radius * max_k |dL_k| (L and dL_k are conserved in
 the axisymmetric metrics that use these charts, so the test at the camera holds along the
-ray). Such beams are traced as five rays, the centre and x +- eps dx_k, p +- eps dp_k with
-eps = pixel_radius (the beam's own disc), without deviation vectors; the sky Jacobian is the
-central difference of the sky directions (n_+ - n_-) / (2 eps) projected on the centre's
+ray; eps = pixel_radius, at most ``MAX_OFFSET``). Such beams are traced as five rays, the
+centre and x +- eps dx_k, p +- eps dp_k (the beam's own disc), without deviation vectors; the
+sky Jacobian is the central difference of the sky directions (n_+ - n_-) / (2 eps) projected on the centre's
 (e_theta, e_phi), i.e. the secant of the lens map over the pixel's disc, which the linear
 beam approximates elsewhere (to O(eps^2): ~1 % of the beam at the margin |L| = 10 eps |dL|).
 Where one side of a pair does not reach the sky, the one-sided difference is used; where
@@ -39,25 +39,33 @@ from ._beams import Beams
 from ._sky_map import ellipse_from_jacobian
 from ._status import Status
 
-#: beams with |L| <= AXIS_MARGIN * (change of L across the beam's disc) are traced as rays
+#: beams with |L| <= AXIS_MARGIN * (change of L across eps) are traced as rays
 AXIS_MARGIN = 10.0
+#: the largest offset eps (rad): a beam given per radian (pixel_radius = 1, e.g. to read the
+#: lens map's Jacobian) keeps its linear meaning, from a secant over at most 1e-3 rad
+MAX_OFFSET = 1e-3
+
+
+def _offset(pixel_radius, n):
+    radius = np.broadcast_to(np.asarray(pixel_radius, np.float64), (n,))
+    return np.minimum(np.abs(radius), MAX_OFFSET)
 
 
 def near_axis(p_down, dp_down, pixel_radius) -> np.ndarray:
-    """(n,) bool: beams whose disc spans a change of p_phi not small against p_phi."""
+    """(n,) bool: beams for which the change of p_phi over eps = min(pixel_radius,
+    ``MAX_OFFSET``) is not small against p_phi."""
     l_z = np.abs(np.asarray(p_down)[:, 3])
     spread = np.max(np.abs(np.asarray(dp_down)[:, :, 3]), axis=1)
-    radius = np.broadcast_to(np.asarray(pixel_radius, np.float64), l_z.shape)
-    return (spread > 0) & (l_z <= AXIS_MARGIN * radius * spread)
+    return (spread > 0) & (l_z <= AXIS_MARGIN * _offset(pixel_radius, l_z.size) * spread)
 
 
 def offset_rays(beams: Beams) -> Beams:
     """5 n rays without deviations: for each beam its centre, then +- eps along each of its
-    two deviation vectors (eps = pixel_radius), in that order."""
+    two deviation vectors (eps = min(pixel_radius, MAX_OFFSET)), in that order."""
     x_up, p_down = np.asarray(beams.x_up), np.asarray(beams.p_down)
     dx_up, dp_down = np.asarray(beams.dx_up), np.asarray(beams.dp_down)
     n = x_up.shape[0]
-    eps = np.broadcast_to(np.asarray(beams.pixel_radius, np.float64), (n,))[:, None]
+    eps = _offset(beams.pixel_radius, n)[:, None]
     xs = [x_up]
     ps = [p_down]
     for k in range(2):
@@ -90,7 +98,8 @@ def beams_from_offsets(hits5, pixel_radius) -> dict:
     ``beam_angle``, ``magnification``, ``dx_up``, ``dp_down`` of the centres."""
     status = np.asarray(hits5.status).reshape(-1, 5)
     n = status.shape[0]
-    eps = np.broadcast_to(np.asarray(pixel_radius, np.float64), (n,))
+    radius = np.broadcast_to(np.asarray(pixel_radius, np.float64), (n,))
+    eps = _offset(pixel_radius, n)
     theta = np.asarray(hits5.sky_theta).reshape(n, 5)
     phi = np.asarray(hits5.sky_phi).reshape(n, 5)
     x_up = np.asarray(hits5.x_up).reshape(n, 5, 4)
@@ -131,8 +140,8 @@ def beams_from_offsets(hits5, pixel_radius) -> dict:
     valid = sky[:, 0] & have & np.isfinite(s1) & np.isfinite(s2)
     zero = np.zeros(n)
     return {
-        "beam_major": np.where(valid, s1 * eps, zero),
-        "beam_minor": np.where(valid, s2 * eps, zero),
+        "beam_major": np.where(valid, s1 * radius, zero),
+        "beam_minor": np.where(valid, s2 * radius, zero),
         "beam_angle": np.where(valid, angle, zero),
         "magnification": np.where(valid, 1.0 / np.maximum(np.abs(det), 1e-300), zero),
         "dx_up": dx_up,
