@@ -5,7 +5,9 @@ backward tracing in the affine parameter). Both backends take the same metric, b
 and :class:`geodesic._trace.TraceSettings` and return :class:`geodesic._trace.GeodesicHits`
 (jax arrays, or torch tensors for torch), held to the same answers by
 ``tests/unit/test_backends.py`` (DESIGN.md "Backends", STYLE.md L4). The sky map and beam
-ellipse are one source for both (:mod:`geodesic._sky_map`, on the array namespace). The
+ellipse are one source for both (:mod:`geodesic._sky_map`, on the array namespace), and beams
+near the polar axis of a spherical-type chart are traced as five offset rays on both
+(:mod:`geodesic._axis_beams`). The
 curved renderers trace with ``scene.settings.backend``; the flat path tracer integrates no ODE
 (straight lines), so there the choice changes nothing (docs/backends.md).
 
@@ -89,12 +91,69 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     if backend.name == "torch":
         from ._backend_torch import trace_torch
 
+        axis = _torch_axis_rows(metric, beams, settings)
+        if axis is not None:
+            return _trace_torch_with_axis_beams(metric, beams, stops, settings, backend, axis)
         return trace_torch(metric, beams, stops, settings, backend)
     if backend.differentiable:
         return _trace_jax_differentiable(metric, beams, stops, settings)
     from ._trace import trace as trace_jax
 
     return trace_jax(metric, beams, stops, settings, progress=progress)
+
+
+def _plain(value):
+    return value.detach().cpu().numpy() if hasattr(value, "detach") else np.asarray(value)
+
+
+def _torch_axis_rows(metric, beams, settings):
+    """Rows of beams near the polar axis (:func:`geodesic._axis_beams.near_axis`), traced as
+    five rays each as :func:`geodesic._trace.trace` does on jax; None when there are none."""
+    from metrics._base import SPHERICAL_CHARTS
+
+    from ._axis_beams import near_axis
+
+    dp_down = _plain(beams.dp_down)
+    with_beams = settings.beams
+    if with_beams is None:
+        with_beams = bool(np.any(dp_down != 0) or np.any(_plain(beams.dx_up) != 0))
+    if not with_beams or metric.chart not in SPHERICAL_CHARTS:
+        return None
+    axis = near_axis(_plain(beams.p_down), dp_down, _plain(beams.pixel_radius))
+    return axis if np.any(axis) else None
+
+
+def _trace_torch_with_axis_beams(metric, beams, stops, settings, backend, axis):
+    """The torch twin of ``geodesic._trace._trace_with_axis_beams``: beams near the axis as
+    five offset rays (their ellipse a central difference, :mod:`geodesic._axis_beams`), the
+    others as beams, merged in order. Returns tensors without autograd history (the axis
+    treatment is numpy), so differentiate rays, not beams, through the axis."""
+    import torch
+
+    from ._axis_beams import beams_from_offsets, offset_rays
+    from ._backend_torch import trace_torch
+
+    def rows_of(tree, rows):
+        return jax.tree_util.tree_map(lambda a: _plain(a)[rows], tree)
+
+    n = axis.size
+    axis_rows, beam_rows = np.flatnonzero(axis), np.flatnonzero(~axis)
+    near = rows_of(beams, axis_rows)
+    rays = dataclasses.replace(settings, beams=False)
+    hits5 = to_numpy(trace_torch(metric, offset_rays(near), stops, rays, backend))
+    centres = rows_of(hits5, np.arange(0, 5 * axis_rows.size, 5))
+    centres = dataclasses.replace(centres, **beams_from_offsets(hits5, near.pixel_radius))
+    if beam_rows.size:
+        others = to_numpy(trace_torch(metric, rows_of(beams, beam_rows), stops, settings,
+                                      backend))
+
+        def merge(a, b):
+            out = np.empty((n,) + a.shape[1:], np.result_type(a, b))
+            out[beam_rows], out[axis_rows] = a, b
+            return out
+
+        centres = jax.tree_util.tree_map(merge, others, centres)
+    return jax.tree_util.tree_map(torch.as_tensor, centres)
 
 
 def _max_step_jax(y, args):

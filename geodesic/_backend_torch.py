@@ -73,6 +73,8 @@ _T_END = 1e30  # the Sundman-clock span: the solve ends through the callbacks, n
 #: rounds of "crossed a level set outside its ``where`` (the disk plane beyond the annulus):
 #: go on from the crossing"; a ray crossing the plane more often ends as the last round left it
 _MAX_WHERE_RESTARTS = 16
+#: a shared step below this fraction of the clock (|tau| + 1) counts as collapsed
+_DT_COLLAPSE = 1e-11
 
 
 class _float64_default:
@@ -314,6 +316,14 @@ class _Watcher(_Flow):
                                       >= self.settings.integrator.max_steps)
         if out_of_steps.any():
             self._freeze(out_of_steps, y0, t0, int(Status.MAX_STEPS))
+        if float(dt) <= _DT_COLLAPSE * (abs(float(t0)) + 1.0):
+            # the shared step has collapsed (torchdiffeq would stop the whole solve on
+            # "underflow in dt" before max_rejects_in_row rejections): the rays whose error
+            # failed the last attempt are frozen as FAILED, so the others' step can grow
+            culprits = self.active & (self.ray_err > 1.0)
+            if not culprits.any():
+                culprits = self.active & (self.ray_err >= self.ray_err.max())
+            self._freeze(culprits, y0, t0, int(Status.FAILED))
         if not self.active.any():
             raise _AllStopped
 
