@@ -37,6 +37,9 @@ from ._trace import trace as trace
 from ._film import read_exr as read_exr
 from ._film import write_exr as write_exr
 from ._backend import JaxBackend as JaxBackend
+from ._backend import BACKEND_NAMES as BACKEND_NAMES
+from ._backend import BackendUnavailableError as BackendUnavailableError
+from ._backend import require_backend as require_backend
 from ._null_rhs import Flow as Flow
 from ._null_rhs import flow_for as flow_for
 from ._trace import RENDER_TRACE_SETTINGS as RENDER_TRACE_SETTINGS

@@ -228,7 +228,10 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
             for c, name in enumerate("RGB"):
                 channels[f"bounce.{k}.{name}"] = bounce[:, :, k, c]
     meta = {"seed": settings.seed, "spp": spp, "max_depth": settings.max_depth,
-            "backend": settings.backend, "render_seconds": elapsed,
+            # straight lines integrate no ODE: the flat path tracer runs on jax whatever
+            # render.backend says (docs/backends.md)
+            "backend": "jax (flat path tracer: straight lines, no ODE)",
+            "render_seconds": elapsed,
             "compile_seconds": compile_seconds, "paths": width * height * spp,
             "version": version(), "width": width, "height": height, "complete": complete}
     return Image(channels=channels, metadata=meta)
