@@ -84,9 +84,12 @@ def test_every_scene_reference_snippet_builds_its_plugin(tmp_path):
     from scenes._registry import KINDS, lookup, names
 
     scenes.load_plugins()
-    snippets = _reference_snippets()
+    # names starting with "_" are test-only plugins that tests/unit/test_loader.py registers
+    # at import (pytest imports every test module before running any)
+    snippets = [s for s in _reference_snippets() if not s[1].startswith("_")]
     documented = {(kind, name) for kind, name, _ in snippets}
-    assert documented == {(kind, name) for kind in KINDS for name in names(kind)}
+    assert documented == {(kind, name) for kind in KINDS for name in names(kind)
+                          if not name.startswith("_")}
     ctx = _Context(file=None, base_dir=tmp_path, lines={}, origins={})
     for kind, name, text in snippets:
         try:
