@@ -36,7 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._beams import Beams
-from ._sky_map import ellipse_from_jacobian
+from ._sky_map import ellipse_from_jacobian, magnification_from_jacobian
 from ._status import Status
 
 #: beams with |L| <= AXIS_MARGIN * (change of L across eps) are traced as rays
@@ -136,14 +136,14 @@ def beams_from_offsets(hits5, pixel_radius) -> dict:
         dx_up[:, k] = _state_difference(x_hi, x_lo) / width[:, None]
         dp_down[:, k] = (p_hi - p_lo) / width[:, None]
     s1, s2, angle = (np.asarray(v) for v in ellipse_from_jacobian(jnp.asarray(jac)))
-    det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
+    magnification = np.asarray(magnification_from_jacobian(jnp.asarray(jac)))
     valid = sky[:, 0] & have & np.isfinite(s1) & np.isfinite(s2)
     zero = np.zeros(n)
     return {
         "beam_major": np.where(valid, s1 * radius, zero),
         "beam_minor": np.where(valid, s2 * radius, zero),
         "beam_angle": np.where(valid, angle, zero),
-        "magnification": np.where(valid, 1.0 / np.maximum(np.abs(det), 1e-300), zero),
+        "magnification": np.where(valid, magnification, zero),
         "dx_up": dx_up,
         "dp_down": dp_down,
     }

@@ -781,7 +781,9 @@ def trace_batched(
         rhs=rhs, settings=settings, events=events, diagnostic=diagnostic, max_step_fn=max_step_fn
     )
     if n_rays == 0:
-        return jax.device_get(_result(_init_jit(jnp.zeros((0, d)), jnp.zeros((0,)), None, args, **static)))
+        empty = _init(rhs, args, jnp.zeros((0, d)), jnp.zeros((0,)), None, settings, events,
+                      diagnostic)
+        return jax.device_get(_result(empty))
     n_slots = _padded(min(int(slots), n_rays))
     n_queue = _queue_length(n_rays, n_slots)
     pad = n_queue - n_rays

@@ -41,7 +41,8 @@ from ._axis_beams import beams_from_offsets, near_axis, offset_rays
 from ._integrate import IntegratorSettings, trace_batched
 from ._null_rhs import Flow, flow_for
 from ._parallel import default_threads, run_in_threads
-from ._sky_map import ellipse_from_jacobian, fold_poles, sky_angles, sky_jacobian
+from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
+                       sky_angles, sky_jacobian)
 from ._status import Status
 from ._stops import Stops, build_events, trace_args
 
@@ -173,8 +174,7 @@ def _finish(metric, y, status, with_beams, pixel_radius, flow):
     if with_beams:
         jac = sky_jacobian(metric, x_up, p_down, dx_up, dp_down)
         s1, s2, angle = ellipse_from_jacobian(jac)
-        det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
-        magnification = 1.0 / jnp.maximum(jnp.abs(det), 1e-300)
+        magnification = magnification_from_jacobian(jac)
         finite = sky & jnp.isfinite(s1) & jnp.isfinite(s2) & jnp.isfinite(angle)
         out.update(dx_up=dx_up, dp_down=dp_down,
                    beam_major=jnp.where(finite, s1 * pixel_radius, zero),

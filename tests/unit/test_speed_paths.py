@@ -103,3 +103,9 @@ def test_long_inputs_are_queued_in_parts_with_the_same_results(monkeypatch):
     for name in ("status", "x_up", "sky_theta", "beam_major", "steps"):
         np.testing.assert_array_equal(np.asarray(getattr(parts, name)),
                                       np.asarray(getattr(one, name)), err_msg=name)
+
+
+def test_no_rays_gives_empty_results():
+    # an empty queue returns empty arrays of the right shapes (it raised NameError before)
+    res = trace_batched(decay, np.zeros((0, 2)), 1.0)
+    assert res.y.shape == (0, 2) and res.status.shape == (0,)
