@@ -1,10 +1,12 @@
 """Tracing on several CPU cores: equal parts of a batch of rays, one host thread each.
 
-XLA's CPU backend runs the integrator's compiled loop (element-wise work on a working batch
-of ~1024 rays) on one core; it does not split such small loops across its thread pool. Two
-independent parts of the same batch, dispatched from two Python threads, run at the same time
-(jax releases the GIL while a compiled program runs), so a 2-core machine traces about twice
-as many rays per second. The parts have equal sizes (the last padded with rays whose span is
+XLA's CPU backend runs a compiled program on its own thread pool (one worker per core, or
+``NPROC``), but the integrator's loop (element-wise work on a working batch of ~1024 rays)
+keeps only about one core busy: measured on 2 cores, one program uses 1.75 cores of CPU time
+for 1.2x the speed of one pinned core, the rest is the second worker waiting. Two independent
+parts of the same batch, dispatched from two Python threads, run at the same time (jax
+releases the GIL while a compiled program runs): 1.6-1.7x the rays per second of one thread
+on a 2-core machine, at about the CPU time of one pinned core per ray. The parts have equal sizes (the last padded with rays whose span is
 empty, which finish at once), so they share one compiled program; every ray's result is
 bitwise what one thread gives (the integrator's results do not depend on a ray's neighbours
 or position in the queue, tests/unit/test_integrate.py).

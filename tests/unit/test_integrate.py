@@ -243,6 +243,30 @@ def test_ray_result_independent_of_batch_slots_and_chunks():
     np.testing.assert_allclose(wide.y[stopped], reference.y[stopped], rtol=0, atol=1e-7)
 
 
+def test_tail_shrinking_keeps_every_result_bitwise(monkeypatch):
+    # 300 rays on 256 slots: once no ray waits and at most 64 run, the batch moves to 64
+    # slots (geodesic._integrate.TAIL_SHRINK). Which rays are in that tail, and when, depends
+    # on the others; every result must still be bitwise what 16 slots (never shrunk) give.
+    import geodesic._integrate as integrate_module
+
+    shrinks = []
+    original = integrate_module._shrunk
+    monkeypatch.setattr(integrate_module, "_shrunk",
+                        lambda *a, **k: shrinks.append(k["n_slots"]) or original(*a, **k))
+    rng = np.random.default_rng(3)
+    ecc = rng.permutation(np.linspace(0.0, 0.9, 300))
+    t_end = rng.uniform(1.0, 60.0, 300)
+    y0 = kepler_at_apocentre(ecc)
+    kw = dict(events=_INDEP_EVENTS)
+    shrunk = trace_batched(kepler, y0, t_end, _INDEP_SETTINGS, slots=256, chunk=5, **kw)
+    assert shrinks == [64]
+    never = trace_batched(kepler, y0, t_end, _INDEP_SETTINGS, slots=16, chunk=7, **kw)
+    for field in ("y", "t", "h", "status", "event_index", "n_accepted", "n_rejected",
+                  "event_count", "event_t", "event_y"):
+        np.testing.assert_array_equal(getattr(shrunk, field), getattr(never, field),
+                                      err_msg=field)
+
+
 # --- events ------------------------------------------------------------------------------------
 
 _FALL = Event(height, direction=-1, status=Status.DISK)
