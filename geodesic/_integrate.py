@@ -22,8 +22,9 @@ Design choices, and why:
   valid, step sequence. The right-hand side is still evaluated on its frozen (finite) state,
   which is wasted work, not wrong work.
 * **Refill between chunks** (:func:`trace_batched`). The working batch has a fixed number of
-  slots and runs ``lax.while_loop`` chunks of at most K steps; between chunks the host moves
-  finished rays out to their original indices and puts waiting rays into the freed slots. So
+  slots and runs ``lax.while_loop`` chunks of at most K steps; between chunks a compiled call
+  moves finished rays out to their original indices and puts waiting rays into the freed
+  slots, on the device (the host only reads whether to go on). So
   the batch no longer runs as long as its slowest ray, while one compiled chunk function
   (fixed shapes) serves all chunks; at most K iterations of a slot are idle per finished ray.
 * **A shrinking tail.** Once no ray waits and at most a quarter of the slots still run, the
@@ -102,6 +103,11 @@ class IntegratorSettings:
       component: the error norm is then the weighted mean sqrt(sum w_i (e_i / s_i)^2 / sum w_i)
       (w_i = 0 leaves a component out: a quadrature nothing depends on, a constant, or a
       deviation vector that only needs the accuracy of the ray it rides on).
+    * ``constant_components``: indices of state components whose derivative is identically
+      zero (a flow's constants of motion, e.g. E, L and K of the Mino form): they are carried,
+      not integrated (no stage arithmetic, no error norm; the right-hand side still sees
+      them). Their values are then exactly those of the start, as they would be anyway; the
+      results are bitwise those of integrating them (tested).
     """
 
     method: str | ButcherTableau = "dopri5"
@@ -120,6 +126,7 @@ class IntegratorSettings:
     event_max_iter: int = 64
     t_end_status: int = int(Status.MAX_STEPS)
     error_weights: tuple | None = None
+    constant_components: tuple = ()
 
     @property
     def tableau(self) -> ButcherTableau:
@@ -156,6 +163,25 @@ class IntegrationResult:
     event_y: object
 
 
+def _varying_rows(settings: IntegratorSettings, d: int):
+    """Static indices of the integrated components (all but ``constant_components``)."""
+    constant = set(settings.constant_components)
+    if any(not 0 <= i < d for i in constant):
+        raise ValueError(f"constant_components {sorted(constant)} out of range for {d} "
+                         f"components")
+    return np.asarray([i for i in range(d) if i not in constant], np.int64)
+
+
+def _with_rows(varying, rows, full):
+    """The (d, n) state with the ``rows`` components taken from ``varying`` (len(rows), n)
+    and the others from ``full`` (d, n)."""
+    if len(rows) == full.shape[0]:
+        return varying
+    position = {int(r): k for k, r in enumerate(rows)}
+    return jnp.stack([varying[position[i]] if i in position else full[i]
+                      for i in range(full.shape[0])], axis=0)
+
+
 class _State(NamedTuple):
     """The working batch inside the compiled loop. Every array has the ray axis last
     (component-major: y is (d, n)), so each component is one contiguous vector over the rays:
@@ -164,7 +190,7 @@ class _State(NamedTuple):
     :func:`_result` turns it back into the API's (n, ...) layout."""
 
     y: jax.Array  # (d, n)
-    f: jax.Array  # (d, n) rhs at y (FSAL)
+    f: jax.Array  # (d_varying, n) rhs at y (FSAL), the integrated components only
     t: jax.Array  # (n,)
     t_end: jax.Array  # (n,)
     h: jax.Array  # (n,) signed
@@ -282,7 +308,7 @@ def _init(rhs, args, y0, t_end, h0, settings, events, diagnostic):
     zeros_i = jnp.zeros((n,), jnp.int32)
     return _State(
         y=y0.T,
-        f=f0.T,
+        f=f0.T[_varying_rows(settings, d)],
         t=jnp.zeros((n,), y0.dtype),
         t_end=t_end,
         h=direction * h_abs,
@@ -393,17 +419,26 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
     reaches_end = jnp.abs(state.h) * (1.0 + slack) >= jnp.abs(remaining)
     h = jnp.where(reaches_end, remaining, state.h)
 
+    # the stages of the integrated components only; the constants ride along unchanged
+    rows = _varying_rows(settings, d)
+    y_var = y if len(rows) == d else y[rows]
     ks = [f]
-    y_new = y
+    y_new_var = y_var
     for i in range(1, s):
-        y_stage = y + h[None] * _lincomb(tab.a[i][:i], ks)
+        stage_var = y_var + h[None] * _lincomb(tab.a[i][:i], ks)
         if i == s - 1:
-            y_new = y_stage  # FSAL: the last row of a is b
-        ks.append(rhs(y_stage.T, args).T)
+            y_new_var = stage_var  # FSAL: the last row of a is b
+        k = rhs(_with_rows(stage_var, rows, y).T, args).T
+        ks.append(k if len(rows) == d else k[rows])
     f_new = ks[-1]
+    y_new = _with_rows(y_new_var, rows, y)
 
-    scale = settings.atol + settings.rtol * jnp.maximum(jnp.abs(y), jnp.abs(y_new))
+    scale = settings.atol + settings.rtol * jnp.maximum(jnp.abs(y_var), jnp.abs(y_new_var))
     w = settings.error_weights
+    if w is not None and len(rows) < d:
+        if len(w) != d:
+            raise ValueError(f"error_weights has {len(w)} entries for {d} components")
+        w = tuple(w[i] for i in rows)
     if tab.error_weights_low is None:
         err = _rms(h[None] * _lincomb(tab.error_weights, ks) / scale, w, axis=0)
     else:
@@ -412,11 +447,11 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
         n5 = _weighted_sum(err5 * err5, w, axis=0)
         denom = n5 + 0.01 * _weighted_sum(err3 * err3, w, axis=0)
         safe = jnp.where(denom > 0, denom, 1.0)
-        size = d if w is None else sum(w)
+        size = len(rows) if w is None else sum(w)
         err = jnp.where(denom > 0, jnp.abs(h) * n5 / jnp.sqrt(safe * size), 0.0)
 
-    finite_new = (jnp.all(jnp.isfinite(y_new), axis=0) & jnp.all(jnp.isfinite(f_new), axis=0)
-                  & jnp.isfinite(err))
+    finite_new = (jnp.all(jnp.isfinite(y_new_var), axis=0)
+                  & jnp.all(jnp.isfinite(f_new), axis=0) & jnp.isfinite(err))
     accept = active & finite_new
     if settings.adaptive:
         accept = accept & (err <= 1.0)
@@ -457,7 +492,9 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
 
             def search():
                 # the dense output and the root search work in the (n, ...) layout
-                interp = _dense_interpolant(tab, rhs, args, y.T, y_new.T, [k.T for k in ks], h)
+                zero = jnp.zeros_like(y)
+                ks_full = [_with_rows(k, rows, zero).T for k in ks]  # constants: zero slope
+                interp = _dense_interpolant(tab, rhs, args, y.T, y_new.T, ks_full, h)
                 theta_at, y_at_rays = _locate(sub_events, args, interp, g[np.asarray(located)].T,
                                               g_new[np.asarray(located)].T, sub_cross.T,
                                               settings)
@@ -660,11 +697,15 @@ _CONSTANT_AT_START = ("t", "err_prev", "rejects_in_row", "rejected_last", "event
 
 
 class _Queue(NamedTuple):
-    """The on-device work list of :func:`trace_batched`: every ray's initial state, the slot
-    each ray sits in, and the results of the rays that have finished (all rays, padded)."""
+    """The on-device work list of :func:`trace_batched`: every ray's initial state, the order
+    the rays with work are loaded in, the slot each ray sits in, and the results (all rays,
+    padded). Rays with nothing to do (padding: an empty span; a non-finite start) have their
+    final result from the start and are never loaded."""
 
     start: _State  # (..., N) initial states; the _CONSTANT_AT_START fields (..., 1)
-    next_ray: jax.Array  # () int32: first ray not yet loaded
+    order: jax.Array  # (N,) int32: the rays to integrate first (input order), then the others
+    n_work: jax.Array  # () int32: rays to integrate (active at the start)
+    next_ray: jax.Array  # () int32: position in ``order`` of the first ray not yet loaded
     slot_ray: jax.Array  # (S,) int32: ray in each slot, -1 for none
     out: IntegrationResult  # (N, ...) results, written when a ray leaves its slot
 
@@ -685,9 +726,9 @@ def _load(queue: _Queue, state: _State) -> tuple[_Queue, _State]:
     n_rays = queue.start.t_end.shape[0]
     free = queue.slot_ray < 0
     rank = jnp.cumsum(free.astype(jnp.int32), dtype=jnp.int32) - 1
-    index = queue.next_ray + rank
-    take = free & (index < n_rays)
-    index = jnp.where(take, index, 0).astype(jnp.int32)
+    position = queue.next_ray + rank
+    take = free & (position < queue.n_work)
+    index = queue.order[jnp.where(take, position, 0)]
 
     def gather(initial, current):
         rays = initial[..., index] if initial.shape[-1] == n_rays else \
@@ -707,44 +748,54 @@ def _refill_threshold(n_slots: int) -> int:
     return max(1, n_slots // 16)
 
 
-@functools.partial(jax.jit, static_argnames=_STATIC + ("chunk",), donate_argnames=("carry",))
-def _queued_chunk(carry, args, rhs, settings, events, diagnostic, max_step_fn, chunk):
-    """At most ``chunk`` step attempts of the working batch, loading waiting rays into free
-    slots on the device as they go (no host round trip)."""
-    n_rays = carry[0].start.t_end.shape[0]
-    threshold = _refill_threshold(carry[1].t.shape[0])
+@functools.partial(jax.jit, static_argnames=_STATIC + ("chunk",), donate_argnames=("state",))
+def _stepped(state, waiting, args, rhs, settings, events, diagnostic, max_step_fn, chunk):
+    """At most ``chunk`` step attempts of the working batch; it returns early once rays wait
+    (``waiting``) and a refill is due (1/16 of the slots free, or none running).
 
-    def waiting(queue):
-        return queue.next_ray < n_rays
+    The loop carries the working batch only: the queue's arrays (every ray's start and result,
+    sized by the queue) stay out of it, because XLA copied them on every iteration, a cost
+    that grew with the queue (measured 1.2 / 1.7 / 2.2 us per slot and step for queues of
+    4096 / 16384 / 65536 Kerr beams, against 0.9 us for the step alone)."""
+    threshold = _refill_threshold(state.t.shape[0])
 
     def cond(c):
-        k, queue, state = c
-        return (k < chunk) & (jnp.any(state.active) | waiting(queue))
+        k, st = c
+        n_free = jnp.sum(~st.active, dtype=jnp.int32)
+        due = waiting & (n_free >= threshold)
+        return (k < chunk) & jnp.any(st.active) & ~due
 
     def body(c):
-        k, queue, state = c
-        n_free = jnp.sum(~state.active, dtype=jnp.int32)
-        due = waiting(queue) & ((n_free >= threshold) | ~jnp.any(state.active))
-        queue, state = jax.lax.cond(due, _load, lambda q, s: (q, s), queue, state)
-        state = _step(state, rhs, args, settings, events, diagnostic, max_step_fn)
-        return k + 1, queue, state
+        k, st = c
+        return k + 1, _step(st, rhs, args, settings, events, diagnostic, max_step_fn)
 
-    _, queue, state = jax.lax.while_loop(cond, body, (jnp.int32(0),) + tuple(carry))
-    more = jnp.any(state.active) | waiting(queue)
-    queue = jax.lax.cond(more, lambda q: q, lambda q: _write_finished(q, state), queue)
+    _, state = jax.lax.while_loop(cond, body, (jnp.int32(0), state))
+    return state
+
+
+@functools.partial(jax.jit, donate_argnames=("queue", "state"))
+def _refilled(queue, state):
+    """Finished rays written out and waiting rays loaded into the free slots (in place: the
+    queue is donated), with what the host loop needs: (waiting, more, n_done, n_running)."""
+    queue, state = _load(queue, state)
+    n_rays = queue.start.t_end.shape[-1]
+    waiting = queue.next_ray < queue.n_work
+    running = jnp.sum(state.active, dtype=jnp.int32)
+    # rays integrated to their end (the ones never loaded are counted by the host at the end)
     n_done = queue.next_ray - jnp.sum(queue.slot_ray >= 0, dtype=jnp.int32)
-    # what the host needs to decide on shrinking the batch: rays still running when no ray waits
-    n_running = jnp.where(waiting(queue), n_rays, jnp.sum(state.active, dtype=jnp.int32))
-    return (queue, state), more, n_done, n_running
+    # the tail (nothing waits) may move to a smaller batch: the host needs the running count
+    n_running = jnp.where(waiting, n_rays, running)
+    return queue, state, (waiting, waiting | (running > 0), n_done, n_running)
 
 
-@functools.partial(jax.jit, static_argnames=("n_slots",), donate_argnames=("start", "out"))
-def _shrunk(start, next_ray, slot_ray, out, state, n_slots):
+@functools.partial(jax.jit, static_argnames=("n_slots",),
+                   donate_argnames=("start", "order", "out"))
+def _shrunk(start, order, n_work, next_ray, slot_ray, out, state, n_slots):
     """The working batch cut to its first ``n_slots`` slots after moving the running rays
     there (stable: they keep their order), finished rays written out first. The caller
     guarantees at most ``n_slots`` rays run and none waits. (The queue's arrays are donated:
     they are updated in place; the per-slot ones change shape.)"""
-    queue = _write_finished(_Queue(start, next_ray, slot_ray, out), state)
+    queue = _write_finished(_Queue(start, order, n_work, next_ray, slot_ray, out), state)
     order = jnp.argsort(~state.active, stable=True)[:n_slots]
     state = jax.tree_util.tree_map(lambda a: a[..., order], state)
     return queue._replace(slot_ray=queue.slot_ray[order]), state
@@ -765,11 +816,13 @@ def _queued_start(y0, t_end, h0, args, rhs, settings, events, diagnostic, max_st
     given = jnp.isfinite(h0)
     h_given = jnp.minimum(jnp.abs(h0), settings.max_step)
     start = start._replace(h=jnp.where(given, jnp.sign(start.h) * h_given, start.h))
-    out = jax.tree_util.tree_map(jnp.zeros_like, _result(start))
+    out = _result(start)  # final for the rays that never run
+    order = jnp.argsort(~start.active, stable=True).astype(jnp.int32)
+    n_work = jnp.sum(start.active, dtype=jnp.int32)
     slots = jax.tree_util.tree_map(lambda a: a[..., :n_slots], start)
     slots = slots._replace(active=jnp.zeros((n_slots,), bool))
     start = start._replace(**{name: getattr(start, name)[..., :1] for name in _CONSTANT_AT_START})
-    queue = _Queue(start=start, next_ray=jnp.int32(0),
+    queue = _Queue(start=start, order=order, n_work=n_work, next_ray=jnp.int32(0),
                    slot_ray=jnp.full((n_slots,), -1, jnp.int32), out=out)
     return _load(queue, slots)
 
@@ -803,16 +856,17 @@ def trace_batched(
 
     * ``slots``: rays stepped together (the working batch; min(slots, N), rounded up to a
       multiple of ``BATCH_MULTIPLE``, is used).
-    * ``chunk``: step attempts per compiled call; between calls the host only reads a flag
-      and calls ``progress`` (the working batch is refilled inside the compiled loop).
+    * ``chunk``: at most this many step attempts per compiled call of the step loop; between
+      calls the waiting rays are loaded, the host reads four numbers and calls ``progress``.
     * ``progress``: optional ``progress(n_finished, n_total)`` callback, called by the host
       between chunks (the library itself never prints).
 
-    All N inputs wait in an on-device queue; whenever 1/16 of the slots are free (finished
-    rays, whose results are then written to their rows of the output), the next waiting rays
-    are loaded into them, so there is no host round trip per refill, no idle slot for more
-    than a few iterations, and no recompilation across batches of similar size (the queue is
-    padded to a power of two). When no ray waits any more, the running ones move to smaller
+    All N inputs wait in an on-device queue. The step loop returns as soon as 1/16 of the
+    slots are free while rays wait; a second compiled call then writes the finished rays'
+    results to their rows of the output and loads the next waiting rays into the freed slots,
+    in place (no copy of the queue), so no slot idles for more than a few iterations and
+    batches of similar size share one compiled program (the queue is padded to a power of
+    two). When no ray waits any more, the running ones move to smaller
     and smaller batches (``TAIL_SHRINK``, ``MIN_TAIL_SLOTS``).
 
     One ray's result does not depend on ``chunk``, its slot, the order of the input or the
@@ -841,15 +895,20 @@ def trace_batched(
         jnp.asarray(np.concatenate([t_end, np.zeros(pad)])),
         jnp.asarray(np.concatenate([h_first, np.full(pad, np.nan)])),
         args, n_slots=n_slots, **static)
+    queue, state = carry
+    waiting = jnp.asarray(True)
     while True:
-        carry, more, n_done, n_running = _queued_chunk(carry, args, chunk=int(chunk), **static)
+        state = _stepped(state, waiting, args, chunk=int(chunk), **static)
+        queue, state, flags = _refilled(queue, state)
+        waiting, more, n_done, n_running = (int(v) for v in jax.device_get(flags))
+        waiting = jnp.asarray(bool(waiting))
         if progress is not None:
-            progress(min(int(n_done), n_rays), n_rays)
-        if not bool(more):
+            progress(n_rays if not more else min(n_done, n_rays), n_rays)
+        if not more:
             break
         smaller = n_slots // TAIL_SHRINK
-        if smaller >= MIN_TAIL_SLOTS and int(n_running) <= smaller:
+        if smaller >= MIN_TAIL_SLOTS and n_running <= smaller:
             n_slots = _padded(smaller)
-            carry = _shrunk(*carry[0], carry[1], n_slots=n_slots)
-    out = jax.device_get(carry[0].out)
+            queue, state = _shrunk(*queue, state, n_slots=n_slots)
+    out = jax.device_get(queue.out)
     return jax.tree_util.tree_map(lambda a: a[:n_rays], out)

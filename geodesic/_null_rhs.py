@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 
 import metrics
-from metrics._kerr_mino import AFFINE, MINO_SIZE, mino_hamiltonian, mino_position, mino_rhs, \
+from metrics._kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, mino_position, mino_rhs, \
     mino_rhs_with_tangents, mino_state_from_ray, ray_from_mino_state
 
 RAY_SIZE = 8
@@ -102,6 +102,9 @@ class Flow:
     * ``error_weights``: weights of the ray components in the error norm (None: all 1).
     * ``affine_index``: component holding lambda when the flow's time is not lambda (the
       deviations are then moved along the ray to equal lambda before they are reported).
+    * ``constant_indices``: components of a ray state whose derivative is identically zero
+      (constants of motion; in a beam state their deviations are constant too): the
+      integrator carries them without integrating them.
     """
 
     name: str
@@ -116,6 +119,13 @@ class Flow:
     position: Callable | None = None
     error_weights: tuple | None = None
     affine_index: int | None = None
+    constant_indices: tuple = ()
+
+    def constant_components(self, with_beams: bool) -> tuple:
+        """:attr:`constant_indices` in a ray state, or in a beam state (ray, deviation 0,
+        deviation 1)."""
+        copies = 3 if with_beams else 1
+        return tuple(k * self.size + i for k in range(copies) for i in self.constant_indices)
 
     def beam_state(self, metric, x_up, p_down, dx_up, dp_down):
         """Beam state (n, 3 size): the ray's state and the deviations pushed through
@@ -242,7 +252,8 @@ MINO_FLOW = Flow(
     beam_rhs=_mino_beam_rhs, diagnostic=_mino_diagnostic,
     state_from_ray=_mino_state, ray_from_state=_mino_ray,
     affine_of_state=lambda y, t: y[:, AFFINE], max_step=_mino_max_step,
-    position=mino_position, affine_index=AFFINE, error_weights=(0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0))
+    position=mino_position, affine_index=AFFINE, constant_indices=(E, L, K),
+    error_weights=(0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0))
 
 #: metric classes (by chart) that have the Mino-time flow
 _MINO_CHARTS = frozenset({"boyer_lindquist", "schwarzschild"})

@@ -204,8 +204,12 @@ def _event_rays(metric, event_y, flow):
 
 
 def _integrator_settings(settings: TraceSettings, flow: Flow, with_beams: bool):
-    """The integrator settings with the error weights of ``flow`` and the deviations."""
+    """The integrator settings with the error weights of ``flow`` and the deviations, and
+    the flow's constants of motion carried, not integrated."""
     integrator = settings.integrator
+    if not integrator.constant_components:
+        integrator = dataclasses.replace(
+            integrator, constant_components=flow.constant_components(with_beams))
     w_dev = float(settings.deviation_error_weight)
     if integrator.error_weights is not None or (flow.error_weights is None and
                                                 (w_dev == 1.0 or not with_beams)):

@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic._integrate import IntegratorSettings, _queued_chunk, integrate, trace_batched
+from geodesic._integrate import IntegratorSettings, _stepped, integrate, trace_batched
 
 
 def oscillator_with_quadrature(y, args):
@@ -51,10 +51,10 @@ def test_queue_results_progress_and_one_program_per_size():
     np.testing.assert_allclose(res.t, spans, rtol=1e-14)
     assert seen[-1] == (40, 40)
     assert all(a[0] <= b[0] for a, b in zip(seen, seen[1:]))
-    compiled = _queued_chunk._cache_size()
+    compiled = _stepped._cache_size()
     more = trace_batched(decay, np.ones((50, 2)), rng.uniform(0.5, 8.0, 50),
                          IntegratorSettings(rtol=1e-9, atol=1e-14), slots=16, chunk=7)
-    assert _queued_chunk._cache_size() == compiled
+    assert _stepped._cache_size() == compiled
     assert more.y.shape == (50, 2)
 
 
@@ -109,3 +109,38 @@ def test_no_rays_gives_empty_results():
     # an empty queue returns empty arrays of the right shapes (it raised NameError before)
     res = trace_batched(decay, np.zeros((0, 2)), 1.0)
     assert res.y.shape == (0, 2) and res.status.shape == (0,)
+
+
+def test_constants_carried_not_integrated_give_bitwise_the_same_beams():
+    # The Mino flow's E, L, K (and their deviations) have zero derivative: carrying them
+    # outside the stage arithmetic must change nothing, bitwise, for 48 Kerr beams of the
+    # renderer's settings (sky, horizon and the capture boundary between them)
+    import metrics
+    from geodesic._beams import observer_beams
+    from geodesic._null_rhs import flow_for
+    from geodesic._stops import Stops, build_events, trace_args
+
+    metric = metrics.Kerr(spin=0.9)
+    theta, phi = np.meshgrid(np.linspace(-0.25, 0.25, 8), np.linspace(-0.25, 0.25, 6))
+    view = np.stack([-np.ones(theta.size), theta.ravel(), phi.ravel()], -1)
+    view /= np.linalg.norm(view, axis=-1, keepdims=True)
+    x = np.tile([0.0, 30.0, np.radians(80.0), 0.0], (len(view), 1))
+    beams = observer_beams(metric, x, view, pixel_radius=1e-3)
+    flow = flow_for(metric, "mino")
+    y0 = flow.beam_state(metric, *(jnp.asarray(a) for a in (beams.x_up, beams.p_down,
+                                                           beams.dx_up, beams.dp_down)))
+    stops = Stops(r_escape=1e3)
+    kw = dict(events=build_events(stops, flow, False), args=trace_args(metric, stops, 0.5),
+              diagnostic=flow.diagnostic, max_step_fn=flow.max_step, slots=16)
+    weights = flow.error_weights + (0.0,) * 2 * flow.size
+    constants = flow.constant_components(True)
+    assert constants == (6, 7, 8, 16, 17, 18, 26, 27, 28)
+    integrated = trace_batched(flow.beam_rhs, y0, -1e12, IntegratorSettings(
+        rtol=2e-8, atol=2e-10, error_weights=weights), **kw)
+    carried = trace_batched(flow.beam_rhs, y0, -1e12, IntegratorSettings(
+        rtol=2e-8, atol=2e-10, error_weights=weights, constant_components=constants), **kw)
+    assert set(np.unique(integrated.status).tolist()) == {0, 2}  # sky and horizon
+    for field in ("y", "t", "h", "status", "n_accepted", "n_rejected", "diag_max",
+                  "event_count", "event_t", "event_y"):
+        np.testing.assert_array_equal(getattr(carried, field), getattr(integrated, field),
+                                      err_msg=field)
