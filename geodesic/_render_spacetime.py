@@ -54,6 +54,24 @@ from ._trace import RENDER_TRACE_SETTINGS
 BATCH_BEAMS = 1 << 14
 
 
+#: shading calls are padded to a power of two of at least this many rows: their inputs
+#: (the beams that reached the sky, or the disk) have a different count in every batch, and
+#: jax compiles one program per shape (about 1 s each for a star sky, measured: most of a
+#: small frame's time went into such compiles)
+MIN_SHADE_ROWS = 1 << 10
+
+
+def _bucketed(fn, *arrays):
+    """``fn(*arrays)`` on arrays (n, ...) padded by repeats of row 0 to a power of two
+    (>= ``MIN_SHADE_ROWS``), cut back to n rows: a few shapes serve every batch."""
+    n = int(np.shape(arrays[0])[0])
+    size = max(MIN_SHADE_ROWS, 1 << max(n - 1, 0).bit_length())
+    padded = [np.concatenate([np.asarray(a), np.repeat(np.asarray(a)[:1], size - n, axis=0)])
+              for a in arrays]
+    out = fn(*(jnp.asarray(a) for a in padded))
+    return jax.tree_util.tree_map(lambda v: np.asarray(v)[:n], out)
+
+
 def _direction(theta, phi):
     return jnp.stack([jnp.sin(theta) * jnp.cos(phi), jnp.sin(theta) * jnp.sin(phi),
                       jnp.cos(theta)], axis=-1)
@@ -98,10 +116,13 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     first_disk = np.ones(n, dtype=bool)
     for crossing in range(settings.max_crossings + 1):
         rows = active
-        if backend.name == "jax" and active.size < min(n, trace_settings.slots):
+        if backend.name == "jax" and active.size < min(n, trace_settings.slots) and \
+                trace_settings.min_rays < min(n, trace_settings.slots):
             # jax compiles one program per padded batch shape below ``slots``: re-tracing
             # the few rays that go on through the disk padded (by repeats) to the first
             # pass's size reuses its program instead of compiling a new one per crossing
+            # (not needed when the trace pads to ``min_rays`` itself: its padding rays cost
+            # nothing, these repeats are traced in full)
             rows = np.resize(active, min(n, trace_settings.slots))
         hits = to_numpy(trace_on(scene.spacetime,
                                  jax.tree_util.tree_map(lambda a: a[rows], beams),
@@ -116,11 +137,12 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
         sky = status == int(Status.SKY)
         if np.any(sky):
             rows = active[sky]
-            footprint = tuple(jnp.asarray(np.asarray(a)[sky]) for a in (
+            footprint = tuple(np.asarray(a)[sky] for a in (
                 hits.sky_theta, hits.sky_phi, np.asarray(hits.beam_major) * footprint_scale,
                 np.asarray(hits.beam_minor) * footprint_scale, hits.beam_angle,
                 hits.magnification))
-            light = np.asarray(_sky_light(scene.sky, footprint, jnp.asarray(settings.beams)))
+            light = _bucketed(lambda *f: _sky_light(scene.sky, f, jnp.asarray(settings.beams)),
+                              *footprint)
             radiance[rows] += transmittance[rows, None] * light
             for name, values in (("sky.theta", hits.sky_theta), ("sky.phi", hits.sky_phi),
                                  ("beam.major", hits.beam_major),
@@ -132,16 +154,16 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
         if scene.disk is None or not np.any(disk):
             break
         rows = active[disk]
-        x_up = jnp.asarray(np.asarray(hits.x_up)[disk])
-        p_down = jnp.asarray(np.asarray(hits.p_down)[disk])
-        rgb, alpha, g = (np.asarray(v) for v in _disk_light(
-            scene.disk, x_up, p_down, jnp.asarray(np.asarray(camera_energy)[rows])))
+        x_up = np.asarray(hits.x_up)[disk]
+        p_down = np.asarray(hits.p_down)[disk]
+        rgb, alpha, g = _bucketed(lambda *a: _disk_light(scene.disk, *a), x_up, p_down,
+                                  np.asarray(camera_energy)[rows])
         radiance[rows] += transmittance[rows, None] * rgb
         transmittance[rows] *= 1.0 - alpha
         first = first_disk[rows]
         channels["redshift"][rows[first]] = g[first]
-        channels["hit.r"][rows[first]] = np.asarray(x_up[:, 1])[first]
-        channels["hit.phi"][rows[first]] = np.asarray(x_up[:, 3])[first]
+        channels["hit.r"][rows[first]] = x_up[first, 1]
+        channels["hit.phi"][rows[first]] = x_up[first, 3]
         first_disk[rows] = False
         # continue the transmitted part from the crossing (just past the plane)
         go_on = transmittance[rows] > 1e-4

@@ -278,30 +278,39 @@ def _trace_with_axis_beams(metric, beams, stops, settings, axis, progress):
     return jax.tree_util.tree_map(merge, others, centres)
 
 
-def _trace_core(metric, beams, stops, settings, with_beams, progress):
-    x_up = jnp.asarray(beams.x_up, jnp.float64)
-    p_down = jnp.asarray(beams.p_down, jnp.float64)
-    flow = flow_for(metric, settings.flow)
+@functools.partial(jax.jit, static_argnames=("flow", "with_beams"))
+def _start_states(metric, x_up, p_down, dx_up, dp_down, flow, with_beams):
+    """The flow's initial states (n, size or 3 size) of rays (n, 4) and deviations (n, 2, 4)
+    (one compiled program per padded batch size, not one per eager operation and size)."""
     if with_beams:
-        y0 = flow.beam_state(metric, x_up, p_down, jnp.asarray(beams.dx_up, jnp.float64),
-                             jnp.asarray(beams.dp_down, jnp.float64))
-        rhs = flow.beam_rhs
-    else:
-        y0 = flow.state_from_ray(metric, x_up, p_down)
-        rhs = flow.ray_rhs
+        return flow.beam_state(metric, x_up, p_down, dx_up, dp_down)
+    return flow.state_from_ray(metric, x_up, p_down)
+
+
+def _trace_core(metric, beams, stops, settings, with_beams, progress):
+    flow = flow_for(metric, settings.flow)
+    rhs = flow.beam_rhs if with_beams else flow.ray_rhs
+    n_rays = int(np.shape(beams.x_up)[0])
+    # pad small batches to a power of two (>= 16) so that traces of a few rays share one
+    # compiled program; padding rays (copies of ray 0) get an empty span: never integrated
+    n_shape = min(max(settings.slots, 1), max(16, 1 << max(n_rays - 1, 0).bit_length()))
+    n_shape = max(n_shape, settings.min_rays)
+    n_pad = max(n_shape - n_rays, 0)
+
+    def padded(a, shape):
+        a = np.broadcast_to(np.asarray(a, np.float64), (n_rays,) + shape)
+        return jnp.asarray(np.concatenate([a, np.repeat(a[:1], n_pad, axis=0)]))
+
+    y0 = _start_states(metric, padded(beams.x_up, (4,)), padded(beams.p_down, (4,)),
+                       padded(beams.dx_up, (2, 4)), padded(beams.dp_down, (2, 4)),
+                       flow=flow, with_beams=bool(with_beams))
     events = build_events(stops, flow, settings.locate_sky_and_horizon)
     fraction = settings.max_step_fraction
     args = trace_args(metric, stops, step_fraction=0.0 if fraction is None else fraction)
     max_step_fn = None if fraction is None else flow.max_step
-    n_rays = y0.shape[0]
-    # pad small batches to a power of two (>= 16) so that traces of a few rays share one
-    # compiled program; padding rays have an empty span (inactive from the start)
-    n_shape = min(max(settings.slots, 1), max(16, 1 << max(n_rays - 1, 0).bit_length()))
-    n_shape = max(n_shape, settings.min_rays)
-    n_pad = max(n_shape - n_rays, 0)
     span = np.full(n_rays + n_pad, -abs(settings.affine_max))
     span[n_rays:] = 0.0
-    y0 = jnp.concatenate([y0, jnp.broadcast_to(y0[:1], (n_pad, y0.shape[1]))])
+    y0 = np.asarray(y0)
     integrator = _integrator_settings(settings, flow, with_beams)
 
     def run(y_part, span_part, progress_part):
