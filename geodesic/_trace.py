@@ -80,7 +80,7 @@ class TraceSettings:
       up to 16384 beams, then smaller and smaller sets of rays continuing through the disk:
       without a floor each size would compile anew (~20 s for beams).
     * ``threads``: trace the rays in this many equal parts at once, one host thread each
-      (XLA runs one compiled loop on one core; see :mod:`geodesic._parallel`). Results are
+      (one compiled loop keeps about one core busy; see :mod:`geodesic._parallel`). Results are
       bitwise those of one thread. Parts smaller than ``slots`` rays are not split off.
     * ``locate_sky_and_horizon``: stop a ray exactly on the horizon stop radius or the escape
       sphere (True), or at the end of the step that crossed it (False: no root search, and
