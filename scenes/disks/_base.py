@@ -34,6 +34,7 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
+import warnings
 
 import jax
 import jax.numpy as jnp
@@ -187,9 +188,17 @@ class AbstractDisk(geodesic_base.AbstractDisk):
 
     def for_spacetime(self, metric):
         """This disk around ``metric``'s hole: a copy with its ``spin`` (0 if it has none) and
-        ``mass`` (1 if none)."""
-        return dataclasses.replace(self, spin=getattr(metric, "spin", 0.0),
+        ``mass`` (1 if none). A numeric ``inner_radius`` inside that hole's ISCO is cut at
+        the ISCO (no stable circular orbits inside it), with a warning saying so."""
+        disk = dataclasses.replace(self, spin=getattr(metric, "spin", 0.0),
                                    mass=getattr(metric, "mass", 1.0))
+        if disk.inner_radius != "isco":
+            r_isco = float(isco_radius(float(disk.spin))) * float(disk.mass)
+            if float(disk.inner_radius) < r_isco * (1.0 - _EDGE_TOLERANCE):
+                warnings.warn(f"disk inner_radius {float(disk.inner_radius):g} M is inside the "
+                              f"ISCO ({r_isco:.4g} M at spin {float(disk.spin):g}): the disk "
+                              f"starts at the ISCO", stacklevel=2)
+        return disk
 
     def inner_edge(self):
         """The BL radius where emission starts: max(inner_radius, r_isco), units of length."""

@@ -346,6 +346,21 @@ def test_numeric_inner_radius_inside_isco_is_cut_at_isco():
     np.testing.assert_array_equal(alpha, [0.0, 0.0, 1.0, 1.0])
 
 
+def test_inner_radius_inside_isco_warns_when_placed_around_a_hole():
+    import warnings
+
+    import metrics
+
+    disk = BlackbodyDisk.from_params(inner_radius=2.0, outer_radius=20.0)
+    with pytest.warns(UserWarning, match=r"inside the ISCO \(6 M at spin 0\)"):
+        disk.for_spacetime(metrics.Schwarzschild())
+    # a = 0.9: ISCO 2.32 M, so r = 2.5 is fine and nothing is said
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        BlackbodyDisk.from_params(inner_radius=2.5).for_spacetime(metrics.Kerr(spin=0.9))
+        BlackbodyDisk.from_params().for_spacetime(metrics.Kerr(spin=0.9))
+
+
 # --- registry and parameters -----------------------------------------------------------------
 
 def test_registered_and_parameters():
