@@ -34,8 +34,8 @@ class Box(AbstractShape):
     ```toml
     [[shapes]]
     type = "box"
-    to_world = [{translate = [-0.33, -0.4, -0.28]}, {rotate = {axis = [0, 1, 0],
-                angle = "18.25 deg"}}, {scale = [0.3, 0.61, 0.3]}]
+    to_world = [{translate = [-0.33, -0.4, -0.28]},
+                {rotate = {axis = [0, 1, 0], angle = "18.25 deg"}}, {scale = [0.3, 0.61, 0.3]}]
     ```
 
     Intersection by the slab method in object space (Kay & Kajiya, "Ray tracing complex
