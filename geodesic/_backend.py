@@ -89,71 +89,25 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     ``progress`` is honoured by the jax refill driver only."""
     backend = resolve_backend(backend)
     if backend.name == "torch":
-        from ._backend_torch import trace_torch
+        import torch
 
-        axis = _torch_axis_rows(metric, beams, settings)
+        from ._backend_torch import trace_torch
+        from ._trace import axis_beam_rows, beams_requested, trace_with_axis_beams
+
+        axis = axis_beam_rows(metric, beams, beams_requested(beams, settings))
         if axis is not None:
-            return _trace_torch_with_axis_beams(metric, beams, stops, settings, backend, axis)
+            # the axis treatment is numpy: these hits carry no autograd history, so
+            # differentiate rays, not beams, through the axis
+            return trace_with_axis_beams(
+                beams, settings, axis, torch.as_tensor, None,
+                lambda part, part_settings, _progress: to_numpy(
+                    trace_torch(metric, part, stops, part_settings, backend)))
         return trace_torch(metric, beams, stops, settings, backend)
     if backend.differentiable:
         return _trace_jax_differentiable(metric, beams, stops, settings)
     from ._trace import trace as trace_jax
 
     return trace_jax(metric, beams, stops, settings, progress=progress)
-
-
-def _plain(value):
-    return value.detach().cpu().numpy() if hasattr(value, "detach") else np.asarray(value)
-
-
-def _torch_axis_rows(metric, beams, settings):
-    """Rows of beams near the polar axis (:func:`geodesic._axis_beams.near_axis`), traced as
-    five rays each as :func:`geodesic._trace.trace` does on jax; None when there are none."""
-    from metrics._base import SPHERICAL_CHARTS
-
-    from ._axis_beams import near_axis
-
-    dp_down = _plain(beams.dp_down)
-    with_beams = settings.beams
-    if with_beams is None:
-        with_beams = bool(np.any(dp_down != 0) or np.any(_plain(beams.dx_up) != 0))
-    if not with_beams or metric.chart not in SPHERICAL_CHARTS:
-        return None
-    axis = near_axis(_plain(beams.p_down), dp_down, _plain(beams.pixel_radius))
-    return axis if np.any(axis) else None
-
-
-def _trace_torch_with_axis_beams(metric, beams, stops, settings, backend, axis):
-    """The torch twin of ``geodesic._trace._trace_with_axis_beams``: beams near the axis as
-    five offset rays (their ellipse a central difference, :mod:`geodesic._axis_beams`), the
-    others as beams, merged in order. Returns tensors without autograd history (the axis
-    treatment is numpy), so differentiate rays, not beams, through the axis."""
-    import torch
-
-    from ._axis_beams import beams_from_offsets, offset_rays
-    from ._backend_torch import trace_torch
-
-    def rows_of(tree, rows):
-        return jax.tree_util.tree_map(lambda a: _plain(a)[rows], tree)
-
-    n = axis.size
-    axis_rows, beam_rows = np.flatnonzero(axis), np.flatnonzero(~axis)
-    near = rows_of(beams, axis_rows)
-    rays = dataclasses.replace(settings, beams=False)
-    hits5 = to_numpy(trace_torch(metric, offset_rays(near), stops, rays, backend))
-    centres = rows_of(hits5, np.arange(0, 5 * axis_rows.size, 5))
-    centres = dataclasses.replace(centres, **beams_from_offsets(hits5, near.pixel_radius))
-    if beam_rows.size:
-        others = to_numpy(trace_torch(metric, rows_of(beams, beam_rows), stops, settings,
-                                      backend))
-
-        def merge(a, b):
-            out = np.empty((n,) + a.shape[1:], np.result_type(a, b))
-            out[beam_rows], out[axis_rows] = a, b
-            return out
-
-        centres = jax.tree_util.tree_map(merge, others, centres)
-    return jax.tree_util.tree_map(torch.as_tensor, centres)
 
 
 def _max_step_jax(y, args):

@@ -234,46 +234,68 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
 
     **Returns:** :class:`GeodesicHits` (jax arrays).
     """
-    with_beams = settings.beams
-    if with_beams is None:
-        with_beams = bool(np.any(np.asarray(beams.dp_down) != 0)
-                          or np.any(np.asarray(beams.dx_up) != 0))
-    if with_beams and metric.chart in SPHERICAL_CHARTS:
-        axis = near_axis(beams.p_down, beams.dp_down, beams.pixel_radius)
-        if np.any(axis):
-            return _trace_with_axis_beams(metric, beams, stops, settings, axis, progress)
+    with_beams = beams_requested(beams, settings)
+    axis = axis_beam_rows(metric, beams, with_beams)
+    if axis is not None:
+        return trace_with_axis_beams(
+            beams, settings, axis, jnp.asarray, progress,
+            lambda part, part_settings, part_progress: _trace_core(
+                metric, part, stops, part_settings, part_settings.beams, part_progress))
     return _trace_core(metric, beams, stops, settings, with_beams, progress)
 
 
+def _host(value):
+    """A numpy array of a jax array, numpy array or (detached) torch tensor."""
+    return value.detach().cpu().numpy() if hasattr(value, "detach") else np.asarray(value)
+
+
 def _rows(tree, rows):
-    return jax.tree_util.tree_map(lambda a: np.asarray(a)[rows], tree)
+    return jax.tree_util.tree_map(lambda a: _host(a)[rows], tree)
 
 
-def _trace_with_axis_beams(metric, beams, stops, settings, axis, progress):
-    """:func:`trace` when some beams pass near the polar axis (:mod:`geodesic._axis_beams`):
-    those are traced as five rays each, the others as beams; the results merged in order."""
-    n = int(np.shape(beams.x_up)[0])
+def beams_requested(beams, settings: TraceSettings) -> bool:
+    """``settings.beams``, or (None) whether the input carries non-zero deviations."""
+    if settings.beams is not None:
+        return bool(settings.beams)
+    return bool(np.any(_host(beams.dp_down) != 0) or np.any(_host(beams.dx_up) != 0))
+
+
+def axis_beam_rows(metric, beams, with_beams: bool):
+    """(n,) bool of the beams near the polar axis of a spherical-type chart
+    (:func:`geodesic._axis_beams.near_axis`), or None when there are none."""
+    if not with_beams or metric.chart not in SPHERICAL_CHARTS:
+        return None
+    axis = near_axis(_host(beams.p_down), _host(beams.dp_down), _host(beams.pixel_radius))
+    return axis if np.any(axis) else None
+
+
+def trace_with_axis_beams(beams, settings, axis, to_array, progress, trace_part):
+    """A trace in which the beams near the polar axis (:mod:`geodesic._axis_beams`) are
+    traced as five rays each and the others as beams, the results merged in order (both
+    backends). ``trace_part(beams, settings, progress)`` traces a subset (``settings.beams``
+    says rays or beams) and returns hits of arrays numpy can read; ``to_array`` turns the
+    merged numpy fields into the backend's arrays."""
+    n = int(np.shape(_host(beams.x_up))[0])
     axis_rows = np.flatnonzero(axis)
     beam_rows = np.flatnonzero(~axis)
     near = _rows(beams, axis_rows)
-    rays = dataclasses.replace(settings, beams=False)
-    hits5 = _trace_core(metric, offset_rays(near), stops, rays, False, None)
+    hits5 = trace_part(offset_rays(near), dataclasses.replace(settings, beams=False), None)
     centres = _rows(hits5, np.arange(0, 5 * axis_rows.size, 5))
     centres = dataclasses.replace(centres, **beams_from_offsets(hits5, near.pixel_radius))
     if progress is not None:
         progress(axis_rows.size, n)
     if beam_rows.size == 0:
-        return jax.tree_util.tree_map(jnp.asarray, centres)
-    others = _trace_core(metric, _rows(beams, beam_rows), stops, settings, True,
-                         None if progress is None else
-                         lambda done, _total: progress(axis_rows.size + done, n))
+        return jax.tree_util.tree_map(to_array, centres)
+    others = trace_part(_rows(beams, beam_rows), dataclasses.replace(settings, beams=True),
+                        None if progress is None else
+                        lambda done, _total: progress(axis_rows.size + done, n))
 
     def merge(a, b):
-        a, b = np.asarray(a), np.asarray(b)
+        a, b = _host(a), _host(b)
         out = np.empty((n,) + a.shape[1:], np.result_type(a, b))
         out[beam_rows] = a
         out[axis_rows] = b
-        return jnp.asarray(out)
+        return to_array(out)
 
     return jax.tree_util.tree_map(merge, others, centres)
 

@@ -351,3 +351,35 @@ def test_spin_fit_example_converges():
     history = example.fit(target)
     assert history[-1][0] == pytest.approx(0.9, abs=0.02)
     assert history[-1][1] < history[0][1]
+
+
+def test_beams_over_the_pole_agree_on_both_backends():
+    # Both backends send beams near the polar axis through the one splitter
+    # (geodesic._trace.trace_with_axis_beams): 3 Schwarzschild beams straight over the pole
+    # (L = 0, traced as five offset rays) and 2 equatorial beams, mixed. Sky points agree to
+    # 1e-8 relative (two integrators at rtol 1e-10); the over-pole ellipses are central
+    # differences of such sky directions over 2 eps = 2e-3 rad, which multiplies their
+    # disagreement by ~1e3: 1e-5 relative (1.4e-6 seen).
+    from geodesic._axis_beams import near_axis
+
+    metric = metrics.Schwarzschild()
+    psi = np.radians([35.0, 50.0, 65.0, 40.0, 60.0])
+    over = np.array([True, True, True, False, False])
+    view = np.stack([-np.cos(psi), np.where(over, -np.sin(psi), 0.0),
+                     np.where(over, 0.0, np.sin(psi))], axis=-1)
+    x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (5, 1))
+    beams = observer_beams(metric, x, view, pixel_radius=1e-3)
+    np.testing.assert_array_equal(near_axis(beams.p_down, beams.dp_down, beams.pixel_radius),
+                                  over)
+    settings = TraceSettings(integrator=IntegratorSettings(rtol=1e-10, atol=1e-12))
+    stops = Stops(r_escape=1e3)
+    on_jax = to_numpy(trace(metric, beams, stops, settings, backend="jax"))
+    on_torch = to_numpy(trace(metric, beams, stops, settings, backend="torch"))
+    np.testing.assert_array_equal(on_jax.status, Status.SKY)
+    np.testing.assert_array_equal(on_torch.status, Status.SKY)
+    for name in ("sky_theta", "sky_phi"):
+        np.testing.assert_allclose(getattr(on_torch, name), getattr(on_jax, name), rtol=1e-8,
+                                   err_msg=name)
+    for name in ("beam_major", "beam_minor", "magnification"):
+        np.testing.assert_allclose(getattr(on_torch, name), getattr(on_jax, name), rtol=1e-5,
+                                   err_msg=name)
