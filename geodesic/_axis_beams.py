@@ -14,13 +14,13 @@ collapses (the ray then FAILS). DNGR's code (James et al. 2015, CQG 32 065001) h
 chart; they do not say what they do on the axis.
 
 **What.** A beam is *near the axis* when the change of L across its own disc is not small
-against L: |L| <= ``AXIS_MARGIN`` * pixel_radius * max_k |dL_k| (L and dL_k are conserved in
-the axisymmetric metrics that use these charts, so the test at the camera holds along the
-ray; eps = pixel_radius, at most ``MAX_OFFSET``). Such beams are traced as five rays, the
-centre and x +- eps dx_k, p +- eps dp_k (the beam's own disc), without deviation vectors; the
-sky Jacobian is the central difference of the sky directions (n_+ - n_-) / (2 eps) projected on the centre's
-(e_theta, e_phi), i.e. the secant of the lens map over the pixel's disc, which the linear
-beam approximates elsewhere (to O(eps^2): ~1 % of the beam at the margin |L| = 10 eps |dL|).
+against L: |L| <= ``AXIS_MARGIN`` * pixel_radius * max_k |dL_k| (L and dL_k are conserved in the
+axisymmetric metrics that use these charts, so the test at the camera holds along the ray; eps =
+pixel_radius, at most ``MAX_OFFSET``). Such beams are traced as five rays, the centre and x +-
+eps dx_k, p +- eps dp_k (the beam's own disc), without deviation vectors; the sky Jacobian is
+the central difference of the sky directions (n_+ - n_-) / (2 eps) projected on the centre's
+(e_theta, e_phi), i.e. the secant of the lens map over the pixel's disc, which the linear beam
+approximates elsewhere (to O(eps^2): ~1 % of the beam at the margin |L| = 10 eps |dL|).
 Where one side of a pair does not reach the sky, the one-sided difference is used; where
 neither does, the beam is 0. The final deviation vectors are the same differences of the
 offset rays' end states (phi differences wrapped to (-pi, pi]): they differ from the linear

@@ -472,7 +472,6 @@ def _integrate_torch(metric, y0, stops, settings, backend: TorchBackend):
     n = y0.shape[0]
     y0 = torch.cat([y0[:, :8], torch.zeros_like(y0[:, :1]), y0[:, 8:]], dim=-1)
     levels = _levels(metric, stops, settings)
-    fraction = settings.max_step_fraction
     with torch.no_grad():
         y_start = y0.detach()
         finite = torch.isfinite(y_start).all(dim=-1)

@@ -75,6 +75,7 @@ import numpy as np
 from metrics import pytree_dataclass
 
 from ._events import Event, crossed
+from ._padding import pad_with_first_row
 from ._rk_tableaus import ButcherTableau, get_tableau
 from ._status import Status
 
@@ -776,29 +777,23 @@ def _stepped(state, waiting, args, rhs, settings, events, diagnostic, max_step_f
 @functools.partial(jax.jit, donate_argnames=("queue", "state"))
 def _refilled(queue, state):
     """Finished rays written out and waiting rays loaded into the free slots (in place: the
-    queue is donated), with what the host loop needs: (waiting, more, n_done, n_running)."""
+    queue is donated), with what the host loop needs: (waiting, running, n_done)."""
     queue, state = _load(queue, state)
-    n_rays = queue.start.t_end.shape[-1]
     waiting = queue.next_ray < queue.n_work
     running = jnp.sum(state.active, dtype=jnp.int32)
     # rays integrated to their end (the ones never loaded are counted by the host at the end)
     n_done = queue.next_ray - jnp.sum(queue.slot_ray >= 0, dtype=jnp.int32)
-    # the tail (nothing waits) may move to a smaller batch: the host needs the running count
-    n_running = jnp.where(waiting, n_rays, running)
-    return queue, state, (waiting, waiting | (running > 0), n_done, n_running)
+    return queue, state, (waiting, running, n_done)
 
 
-@functools.partial(jax.jit, static_argnames=("n_slots",),
-                   donate_argnames=("start", "order", "out"))
-def _shrunk(start, order, n_work, next_ray, slot_ray, out, state, n_slots):
-    """The working batch cut to its first ``n_slots`` slots after moving the running rays
-    there (stable: they keep their order), finished rays written out first. The caller
-    guarantees at most ``n_slots`` rays run and none waits. (The queue's arrays are donated:
-    they are updated in place; the per-slot ones change shape.)"""
-    queue = _write_finished(_Queue(start, order, n_work, next_ray, slot_ray, out), state)
+@functools.partial(jax.jit, static_argnames=("n_slots",))
+def _shrunk(slot_ray, state, n_slots):
+    """(slot_ray, state) of the working batch cut to its first ``n_slots`` slots after
+    moving the running rays there (stable: they keep their order). The caller guarantees at
+    most ``n_slots`` rays run, none waits and the finished ones are written out (as
+    :func:`_refilled` leaves them)."""
     order = jnp.argsort(~state.active, stable=True)[:n_slots]
-    state = jax.tree_util.tree_map(lambda a: a[..., order], state)
-    return queue._replace(slot_ray=queue.slot_ray[order]), state
+    return slot_ray[order], jax.tree_util.tree_map(lambda a: a[..., order], state)
 
 
 #: the tail of a batch (no ray waiting) moves to a working batch this many times smaller once
@@ -891,7 +886,7 @@ def trace_batched(
     h_first = np.full(n_rays, np.nan) if h0 is None else \
         np.broadcast_to(np.asarray(h0, np.float64), (n_rays,))
     carry = _queued_start(
-        jnp.asarray(np.concatenate([y0, np.repeat(y0[:1], pad, axis=0)])),
+        jnp.asarray(pad_with_first_row(y0, n_queue)),
         jnp.asarray(np.concatenate([t_end, np.zeros(pad)])),
         jnp.asarray(np.concatenate([h_first, np.full(pad, np.nan)])),
         args, n_slots=n_slots, **static)
@@ -900,15 +895,17 @@ def trace_batched(
     while True:
         state = _stepped(state, waiting, args, chunk=int(chunk), **static)
         queue, state, flags = _refilled(queue, state)
-        waiting, more, n_done, n_running = (int(v) for v in jax.device_get(flags))
-        waiting = jnp.asarray(bool(waiting))
+        waiting, running, n_done = (int(v) for v in jax.device_get(flags))
+        more = waiting or running > 0
         if progress is not None:
             progress(n_rays if not more else min(n_done, n_rays), n_rays)
         if not more:
             break
         smaller = n_slots // TAIL_SHRINK
-        if smaller >= MIN_TAIL_SLOTS and n_running <= smaller:
+        if not waiting and smaller >= MIN_TAIL_SLOTS and running <= smaller:
             n_slots = _padded(smaller)
-            queue, state = _shrunk(*queue, state, n_slots=n_slots)
+            slot_ray, state = _shrunk(queue.slot_ray, state, n_slots=n_slots)
+            queue = queue._replace(slot_ray=slot_ray)
+        waiting = jnp.asarray(bool(waiting))
     out = jax.device_get(queue.out)
     return jax.tree_util.tree_map(lambda a: a[:n_rays], out)

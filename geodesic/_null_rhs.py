@@ -26,8 +26,8 @@ import jax
 import jax.numpy as jnp
 
 import metrics
-from metrics._kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, mino_position, mino_rhs, \
-    mino_rhs_with_tangents, mino_state_from_ray, ray_from_mino_state
+from metrics._kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, mino_position, \
+    mino_rhs, mino_rhs_with_tangents, mino_state_from_ray, ray_from_mino_state
 
 RAY_SIZE = 8
 BEAM_SIZE = 24

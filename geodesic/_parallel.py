@@ -1,15 +1,15 @@
 """Tracing on several CPU cores: equal parts of a batch of rays, one host thread each.
 
 XLA's CPU backend runs a compiled program on its own thread pool (one worker per core, or
-``NPROC``), but the integrator's loop (element-wise work on a working batch of ~1024 rays)
-keeps only about one core busy: measured on 2 cores, one program uses 1.75 cores of CPU time
-for 1.2x the speed of one pinned core, the rest is the second worker waiting. Two independent
-parts of the same batch, dispatched from two Python threads, run at the same time (jax
-releases the GIL while a compiled program runs): 1.6-1.7x the rays per second of one thread
-on a 2-core machine, at about the CPU time of one pinned core per ray. The parts have equal sizes (the last padded with rays whose span is
-empty, which finish at once), so they share one compiled program; every ray's result is
-bitwise what one thread gives (the integrator's results do not depend on a ray's neighbours
-or position in the queue, tests/unit/test_integrate.py).
+``NPROC``), but the integrator's loop (element-wise work on a working batch of ~1024 rays) keeps
+only about one core busy: measured on 2 cores, one program uses 1.75 cores of CPU time for 1.2x
+the speed of one pinned core, the rest is the second worker waiting. Two independent parts of
+the same batch, dispatched from two Python threads, run at the same time (jax releases the GIL
+while a compiled program runs): 1.6-1.7x the rays per second of one thread on a 2-core machine,
+at about the CPU time of one pinned core per ray. The parts have equal sizes (the last padded
+with rays whose span is empty, which are never integrated), so they share one compiled program;
+every ray's result is bitwise what one thread gives (the integrator's results do not depend on a
+ray's neighbours or position in the queue, tests/unit/test_integrate.py).
 """
 
 from __future__ import annotations
@@ -20,6 +20,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import jax
 import numpy as np
+
+from ._padding import pad_with_first_row
 
 
 def default_threads() -> int:
@@ -43,8 +45,7 @@ def run_in_threads(run, y0, span, threads: int, min_part: int, progress=None):
         return run(y0, span, progress)
     size = -(-n // parts)
     pad = parts * size - n
-    y0 = np.asarray(y0)
-    y0 = np.concatenate([y0, np.repeat(y0[:1], pad, axis=0)])
+    y0 = pad_with_first_row(y0, parts * size)
     span = np.concatenate([np.broadcast_to(np.asarray(span, np.float64), (n,)), np.zeros(pad)])
     done = [0] * parts
     lock = threading.Lock()

@@ -46,6 +46,7 @@ from ._backend import trace as trace_on
 from ._beams import Beams
 from ._progress import NoProgress
 from ._render import Image, _tile_order, assemble_image, jittered_positions, version
+from ._padding import pad_with_first_row
 from ._status import Status
 from ._stops import DiskStop, Stops
 from ._trace import RENDER_TRACE_SETTINGS
@@ -66,9 +67,7 @@ def _bucketed(fn, *arrays):
     (>= ``MIN_SHADE_ROWS``), cut back to n rows: a few shapes serve every batch."""
     n = int(np.shape(arrays[0])[0])
     size = max(MIN_SHADE_ROWS, 1 << max(n - 1, 0).bit_length())
-    padded = [np.concatenate([np.asarray(a), np.repeat(np.asarray(a)[:1], size - n, axis=0)])
-              for a in arrays]
-    out = fn(*(jnp.asarray(a) for a in padded))
+    out = fn(*(jnp.asarray(pad_with_first_row(a, size)) for a in arrays))
     return jax.tree_util.tree_map(lambda v: np.asarray(v)[:n], out)
 
 

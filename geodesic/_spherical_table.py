@@ -64,6 +64,7 @@ from metrics import pytree_dataclass
 
 from ._events import Event
 from ._integrate import IntegratorSettings, trace_batched
+from ._padding import pad_with_first_row
 
 #: event labels of the plane integration (statuses of the integrator's terminal events)
 _SEAM_UPPER, _SEAM_LOWER, _ESCAPED = 100, 101, 102
@@ -237,7 +238,7 @@ def trace_plane(metric, l_camera, psi, settings: SphericalTableSettings = Spheri
             break
         # pad to at least `slots` rays (empty spans) so one compiled chunk serves every call
         n_pad = max(settings.slots - pending.size, 0)
-        y_in = np.concatenate([y[pending], np.repeat(y[pending[:1]], n_pad, axis=0)])
+        y_in = pad_with_first_row(y[pending], pending.size + n_pad)
         t_in = np.concatenate([np.full(pending.size, 1e9), np.zeros(n_pad)])
         res = trace_batched(_plane_rhs, y_in, t_in, settings.integrator, events=_EVENTS,
                             args=args, slots=settings.slots, chunk=128,

@@ -40,6 +40,7 @@ from metrics._base import SPHERICAL_CHARTS
 from ._axis_beams import beams_from_offsets, near_axis, offset_rays
 from ._integrate import IntegratorSettings, trace_batched
 from ._null_rhs import Flow, flow_for
+from ._padding import pad_with_first_row
 from ._parallel import default_threads, run_in_threads
 from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
                        sky_angles, sky_jacobian)
@@ -321,7 +322,7 @@ def _trace_core(metric, beams, stops, settings, with_beams, progress):
 
     def padded(a, shape):
         a = np.broadcast_to(np.asarray(a, np.float64), (n_rays,) + shape)
-        return jnp.asarray(np.concatenate([a, np.repeat(a[:1], n_pad, axis=0)]))
+        return jnp.asarray(pad_with_first_row(a, n_rays + n_pad))
 
     y0 = _start_states(metric, padded(beams.x_up, (4,)), padded(beams.p_down, (4,)),
                        padded(beams.dx_up, (2, 4)), padded(beams.dp_down, (2, 4)),

@@ -219,9 +219,9 @@ def render_strip(width, b_lo, b_hi):
 def measure_subrings(b, status, sky_phi, first):
     """From the outermost pixel (in the sky's image ``first``) inwards: the sky's image n of
     every escaping pixel (``first`` + the count of sign changes of sin(sky.phi): the escape
-    direction crosses the line of sight once per half turn), the pixel counts of each image and the edges (midpoints of the pixel pairs
-    where the image changes). NaN edges / no counts when the escaping pixels are not one run
-    outside the shadow."""
+    direction crosses the line of sight once per half turn), the pixel counts of each image
+    and the edges (midpoints of the pixel pairs where the image changes). NaN edges / no
+    counts when the escaping pixels are not one run outside the shadow."""
     import geodesic
 
     order = np.argsort(b)[::-1]
