@@ -28,6 +28,7 @@ import jax.numpy as jnp
 import metrics
 from metrics._kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, mino_position, \
     mino_rhs, mino_rhs_with_tangents, mino_state_from_ray, ray_from_mino_state
+from metrics._sincos import sincos
 
 RAY_SIZE = 8
 BEAM_SIZE = 24
@@ -95,8 +96,8 @@ class Flow:
     * ``diagnostic``: (y, args) -> H (n,) of the central ray (0 on a null ray).
     * ``state_from_ray``: (metric, x_up, p_down) -> ray state (n, size).
     * ``ray_from_state``: (metric, y) -> (x_up, p_down) of ray states (n, size).
-    * ``position``: y -> x_up (n, 4) of ray states (what stop surfaces read); None: the
-      state's first four components are x_up.
+    * ``position``: (y, args) -> x_up (n, 4) of ray states (what stop surfaces read); None:
+      the state's first four components are x_up.
     * ``affine_of_state``: (y, t) -> lambda at the end (t: the integrator's time).
     * ``max_step``: (y, args) -> cap on |h| that keeps |d lambda| <= step_fraction r.
     * ``error_weights``: weights of the ray components in the error norm (None: all 1).
@@ -236,12 +237,17 @@ def _mino_ray(metric, y):
     return ray_from_mino_state(y, mass, a)
 
 
+def _mino_position(y, args):
+    mass, a = _kerr_parameters(args.metric)
+    return mino_position(y, mass, a)
+
+
 def _mino_max_step(y, args):
     # d lambda = Sigma d tau: |d tau| <= fraction r / Sigma = fraction u / (1 + a^2 cos^2 u^2)
     # keeps |d lambda| <= fraction r
     mass, a = _kerr_parameters(args.metric)
     u = jnp.abs(y[:, 1])
-    return args.step_fraction * u / (1.0 + (a * jnp.cos(y[:, 2]) * u) ** 2)
+    return args.step_fraction * u / (1.0 + (a * sincos(y[:, 2])[1] * u) ** 2)
 
 
 #: Carter's separated equations in Mino time and u = 1/r (Kerr and Schwarzschild in their
@@ -252,7 +258,7 @@ MINO_FLOW = Flow(
     beam_rhs=_mino_beam_rhs, diagnostic=_mino_diagnostic,
     state_from_ray=_mino_state, ray_from_state=_mino_ray,
     affine_of_state=lambda y, t: y[:, AFFINE], max_step=_mino_max_step,
-    position=mino_position, affine_index=AFFINE, constant_indices=(E, L, K),
+    position=_mino_position, affine_index=AFFINE, constant_indices=(E, L, K),
     error_weights=(0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0))
 
 #: metric classes (by chart) that have the Mino-time flow

@@ -28,6 +28,7 @@ import jax.numpy as jnp
 
 from metrics import pytree_dataclass
 from metrics._base import CARTESIAN_CHARTS
+from metrics._sincos import sincos
 
 from ._events import Event
 from ._status import Status
@@ -114,10 +115,11 @@ def escape_level(y, args):
 
 
 def plane_level(y, args):
-    """cos(theta) (spherical-type charts) or z (Cartesian-type charts)."""
+    """cos(theta) (spherical-type charts; the vectorising polynomial of
+    :mod:`metrics._sincos`, evaluated every step) or z (Cartesian-type charts)."""
     if args.metric.chart in CARTESIAN_CHARTS:
         return y[:, 3]
-    return jnp.cos(y[:, 2])
+    return sincos(y[:, 2])[1]
 
 
 def in_disk(y, args):
@@ -160,14 +162,12 @@ def _in_flow(event: Event, flow) -> Event:
     position = flow.position
 
     def fn(y, args):
-        return event.fn(position(y), args)
+        return event.fn(position(y, args), args)
 
-    where = None
-    if event.where is not None:
-        def where(y, args):
-            return event.where(position(y), args)
+    def where(y, args):
+        return event.where(position(y, args), args)
 
-    return dataclasses.replace(event, fn=fn, where=where)
+    return dataclasses.replace(event, fn=fn, where=None if event.where is None else where)
 
 
 def build_events(stops: Stops, flow=None, locate_sky_and_horizon: bool = True

@@ -24,6 +24,7 @@ from ._charts import carry_covector, kerr_schild_from_boyer_lindquist, \
     kerr_schild_from_boyer_lindquist_jacobian
 from ._parameters import check_mass, check_spin, metric_param
 from ._pytree import pytree_dataclass
+from ._sincos import sincos
 
 
 class KerrLapseShift(NamedTuple):
@@ -122,9 +123,10 @@ class Kerr(AbstractMetric):
         xp = namespace(x_up)
         r, theta = x_up[..., 1], x_up[..., 2]
         m, a = self.mass, self.a
-        st = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
+        sin_theta, cos_theta = sincos(theta)
+        st = away_from_zero(xp, sin_theta, SIN_FLOOR)
         s2 = st**2
-        rho2 = away_from_zero(xp, r**2 + a**2 * xp.cos(theta) ** 2, DENOMINATOR_FLOOR)
+        rho2 = away_from_zero(xp, r**2 + a**2 * cos_theta**2, DENOMINATOR_FLOOR)
         delta_raw = r**2 - 2.0 * m * r + a**2
         delta = away_from_zero(xp, delta_raw, DENOMINATOR_FLOOR)
         sigma2 = (r**2 + a**2) ** 2 - a**2 * delta_raw * s2
@@ -185,8 +187,8 @@ class Kerr(AbstractMetric):
         r, theta = x_up[..., 1], x_up[..., 2]
         p_t, p_r, p_theta, p_phi = (p_down[..., i] for i in range(4))
         m, a = self.mass, self.a
-        st = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
-        ct = xp.cos(theta)
+        sin_theta, ct = sincos(theta)
+        st = away_from_zero(xp, sin_theta, SIN_FLOOR)
         rho2 = away_from_zero(xp, r**2 + (a * ct) ** 2, DENOMINATOR_FLOOR)
         delta = away_from_zero(xp, r**2 - 2.0 * m * r + a**2, DENOMINATOR_FLOOR)
         d_delta = 2.0 * (r - m)

@@ -29,25 +29,58 @@ second-order form of Fujita & Hikida 2009, CQG 26 135002, and DNGR's reason for 
 
 The state, ``MINO_SIZE`` = 10 components,
 
-    y = (t, u, theta, phi, u', theta', E, L, K, lambda),
+    y = (t, u, theta, psi, u', theta', E, L, K, lambda),
 
-has u' = du/dtau = -(1 - 2 M u + a^2 u^2) p_r, theta' = p_theta, the constants (zero
+holds, in place of phi, psi = phi - a F(r) with F(r) = int dr / Delta =
+ln|(r - r_+) / (r - r_-)| / (r_+ - r_-) (so F -> 0 at infinity, psi = phi there): the azimuth
+of the outgoing Kerr-Schild-type chart, regular on the past horizon. In BL, dphi/dtau ~
+a P / Delta diverges logarithmically at the horizon; a ray traced backward to the horizon
+stop (in forward time it leaves the past horizon, dr/dtau = +sqrt(R) -> P) then spent many
+small steps there, a third of them rejected, to resolve an azimuth nothing else depends on.
+With
+
+    dpsi/dtau = dphi/dtau - (a / Delta) dr/dtau = a (P + dr/dtau) / Delta - a E + L / sin^2
+              = a (u^2 P + u') / (u^2 Delta) - a E + L / sin^2 theta,
+
+the divergent parts cancel there (a (P^2 - R) / (Delta (P - dr/dtau)) = a K / (P + sqrt R)
+for an outgoing ray): bench_kerr's beams took 22 % fewer step attempts. phi = psi + a F(r)
+is restored by :func:`ray_from_mino_state` (the ray's end states) and :func:`mino_position`.
+
+It has u' = du/dtau = -(1 - 2 M u + a^2 u^2) p_r, theta' = p_theta, the constants (zero
 derivative: exactly conserved) and the affine parameter lambda as a quadrature. u'^2 - U and
 theta'^2 - Theta are first integrals of the second-order system, zero for a state made by
 :func:`mino_state_from_ray`, so the flow stays null up to the integration error. The flow is
-regular at turning points and finite on the horizon (only t and phi diverge there,
-logarithmically). K is computed as p_theta^2 + (L / sin theta - a E sin theta)^2, equal to
+regular at turning points and finite on the horizon (only t diverges there, logarithmically:
+a quadrature nothing reads back, and out of the error norm). K is computed as p_theta^2 + (L / sin theta - a E sin theta)^2, equal to
 Q + (L - a E)^2 identically.
+
+The right-hand sides and H take sin theta and cos theta from :func:`metrics._sincos.sincos`
+(polynomials, within 2 ulp of libm): XLA's CPU backend calls libm once per element for
+``sin``/``cos``, which was 39 % of a beam trace; with the polynomials a beam costs 1.8x less
+(bench_kerr 256x256, one core: 137 -> 77 us per beam).
 """
 
 from __future__ import annotations
 
 from ._array import DENOMINATOR_FLOOR, SIN_FLOOR, away_from_zero, namespace, vector
+from ._sincos import sincos
 
 #: components of a Mino-time state
 MINO_SIZE = 10
-#: index of each component of a Mino-time state
+#: index of each component of a Mino-time state (PHI holds psi = phi - a F(r), see above)
 T, U, THETA, PHI, DU, DTHETA, E, L, K, AFFINE = range(MINO_SIZE)
+
+
+def horizon_phase(u, mass, a):
+    """a F(r) at u = 1/r, (*b,): F(r) = int dr / Delta = ln|(1 - r_+ u) / (1 - r_- u)| /
+    (r_+ - r_-) (zero at infinity; needs |a| < M, r_+ > r_-), so that phi = psi + a F;
+    finite on the horizons (the logarithm's argument is floored)."""
+    xp = namespace(u)
+    root = (mass * mass - a * a) ** 0.5
+    r_plus, r_minus = mass + root, mass - root
+    outer = xp.maximum(xp.abs(1.0 - r_plus * u), DENOMINATOR_FLOOR)
+    inner = xp.maximum(xp.abs(1.0 - r_minus * u), DENOMINATOR_FLOOR)
+    return a * (xp.log(outer) - xp.log(inner)) / (r_plus - r_minus)
 
 
 def mino_rhs(y, mass, a):
@@ -55,14 +88,15 @@ def mino_rhs(y, mass, a):
     xp = namespace(y)
     u, theta, du, dtheta = y[..., U], y[..., THETA], y[..., DU], y[..., DTHETA]
     energy, l_z, k = y[..., E], y[..., L], y[..., K]
-    st = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
-    ct = xp.cos(theta)
+    sin_theta, ct = sincos(theta)
+    st = away_from_zero(xp, sin_theta, SIN_FLOOR)
     u2 = u * u
     b = a * (a * energy - l_z)
     p_scaled = energy + b * u2  # u^2 P
     delta_scaled = 1.0 - 2.0 * mass * u + a * a * u2  # u^2 Delta
     # u^2 P / (u^2 Delta) = P / Delta, regular at u = 0
-    p_over_delta = p_scaled / away_from_zero(xp, delta_scaled, DENOMINATOR_FLOOR)
+    inv_delta = 1.0 / away_from_zero(xp, delta_scaled, DENOMINATOR_FLOOR)
+    p_over_delta = p_scaled * inv_delta
     inv_u2 = 1.0 / away_from_zero(xp, u2, DENOMINATOR_FLOOR)
     inv_s2 = 1.0 / (st * st)
     zero = xp.zeros_like(u)
@@ -70,7 +104,7 @@ def mino_rhs(y, mass, a):
         (inv_u2 + a * a) * p_over_delta - a * (a * energy * st * st - l_z),
         du,
         dtheta,
-        a * p_over_delta - a * energy + l_z * inv_s2,
+        a * (p_scaled + du) * inv_delta - a * energy + l_z * inv_s2,  # psi: see above
         u * (2.0 * b * p_scaled - k * (1.0 - 3.0 * mass * u + 2.0 * a * a * u2)),
         ct * (l_z * l_z * inv_s2 / st - a * a * energy * energy * st),
         zero,
@@ -80,11 +114,12 @@ def mino_rhs(y, mass, a):
     ])
 
 
-def mino_position(y):
-    """x_up (*b, 4) = (t, 1/u, theta, phi) of Mino-time states y (*b, 10)."""
+def mino_position(y, mass, a):
+    """x_up (*b, 4) = (t, 1/u, theta, phi = psi + a F) of Mino-time states y (*b, 10)."""
     xp = namespace(y)
     u = away_from_zero(xp, y[..., U], DENOMINATOR_FLOOR)
-    return vector(xp, [y[..., T], 1.0 / u, y[..., THETA], y[..., PHI]])
+    return vector(xp, [y[..., T], 1.0 / u, y[..., THETA], y[..., PHI] + horizon_phase(
+        y[..., U], mass, a)])
 
 
 def mino_state_from_ray(x_up, p_down, mass, a, affine=None):
@@ -99,7 +134,8 @@ def mino_state_from_ray(x_up, p_down, mass, a, affine=None):
     delta_scaled = 1.0 - 2.0 * mass * u + a * a * u * u
     k = p_theta**2 + (l_z / st - a * energy * st) ** 2
     lam = xp.zeros_like(r) if affine is None else affine
-    return vector(xp, [x_up[..., 0], u, theta, x_up[..., 3], -delta_scaled * p_r, p_theta,
+    psi = x_up[..., 3] - horizon_phase(u, mass, a)
+    return vector(xp, [x_up[..., 0], u, theta, psi, -delta_scaled * p_r, p_theta,
                        energy, l_z, k, lam])
 
 
@@ -110,7 +146,7 @@ def ray_from_mino_state(y, mass, a):
     u = y[..., U]
     delta_scaled = away_from_zero(xp, 1.0 - 2.0 * mass * u + a * a * u * u, DENOMINATOR_FLOOR)
     p_down = vector(xp, [-y[..., E], -y[..., DU] / delta_scaled, y[..., DTHETA], y[..., L]])
-    return mino_position(y), p_down
+    return mino_position(y, mass, a), p_down
 
 
 def mino_hamiltonian(y, mass, a):
@@ -119,8 +155,8 @@ def mino_hamiltonian(y, mass, a):
     xp = namespace(y)
     u, theta, du, dtheta = y[..., U], y[..., THETA], y[..., DU], y[..., DTHETA]
     energy, l_z, k = y[..., E], y[..., L], y[..., K]
-    st = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
-    ct = xp.cos(theta)
+    sin_theta, ct = sincos(theta)
+    st = away_from_zero(xp, sin_theta, SIN_FLOOR)
     u2 = u * u
     delta_scaled = away_from_zero(xp, 1.0 - 2.0 * mass * u + a * a * u2, DENOMINATOR_FLOOR)
     b = a * (a * energy - l_z)
@@ -141,8 +177,8 @@ def mino_rhs_with_tangents(y, tangents, mass, a):
     xp = namespace(y)
     u_raw, theta, du, dtheta = y[..., U], y[..., THETA], y[..., DU], y[..., DTHETA]
     energy, l_z, k = y[..., E], y[..., L], y[..., K]
-    st = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
-    ct = xp.cos(theta)
+    sin_theta, ct = sincos(theta)
+    st = away_from_zero(xp, sin_theta, SIN_FLOOR)
     u = away_from_zero(xp, u_raw, DENOMINATOR_FLOOR)
     inv_u = 1.0 / u
     inv_u2 = inv_u * inv_u
@@ -163,7 +199,7 @@ def mino_rhs_with_tangents(y, tangents, mass, a):
         (inv_u2 + a2) * p_over_delta - a * (a * energy * st * st - l_z),
         du,
         dtheta,
-        a * p_over_delta - a * energy + l_z * inv_s2,
+        a * (p_scaled + du) * inv_delta - a * energy + l_z * inv_s2,
         u_raw * radial_force,
         ct * polar_h,
         zero,
@@ -190,7 +226,8 @@ def mino_rhs_with_tangents(y, tangents, mass, a):
             - a * (a * d_e * st * st + 2.0 * a * energy * st * ct * d_theta - d_l),
             d_du,
             d_dtheta,
-            a * d_pod - a * d_e + d_l * inv_s2 + l_z * d_inv_s2,
+            a * (d_pod + (d_du - du * inv_delta * d_delta) * inv_delta) - a * d_e
+            + d_l * inv_s2 + l_z * d_inv_s2,
             d_u * radial_force + u_raw * (2.0 * d_b * p_scaled + 2.0 * b * d_p - d_k * g_u
                                           - k * d_g),
             -st * d_theta * polar_h + ct * d_h,

@@ -19,6 +19,7 @@ from ._charts import (
     spherical_from_cartesian,
 )
 from ._pytree import pytree_dataclass
+from ._sincos import sincos
 
 
 @pytree_dataclass
@@ -94,7 +95,7 @@ class MinkowskiSpherical(AbstractMetric):
         xp = namespace(x_up)
         r, theta = x_up[..., 1], x_up[..., 2]
         r = away_from_zero(xp, r, SIN_FLOOR)
-        sin_theta = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
+        sin_theta = away_from_zero(xp, sincos(theta)[0], SIN_FLOOR)
         zero, one = xp.zeros_like(r), xp.ones_like(r)
         return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
                            [zero, zero, 1.0 / r**2, zero],
@@ -110,12 +111,13 @@ class MinkowskiSpherical(AbstractMetric):
         r, theta = x_up[..., 1], x_up[..., 2]
         p_t, p_r, p_theta, p_phi = (p_down[..., i] for i in range(4))
         r = away_from_zero(xp, r, SIN_FLOOR)
-        inv_st = 1.0 / away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
+        sin_theta, cos_theta = sincos(theta)
+        inv_st = 1.0 / away_from_zero(xp, sin_theta, SIN_FLOOR)
         q = p_phi * inv_st
         zero = xp.zeros_like(r)
         dx_up = vector(xp, [-p_t, p_r, p_theta / r**2, q * inv_st / r**2])
         dp_down = vector(xp, [zero, (p_theta**2 + q**2) / r**3,
-                              q**2 * xp.cos(theta) * inv_st / r**2, zero])
+                              q**2 * cos_theta * inv_st / r**2, zero])
         return dx_up, dp_down
 
     def conserved(self, x_up, p_down):

@@ -20,6 +20,7 @@ from ._charts import carry_covector, kerr_schild_from_boyer_lindquist, \
     kerr_schild_from_boyer_lindquist_jacobian
 from ._parameters import check_mass, metric_param
 from ._pytree import pytree_dataclass
+from ._sincos import sincos
 
 
 @pytree_dataclass
@@ -71,7 +72,7 @@ class Schwarzschild(AbstractMetric):
         r, theta = x_up[..., 1], x_up[..., 2]
         f = self._f(xp, r)
         r_safe = away_from_zero(xp, r, SIN_FLOOR)
-        sin_theta = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
+        sin_theta = away_from_zero(xp, sincos(theta)[0], SIN_FLOOR)
         zero = xp.zeros_like(r)
         return matrix(xp, [[-1.0 / away_from_zero(xp, f, DENOMINATOR_FLOOR), zero, zero, zero],
                            [zero, f, zero, zero],
@@ -105,8 +106,8 @@ class Schwarzschild(AbstractMetric):
         r = away_from_zero(xp, r, DENOMINATOR_FLOOR)
         f = away_from_zero(xp, self._f(xp, r), DENOMINATOR_FLOOR)
         df_dr = 2.0 * m / r**2
-        inv_st = 1.0 / away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
-        ct = xp.cos(theta)
+        sin_theta, ct = sincos(theta)
+        inv_st = 1.0 / away_from_zero(xp, sin_theta, SIN_FLOOR)
         # p_phi / sin theta: 0 on the axis for a ray in a meridian plane (p_phi = 0), so the
         # 1 / sin^n terms and their derivatives (the beam's jvp) stay 0 * finite there; as
         # p_phi^2 / (r^2 sin^3) the jvp's 1 / denominator^2 underflows (1e-356) to 0 * inf

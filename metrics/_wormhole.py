@@ -40,6 +40,7 @@ from ._array import SIN_FLOOR, away_from_zero, matrix, namespace, vector
 from ._base import AbstractMetric
 from ._parameters import metric_param
 from ._pytree import pytree_dataclass
+from ._sincos import sincos
 
 #: W / M of JVFT15 Eq. (7), the value the paper prints (its footnote 19 has the typo 1.42053);
 #: the closed form (pi / 2 sqrt 2) tan(pi / 2 sqrt 2) - ln sec(pi / 2 sqrt 2) = 1.4295268...
@@ -94,7 +95,7 @@ class AbstractSphericalWormhole(AbstractMetric):
     def g_uu(self, x_up):
         xp = namespace(x_up)
         r, _ = self.radius_and_slope(x_up[..., 1])
-        sin_theta = away_from_zero(xp, xp.sin(x_up[..., 2]), SIN_FLOOR)
+        sin_theta = away_from_zero(xp, sincos(x_up[..., 2])[0], SIN_FLOOR)
         zero, one = xp.zeros_like(r), xp.ones_like(r)
         return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
                            [zero, zero, 1.0 / r**2, zero],
@@ -110,8 +111,8 @@ class AbstractSphericalWormhole(AbstractMetric):
         r, slope = self.radius_and_slope(x_up[..., 1])
         theta = x_up[..., 2]
         p_t, p_l, p_theta, p_phi = (p_down[..., i] for i in range(4))
-        inv_sin = 1.0 / away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
-        cos_theta = xp.cos(theta)
+        sin_theta, cos_theta = sincos(theta)
+        inv_sin = 1.0 / away_from_zero(xp, sin_theta, SIN_FLOOR)
         # q = p_phi / sin theta is 0 on the axis for a ray in a meridian plane: written with
         # it, the 1 / sin^n terms and their jvp (the beam) are 0 * finite there (as
         # p_phi^2 / sin^3 the jvp's 1 / denominator^2 underflows to 0 * inf)

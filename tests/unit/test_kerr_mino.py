@@ -68,7 +68,7 @@ def test_state_round_trip_and_hamiltonian():
 
 
 def test_rhs_is_hamilton_in_mino_time():
-    # on null rays d/dtau = Sigma d/dlambda: t, phi, theta, lambda directly; u' = -u^2 r';
+    # on null rays d/dtau = Sigma d/dlambda: t, theta, lambda directly; u' = -u^2 r';
     # theta'' = Sigma dp_theta/dlambda (for H = 0), and u'' from r'' = R'(r)/2, checked
     # through d(u')/dtau = d/dtau(-(1 - 2u + a^2 u^2) p_r) = Sigma d/dlambda of the same
     metric, x, p = _random_rays(64, seed=1)
@@ -82,7 +82,10 @@ def test_rhs_is_hamilton_in_mino_time():
     np.testing.assert_allclose(dy[:, 0], sigma * dx[:, 0], rtol=1e-11)
     np.testing.assert_allclose(dy[:, 1], -u**2 * sigma * dx[:, 1], rtol=1e-11, atol=1e-14)
     np.testing.assert_allclose(dy[:, 2], sigma * dx[:, 2], rtol=1e-11, atol=1e-13)
-    np.testing.assert_allclose(dy[:, 3], sigma * dx[:, 3], rtol=1e-11, atol=1e-13)
+    # psi = phi - a F(r), dF/dr = 1 / Delta: dpsi/dtau = Sigma (dphi/dlambda - a r' / Delta)
+    delta = r**2 - 2 * m * r + a**2
+    np.testing.assert_allclose(dy[:, 3], sigma * (dx[:, 3] - a * dx[:, 1] / delta),
+                               rtol=1e-11, atol=1e-13)
     np.testing.assert_allclose(dy[:, DTHETA], sigma * dp[:, 2], rtol=1e-9, atol=1e-11)
     delta_scaled = 1 - 2 * m * u + a**2 * u**2
     p_r = np.asarray(p[:, 1])
