@@ -41,6 +41,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import _compile_clock
 from ._backend import resolve_backend, to_numpy
 from ._backend import trace as trace_on
 from ._beams import Beams
@@ -124,7 +125,7 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
             # nothing, these repeats are traced in full)
             rows = np.resize(active, min(n, trace_settings.slots))
         hits = to_numpy(trace_on(scene.spacetime,
-                                 jax.tree_util.tree_map(lambda a: a[rows], beams),
+                                 jax.tree_util.tree_map(lambda a: np.asarray(a)[rows], beams),
                                  stops, trace_settings, backend=backend))
         hits = jax.tree_util.tree_map(lambda a: a[:active.size], hits)
         status = np.asarray(hits.status)
@@ -170,12 +171,13 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
         if active.size == 0:
             break
         keep = np.flatnonzero(disk)[go_on]
-        beams_after = Beams(x_up=jnp.asarray(np.asarray(hits.x_up)[keep]),
-                            p_down=jnp.asarray(np.asarray(hits.p_down)[keep]),
-                            dx_up=jnp.asarray(np.asarray(hits.dx_up)[keep]),
-                            dp_down=jnp.asarray(np.asarray(hits.dp_down)[keep]),
-                            pixel_radius=jnp.asarray(np.asarray(
-                                jnp.broadcast_to(beams.pixel_radius, (n,)))[active]))
+        # host arrays: their sizes vary from crossing to crossing (no per-shape programs)
+        beams_after = Beams(x_up=np.asarray(hits.x_up)[keep],
+                            p_down=np.asarray(hits.p_down)[keep],
+                            dx_up=np.asarray(hits.dx_up)[keep],
+                            dp_down=np.asarray(hits.dp_down)[keep],
+                            pixel_radius=np.broadcast_to(np.asarray(beams.pixel_radius),
+                                                         (n,))[active])
         beams = _scatter_beams(beams, active, beams_after, n)
     return radiance, channels
 
@@ -186,9 +188,9 @@ def _scatter_beams(beams, rows, new, n):
     for name in ("x_up", "p_down", "dx_up", "dp_down"):
         values = np.array(np.asarray(getattr(beams, name)))
         values[rows] = np.asarray(getattr(new, name))
-        fields[name] = jnp.asarray(values)
+        fields[name] = jax.device_put(values)
     radius = np.array(np.broadcast_to(np.asarray(beams.pixel_radius), (n,)))
-    return Beams(pixel_radius=jnp.asarray(radius), **fields)
+    return Beams(pixel_radius=jax.device_put(radius), **fields)
 
 
 def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
@@ -209,7 +211,7 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
                                                           float(disk.outer_radius),
                                                           terminal=True))
     # Mino-time Kerr flow at the tolerance that keeps sky directions within 1e-6 rad of a
-    # tight reference (benchmarks/bench_kerr.py measures it)
+    # tight reference, rays skimming the photon orbit aside (RENDER_TRACE_SETTINGS)
     trace_settings = RENDER_TRACE_SETTINGS if trace_settings is None else trace_settings
     # the camera's pixel_radius is the equal-area disc of one pixel, pitch / sqrt(pi);
     # the sky filter spans beam_radius_pixels pitches (DNGR A.3)
@@ -218,7 +220,7 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     centres = np.stack([order % width + 0.5, order // width + 0.5], axis=-1).astype(np.float64)
     rgb = np.zeros((width * height, 3))
     maps: dict[str, np.ndarray] = {}
-    started = time.perf_counter()
+    started, compiled_before = time.perf_counter(), _compile_clock.seconds()
     progress.start(width * height * (1 if spp == 1 else spp + 1), "beams")
     complete = True
     try:
@@ -246,8 +248,10 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     finally:
         progress.close()
     elapsed = time.perf_counter() - started
+    compile_seconds = _compile_clock.seconds() - compiled_before
     meta = {"seed": settings.seed, "spp": spp, "backend": settings.backend,
-            "render_seconds": elapsed, "compile_seconds": 0.0, "paths": width * height * spp,
-            "version": version(), "width": width, "height": height, "complete": complete}
+            "render_seconds": elapsed, "compile_seconds": compile_seconds,
+            "paths": width * height * spp, "version": version(), "width": width,
+            "height": height, "complete": complete}
     return assemble_image(rgb, maps, width, height, meta)
 

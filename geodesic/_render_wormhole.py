@@ -56,6 +56,7 @@ import numpy as np
 
 from metrics import pytree_dataclass
 
+from . import _compile_clock
 from ._backend import resolve_backend, to_numpy
 from ._backend import trace as trace_on
 from ._base import AbstractSky
@@ -278,7 +279,7 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
     trace_settings = REFERENCE_TRACE if trace_settings is None else trace_settings
     fast = bool(getattr(settings, "wormhole_fast_path", True)) and backend.name == "jax"
     footprint_scale = settings.beam_radius_pixels * math.sqrt(math.pi)
-    started = time.perf_counter()
+    started, compiled_before = time.perf_counter(), _compile_clock.seconds()
     table, table_seconds = spherical_table_for(scene.spacetime, camera) if fast else (None, 0.0)
     batch = BATCH_PIXELS if fast else BATCH_BEAMS
 
@@ -317,8 +318,9 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
     finally:
         progress.close()
     elapsed = time.perf_counter() - started
+    compile_seconds = _compile_clock.seconds() - compiled_before
     meta = {"seed": settings.seed, "spp": spp, "backend": settings.backend,
-            "render_seconds": elapsed, "compile_seconds": 0.0, "table_seconds": table_seconds,
-            "fast_path": fast, "paths": n_pixels * spp, "version": version(), "width": width,
-            "height": height, "complete": complete}
+            "render_seconds": elapsed, "compile_seconds": compile_seconds,
+            "table_seconds": table_seconds, "fast_path": fast, "paths": n_pixels * spp,
+            "version": version(), "width": width, "height": height, "complete": complete}
     return assemble_image(rgb, channels, width, height, meta)

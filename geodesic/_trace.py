@@ -38,10 +38,11 @@ from metrics import pytree_dataclass
 from metrics._base import SPHERICAL_CHARTS
 
 from ._axis_beams import beams_from_offsets, near_axis, offset_rays
+from ._beams import Beams
 from ._integrate import IntegratorSettings, trace_batched
 from ._null_rhs import Flow, flow_for
 from ._padding import pad_with_first_row
-from ._parallel import default_threads, run_in_threads
+from ._parallel import PARALLEL_MODES, default_threads, run_in_processes, run_in_threads
 from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
                        sky_angles, sky_jacobian)
 from ._status import Status
@@ -83,6 +84,15 @@ class TraceSettings:
     * ``threads``: trace the rays in this many equal parts at once, one host thread each
       (one compiled loop keeps about one core busy; see :mod:`geodesic._parallel`). Results are
       bitwise those of one thread. Parts smaller than ``slots`` rays are not split off.
+    * ``parallel``: how the ``threads`` parts run: "threads" (host threads of this process,
+      sharing its one XLA thread pool) or "processes" (persistent worker processes, each
+      pinned to one CPU core with an XLA pool of one thread, :mod:`geodesic._workers`:
+      1.5-1.7x the beams per second of threads on 2 cores, bench_kerr 512x512; each worker
+      compiles the loop anew, on its one core). A worker traces its part of the beams whole
+      (start states, integration, sky map). Processes are used only where at least two
+      parts of ``slots`` beams result (else threads, so small traces start no process); the
+      inputs must pickle (else threads, with a warning). Results are bitwise those of
+      threads.
     * ``locate_sky_and_horizon``: stop a ray exactly on the horizon stop radius or the escape
       sphere (True), or at the end of the step that crossed it (False: no root search, and
       the sky map is asymptotic beyond r_escape anyway; the renderer's choice). The disk and
@@ -100,17 +110,26 @@ class TraceSettings:
     min_rays: int = 0
     threads: int = 1
     locate_sky_and_horizon: bool = True
+    parallel: str = "threads"
+
+    def __post_init__(self):
+        if self.parallel not in PARALLEL_MODES:
+            raise ValueError(f"TraceSettings.parallel must be one of {PARALLEL_MODES}, not "
+                             f"{self.parallel!r}")
 
 
 #: fast settings for rendering: the Carter/Mino flow where the metric has it, steps chosen for
 #: the central ray alone, and the loosest tolerance that keeps Kerr sky directions within
-#: 1e-6 rad of an rtol 1e-12 reference (benchmarks/bench_kerr.py: a = 0.9, r = 30, 80 deg,
-#: measured max 2.8e-7 rad at 128x128, beam axes 4e-5). Tests of invariants keep the tight
-#: defaults.
+#: 1e-6 rad of an rtol 1e-12 reference (benchmarks/bench_kerr.py: a = 0.9, r = 30, 80 deg;
+#: 512x512 on 8192 pixels: p99.9 8.2e-7 rad, beam axes 1.8e-4) but for rays that skim the
+#: photon orbit (4 of 5727 sky rays, up to 4.6e-6 rad), whose pixels cover radians of sky:
+#: relative to the pixel's footprint on the sky no error exceeds 5e-4, and no fixed
+#: tolerance gives them 1e-6 (rtol 5e-9: 25 % more steps, 1.4e-6). Tests of invariants keep
+#: the tight defaults.
 RENDER_TRACE_SETTINGS = TraceSettings(
     integrator=IntegratorSettings(rtol=2e-8, atol=2e-10), beams=True, flow="auto",
     deviation_error_weight=0.0, locate_sky_and_horizon=False, min_rays=1 << 14,
-    threads=default_threads())
+    threads=default_threads(), parallel="processes")
 
 
 @pytree_dataclass
@@ -239,7 +258,7 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     axis = axis_beam_rows(metric, beams, with_beams)
     if axis is not None:
         return trace_with_axis_beams(
-            beams, settings, axis, jnp.asarray, progress,
+            beams, settings, axis, jax.device_put, progress,
             lambda part, part_settings, part_progress: _trace_core(
                 metric, part, stops, part_settings, part_settings.beams, part_progress))
     return _trace_core(metric, beams, stops, settings, with_beams, progress)
@@ -310,10 +329,86 @@ def _start_states(metric, x_up, p_down, dx_up, dp_down, flow, with_beams):
     return flow.state_from_ray(metric, x_up, p_down)
 
 
-def _trace_core(metric, beams, stops, settings, with_beams, progress):
+def _integrate_part(metric, stops, settings, with_beams, y_part, span_part, progress=None):
+    """:func:`trace_batched` of the flow's start states ``y_part`` (n, size or 3 size) with
+    spans ``span_part`` (n,), queued in pieces of at most ``QUEUE_RAYS`` rays."""
     flow = flow_for(metric, settings.flow)
     rhs = flow.beam_rhs if with_beams else flow.ray_rhs
+    events = build_events(stops, flow, settings.locate_sky_and_horizon)
+    fraction = settings.max_step_fraction
+    args = trace_args(metric, stops, step_fraction=0.0 if fraction is None else fraction)
+    max_step_fn = None if fraction is None else flow.max_step
+    integrator = _integrator_settings(settings, flow, with_beams)
+    # at most QUEUE_RAYS rays wait on the device at a time (memory bounded by that, not by
+    # the number of rays); the results come back to the host after each piece
+    n_part = int(np.shape(y_part)[0])
+    pieces = []
+    for first in range(0, max(n_part, 1), QUEUE_RAYS):
+        last = min(first + QUEUE_RAYS, n_part)
+        piece_progress = None if progress is None else (
+            lambda done, _total, first=first: progress(first + done, n_part))
+        pieces.append(trace_batched(
+            rhs, y_part[first:last], span_part[first:last], integrator, events=events,
+            args=args, diagnostic=flow.diagnostic, max_step_fn=max_step_fn,
+            slots=settings.slots, chunk=settings.chunk, progress=piece_progress))
+    if len(pieces) == 1:
+        return pieces[0]
+    return jax.tree_util.tree_map(lambda *a: np.concatenate(a), *pieces)
+
+
+#: columns of a packed beam row (:func:`trace_part`): x_up, p_down, dx_up, dp_down, radius
+_PACKED = (4, 4, 8, 8, 1)
+
+
+def _packed(beams, n_rays: int) -> np.ndarray:
+    """The beams as one (n, 25) float64 array (what a worker process is sent)."""
+    columns = [np.broadcast_to(np.asarray(_host(getattr(beams, name)), np.float64),
+                               (n_rays,) + shape).reshape(n_rays, -1)
+               for name, shape in (("x_up", (4,)), ("p_down", (4,)), ("dx_up", (2, 4)),
+                                   ("dp_down", (2, 4)), ("pixel_radius", ()))]
+    return np.concatenate(columns, axis=1)
+
+
+def trace_part(metric, stops, settings, with_beams, packed, real, progress=None):
+    """The hits (numpy arrays) of the packed beams ``packed`` (n, 25) (:func:`_packed`) as
+    :func:`trace` gives them in one thread: start states, integration and sky map; rows with
+    ``real`` == 0 (padding) are never integrated. The one code path of a part of the beams
+    traced in a worker process (:mod:`geodesic._workers`) or, as its fallback, here."""
+    x_up, p_down, dx_up, dp_down, radius = np.split(packed, np.cumsum(_PACKED)[:-1], axis=1)
+    n = packed.shape[0]
+    beams = Beams(x_up=x_up, p_down=p_down, dx_up=dx_up.reshape(n, 2, 4),
+                  dp_down=dp_down.reshape(n, 2, 4), pixel_radius=radius[:, 0])
+    hits = _trace_core(metric, beams, stops, settings, with_beams, progress,
+                       idle=np.asarray(real) == 0)
+    return jax.tree_util.tree_map(np.asarray, hits)
+
+
+def _trace_in_workers(metric, beams, stops, settings, with_beams, progress, n_rays):
+    """:func:`trace_part` on ``settings.threads`` parts of the beams in worker processes
+    (:func:`geodesic._parallel.run_in_processes`: each part's start states, integration and
+    sky map run there, in parallel), or None where that does not pay: fewer than two parts
+    of ``slots`` beams. The parts' ``min_rays`` is the trace's over the parts, so the
+    renderer's batches still share one compiled program per worker."""
+    workers = min(int(settings.threads), n_rays // max(int(settings.slots), 1))
+    if workers < 2:
+        return None
+    part_settings = dataclasses.replace(settings, threads=1, parallel="threads",
+                                        min_rays=-(-settings.min_rays // workers))
+    job = (trace_part, (metric, stops, part_settings, bool(with_beams)))
+    hits = run_in_processes(job, functools.partial(trace_part, *job[1]),
+                            _packed(beams, n_rays), np.ones(n_rays), workers, progress)
+    return jax.tree_util.tree_map(jax.device_put, hits)
+
+
+def _trace_core(metric, beams, stops, settings, with_beams, progress, idle=None):
+    """:func:`trace` without the near-axis split; ``idle`` (n,) bool: rows never integrated
+    (padding of a part; their hits are those of the start state)."""
     n_rays = int(np.shape(beams.x_up)[0])
+    if settings.parallel == "processes" and idle is None:
+        hits = _trace_in_workers(metric, beams, stops, settings, with_beams, progress, n_rays)
+        if hits is not None:
+            return hits
+    flow = flow_for(metric, settings.flow)
     # pad small batches to a power of two (>= 16) so that traces of a few rays share one
     # compiled program; padding rays (copies of ray 0) get an empty span: never integrated
     n_shape = min(max(settings.slots, 1), max(16, 1 << max(n_rays - 1, 0).bit_length()))
@@ -328,37 +423,24 @@ def _trace_core(metric, beams, stops, settings, with_beams, progress):
                        padded(beams.dx_up, (2, 4)), padded(beams.dp_down, (2, 4)),
                        flow=flow, with_beams=bool(with_beams))
     events = build_events(stops, flow, settings.locate_sky_and_horizon)
-    fraction = settings.max_step_fraction
-    args = trace_args(metric, stops, step_fraction=0.0 if fraction is None else fraction)
-    max_step_fn = None if fraction is None else flow.max_step
     span = np.full(n_rays + n_pad, -abs(settings.affine_max))
     span[n_rays:] = 0.0
+    if idle is not None:
+        span[:n_rays][np.asarray(idle, bool)] = 0.0
     y0 = np.asarray(y0)
-    integrator = _integrator_settings(settings, flow, with_beams)
-
-    def run(y_part, span_part, progress_part):
-        return trace_batched(rhs, y_part, span_part, integrator, events=events, args=args,
-                             diagnostic=flow.diagnostic, max_step_fn=max_step_fn,
-                             slots=settings.slots, chunk=settings.chunk,
-                             progress=progress_part)
-
-    # at most QUEUE_RAYS rays wait on the device at a time (memory bounded by that, not by
-    # the number of rays); the results come back to the host after each part
-    n_total = int(y0.shape[0])
-    parts = []
-    for first in range(0, n_total, QUEUE_RAYS):
-        last = min(first + QUEUE_RAYS, n_total)
-        part_progress = None if progress is None else (
-            lambda done, _total, first=first: progress(min(first + done, n_rays), n_rays))
-        parts.append(run_in_threads(run, y0[first:last], span[first:last], settings.threads,
-                                    settings.slots, part_progress))
-    result = parts[0] if len(parts) == 1 else \
-        jax.tree_util.tree_map(lambda *a: np.concatenate(a), *parts)
+    run = functools.partial(_integrate_part, metric, stops, settings, bool(with_beams))
+    # one split for the whole input (each part is queued in pieces by _integrate_part), so
+    # the parts finish together once, not once per queue piece
+    result = run_in_threads(run, y0, span, settings.threads, settings.slots,
+                            None if progress is None else
+                            lambda done, _total: progress(min(done, n_rays), n_rays))
     # the sky map runs on the padded batch too (one compiled program per padded size), and
     # everything is cut to the n_rays real rays at the end
     status = jnp.asarray(result.status)
-    pixel_radius = jnp.broadcast_to(jnp.asarray(beams.pixel_radius, jnp.float64), (n_rays,))
-    pixel_radius = jnp.concatenate([pixel_radius, jnp.ones((n_pad,))])
+    # host-side (numpy) work for the shapes that vary from call to call: an eager jax
+    # operation compiles once per shape (tens of ms each, every batch of a render)
+    pixel_radius = np.broadcast_to(np.asarray(_host(beams.pixel_radius), np.float64), (n_rays,))
+    pixel_radius = jnp.asarray(np.concatenate([pixel_radius, np.ones(n_pad)]))
     y_end = jnp.asarray(result.y)
     out = _finish(metric, y_end, status, with_beams, pixel_radius, flow)
     event_y = jnp.asarray(result.event_y)
@@ -377,4 +459,5 @@ def _trace_core(metric, beams, stops, settings, with_beams, progress):
         event_count=jnp.asarray(result.event_count), event_affine=event_affine,
         event_x_up=event_x, event_p_down=event_p,
         event_names=tuple(ev.name for ev in events), **out)
-    return jax.tree_util.tree_map(lambda a: a[:n_rays], hits)
+    # device_put, not jnp.asarray: that compiles a copy program per shape (jax 0.10)
+    return jax.tree_util.tree_map(lambda a: jax.device_put(np.asarray(a)[:n_rays]), hits)

@@ -200,6 +200,10 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     commands = {"render": _command_render, "presets": _command_presets,
                 "validate": _command_validate}
+    if args.command in ("render", "validate"):
+        from geodesic._compile_cache import enable_compile_cache
+
+        enable_compile_cache()  # compiled programs kept on disk for the next run
     try:
         return commands[args.command](args)
     except KeyboardInterrupt:

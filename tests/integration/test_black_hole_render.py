@@ -14,6 +14,7 @@ import dataclasses
 import functools
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -147,6 +148,18 @@ def _keplerian_g(r, b, camera_ratio, a):
     omega = 1.0 / (r32 + a)
     u_t = (r32 + a) / (r**0.75 * np.sqrt(r32 - 3.0 * np.sqrt(r) + 2.0 * a))
     return camera_ratio / (u_t * (1.0 - omega * b))
+
+
+def test_a_render_reports_the_compiling_it_waited_for():
+    # compile_seconds comes from jax's compile events, its tracing workers' included; the
+    # caches are dropped first, so this render compiles at least its shading here: more than
+    # nothing, never more than the render took; the same frame again compiles nothing new
+    jax.clear_caches()
+    scene = load("schwarzschild_disk", overrides=["camera.width=16", "camera.height=9"])
+    first = render(scene).metadata
+    assert 0.1 < first["compile_seconds"] <= first["render_seconds"]
+    second = render(scene).metadata
+    assert second["compile_seconds"] < 0.1 * first["compile_seconds"]
 
 
 @pytest.mark.slow
