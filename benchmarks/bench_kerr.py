@@ -6,15 +6,19 @@ Reports, for rays and for beams: the first call apart (compile + one working bat
 CPU microseconds per ray / beam, steps per ray (accepted + rejected: mean, max), the status
 histogram; then the accuracy against a reference traced with Hamilton's equations at rtol
 ``--ref-rtol`` (default 1e-12) on an even sample of ``--sample`` pixels: the largest angle
-between the sky directions (rad), status mismatches, and the largest relative error of the
-beam's semi-axes; and the peak memory (ru_maxrss).
+between the sky directions (rad), how many sky rays are over 1e-6 rad and the smallest sky
+footprint among them (see ``compare``), the largest error relative to the footprint, status
+mismatches, and the largest relative error of the beam's semi-axes; and the peak memory
+(ru_maxrss).
 
     .venv/bin/python benchmarks/bench_kerr.py --size 128   # the renderer's settings
     .venv/bin/python benchmarks/bench_kerr.py --size 128 --flow hamiltonian --rtol 1e-10 \
         --deviation-weight 1 --locate   # the engine's tight defaults (TraceSettings())
 
-CPU time (process_time, all threads) is printed beside wall time because the machine may be
-shared; compare settings within one run.
+CPU time (this process's threads plus its tracing workers') is printed beside wall time
+because the machine may be shared; compare settings within one run. ``--parallel threads`` or
+``processes`` (default: the render settings') chooses how the ``--threads`` parts run
+(:mod:`geodesic._parallel`); the peak memory line then adds each worker's peak (VmHWM).
 """
 
 from __future__ import annotations
@@ -33,6 +37,14 @@ from geodesic._beams import observer_beams  # noqa: E402
 from geodesic._integrate import IntegratorSettings  # noqa: E402
 from geodesic._stops import Stops  # noqa: E402
 from geodesic._trace import RENDER_TRACE_SETTINGS, TraceSettings, trace  # noqa: E402
+from geodesic._workers import shutdown_workers, worker_pids  # noqa: E402
+
+from _proc import proc_field  # noqa: E402  (benchmarks/ is the script's folder)
+
+
+def cpu_seconds():
+    """CPU time of this process and of its live tracing workers (s)."""
+    return time.process_time() + sum(proc_field(pid, "cpu") or 0.0 for pid in worker_pids())
 
 
 def camera_views(size, fov_deg):
@@ -51,29 +63,42 @@ def sky_vectors(hits):
     return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], -1)
 
 
-def compare(hits, ref, rows):
-    """(max angle on the sky (rad), status mismatches, max relative beam-axis error)."""
+def compare(hits, ref, rows, bound=1e-6):
+    """Accuracy of ``hits`` on ``rows`` against ``ref`` (traced with beams) as a dict: the
+    largest angle on the sky (rad), status mismatches, the rays over ``bound`` rad with the
+    smallest sky footprint (reference beam semi-major axis, rad) among them, the largest
+    error relative to the footprint, and the largest relative error of the beam's semi-axes
+    (0 when ``hits`` has no beams).
+
+    Rays that skim the photon orbit amplify any integration error by their lensing: the same
+    amplification makes their pixel's footprint on the sky huge, so the error that shows in an
+    image is the one relative to the footprint."""
     status, status_ref = np.asarray(hits.status)[rows], np.asarray(ref.status)
     both = (status == 0) & (status_ref == 0)
     cos = np.clip(np.sum(sky_vectors(hits)[rows] * sky_vectors(ref), -1), -1.0, 1.0)
     # arccos loses digits near 1: use the chord for small angles
     chord = np.linalg.norm(sky_vectors(hits)[rows] - sky_vectors(ref), axis=-1)
     angle = np.where(cos > 0.99, 2 * np.arcsin(np.minimum(chord / 2, 1.0)), np.arccos(cos))
-    beam = 0.0
-    major_ref = np.asarray(ref.beam_major)
-    if np.any(major_ref[both] != 0):
-        rel = [np.abs(np.asarray(getattr(hits, k))[rows] / np.asarray(getattr(ref, k)) - 1)[both]
-               for k in ("beam_major", "beam_minor")]
-        beam = float(np.nanmax(np.concatenate(rel)))
-    return (float(angle[both].max()) if both.any() else 0.0,
-            int(np.sum(status != status_ref)), beam)
+    angle, footprint = angle[both], np.asarray(ref.beam_major)[both]
+    over = angle > bound
+    out = dict(angle=float(angle.max()) if both.any() else 0.0,
+               mismatches=int(np.sum(status != status_ref)), sky=int(both.sum()),
+               over=int(over.sum()),
+               over_footprint=float(footprint[over].min()) if over.any() else float("nan"),
+               relative=float(np.max(angle / footprint)) if both.any() else 0.0, beam=0.0)
+    if np.any(np.asarray(hits.beam_major)[rows][both] != 0):
+        # sky rays only: horizon rays carry zero axes (0/0)
+        rel = [np.abs(np.asarray(getattr(hits, k))[rows][both] / np.asarray(getattr(ref, k))[both]
+                      - 1) for k in ("beam_major", "beam_minor")]
+        out["beam"] = float(np.nanmax(np.concatenate(rel)))
+    return out
 
 
 def timed_trace(metric, beams, stops, settings):
-    t_wall, t_cpu = time.perf_counter(), time.process_time()
+    t_wall, t_cpu = time.perf_counter(), cpu_seconds()
     hits = trace(metric, beams, stops, settings)
     jax.block_until_ready(hits.sky_theta)
-    return hits, time.perf_counter() - t_wall, time.process_time() - t_cpu
+    return hits, time.perf_counter() - t_wall, cpu_seconds() - t_cpu
 
 
 def main():
@@ -95,6 +120,10 @@ def main():
     parser.add_argument("--ref-rtol", type=float, default=1e-12)
     parser.add_argument("--no-beams", action="store_true")
     parser.add_argument("--no-reference", action="store_true")
+    parser.add_argument("--parallel", default=None, choices=("threads", "processes"),
+                        help="how the parts run (default: the render settings')")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="parts traced at once (default: the render settings')")
     opts = parser.parse_args()
 
     metric = metrics.Kerr(spin=0.9)
@@ -124,15 +153,21 @@ def main():
         changes["locate_sky_and_horizon"] = True
     if opts.chunk is not None:
         changes["chunk"] = opts.chunk
+    if opts.parallel is not None:
+        changes["parallel"] = opts.parallel
+    if opts.threads is not None:
+        changes["threads"] = opts.threads
     base = TraceSettings(**{**base.__dict__, **changes})
     rows = np.unique(np.linspace(0, n - 1, min(opts.sample, n)).astype(int))
     sample = jax.tree_util.tree_map(lambda a: a[rows], beams)
     kinds = [("ray", False)] + ([] if opts.no_beams else [("beam", True)])
+    ref = None
     print(f"Kerr a=0.9, r=30, incl 80 deg, fov 30 deg, {opts.size}x{opts.size} = {n} pixels, "
           f"r_escape 1000, flow {base.flow}, rtol {base.integrator.rtol:g}, atol "
           f"{base.integrator.atol:g}, deviation weight {base.deviation_error_weight:g}, "
           f"max step fraction {base.max_step_fraction}, slots {base.slots}, chunk "
-          f"{base.chunk}, sky/horizon located {base.locate_sky_and_horizon}, "
+          f"{base.chunk}, sky/horizon located {base.locate_sky_and_horizon}, {base.threads} "
+          f"{base.parallel}, "
           f"{jax.device_count()} device(s)")
     for name, with_beams in kinds:
         settings = TraceSettings(**{**base.__dict__, "beams": with_beams})
@@ -149,16 +184,24 @@ def main():
               f"steps mean {steps.mean():.1f} max {steps.max()}; status {hist}", flush=True)
         if opts.no_reference:
             continue
-        ref_settings = TraceSettings(
-            integrator=IntegratorSettings(rtol=opts.ref_rtol, atol=opts.ref_rtol * 1e-2),
-            flow="hamiltonian", beams=with_beams, deviation_error_weight=1.0)
-        ref = trace(metric, sample, stops, ref_settings)
-        angle, mismatches, beam = compare(hits, ref, rows)
+        if ref is None:  # with beams for both: the rays' footprints on the sky
+            ref = trace(metric, sample, stops, TraceSettings(
+                integrator=IntegratorSettings(rtol=opts.ref_rtol, atol=opts.ref_rtol * 1e-2),
+                flow="hamiltonian", beams=True, deviation_error_weight=1.0))
+        acc = compare(hits, ref, rows)
         print(f"       vs Hamiltonian rtol {opts.ref_rtol:g} on {len(rows)} pixels: sky "
-              f"direction max error {angle:.2e} rad, status mismatches {mismatches}"
-              + (f", beam axes max rel error {beam:.2e}" if with_beams else ""), flush=True)
+              f"direction max error {acc['angle']:.2e} rad, {acc['over']} of {acc['sky']} sky "
+              f"rays over 1e-6 rad" + (f" (their footprints on the sky >= "
+                                        f"{acc['over_footprint']:.3g} rad)" if acc["over"] else "")
+              + f", max error / footprint {acc['relative']:.2e}, status mismatches "
+              f"{acc['mismatches']}"
+              + (f", beam axes max rel error {acc['beam']:.2e}" if with_beams else ""), flush=True)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"peak memory (maxrss) {rss:.0f} MiB")
+    workers = [proc_field(pid, "VmHWM") for pid in worker_pids()]
+    shutdown_workers()
+    print(f"peak memory (maxrss) {rss:.0f} MiB" + (
+        ", workers' " + " + ".join(f"{w:.0f}" for w in workers if w is not None) + " MiB"
+        if workers else ""))
 
 
 if __name__ == "__main__":
