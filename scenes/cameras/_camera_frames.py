@@ -47,7 +47,7 @@ def dngr_camera_basis(b_hat):
     (kappa = 0, A.10 singular) e_x = e_r is used, so the result stays a rotation.
     """
     b_hat = normalize(b_hat)
-    b_r, b_theta, b_phi = b_hat[..., 0], b_hat[..., 1], b_hat[..., 2]
+    b_r, b_phi = b_hat[..., 0], b_hat[..., 2]
     kappa2 = b_r**2 + b_phi**2
     degenerate = kappa2 < 1e-24
     kappa = jnp.sqrt(jnp.where(degenerate, 1.0, kappa2))
