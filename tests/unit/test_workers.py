@@ -174,7 +174,9 @@ def test_dead_workers_and_interrupts_leave_right_results_and_no_orphans(rays, mo
     assert_same(hits, one)
     assert pool.workers[0].pid != victim.pid
     monkeypatch.undo()
-    # 3. ^C while the workers trace: every worker is gone when the interrupt arrives here
+    # 3. ^C while the workers trace: every worker is gone when the interrupt arrives here.
+    # Python's own SIGINT handler, whatever this run inherited: a shell starts background
+    # jobs with SIGINT ignored, and Python then never installs it (the signal would be lost).
     interrupted = []
 
     def interrupt(done, total):
@@ -182,8 +184,12 @@ def test_dead_workers_and_interrupts_leave_right_results_and_no_orphans(rays, mo
             interrupted.append(_workers.worker_pids())
             os.kill(os.getpid(), signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        trace(metric, beams, STOPS, PROCESSES, progress=interrupt)
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            trace(metric, beams, STOPS, PROCESSES, progress=interrupt)
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     for worker in pool.workers:
         assert worker.process.poll() is not None, "orphan worker"
     # 4. the next call starts fresh workers and gives the right results, without warning
