@@ -14,6 +14,8 @@ mismatches, and the largest relative error of the beam's semi-axes; and the peak
     .venv/bin/python benchmarks/bench_kerr.py --size 128   # the renderer's settings
     .venv/bin/python benchmarks/bench_kerr.py --size 128 --flow hamiltonian --rtol 1e-10 \
         --deviation-weight 1 --locate   # the engine's tight defaults (TraceSettings())
+    .venv/bin/python benchmarks/bench_kerr.py --refine-footprint 1 --sample 8192
+        # wide beams traced again at 0.1 x the tolerances (TraceSettings.refine_footprint)
 
 CPU time (this process's threads plus its tracing workers') is printed beside wall time
 because the machine may be shared; compare settings within one run. ``--parallel threads`` or
@@ -124,6 +126,9 @@ def main():
                         help="how the parts run (default: the render settings')")
     parser.add_argument("--threads", type=int, default=None,
                         help="parts traced at once (default: the render settings')")
+    parser.add_argument("--refine-footprint", type=float, default=None,
+                        help="retrace sky beams with a wider footprint (rad) at a tighter "
+                             "tolerance (TraceSettings.refine_footprint; beams only)")
     opts = parser.parse_args()
 
     metric = metrics.Kerr(spin=0.9)
@@ -157,6 +162,8 @@ def main():
         changes["parallel"] = opts.parallel
     if opts.threads is not None:
         changes["threads"] = opts.threads
+    if opts.refine_footprint is not None:
+        changes["refine_footprint"] = opts.refine_footprint
     base = TraceSettings(**{**base.__dict__, **changes})
     rows = np.unique(np.linspace(0, n - 1, min(opts.sample, n)).astype(int))
     sample = jax.tree_util.tree_map(lambda a: a[rows], beams)
@@ -167,7 +174,7 @@ def main():
           f"{base.integrator.atol:g}, deviation weight {base.deviation_error_weight:g}, "
           f"max step fraction {base.max_step_fraction}, slots {base.slots}, chunk "
           f"{base.chunk}, sky/horizon located {base.locate_sky_and_horizon}, {base.threads} "
-          f"{base.parallel}, "
+          f"{base.parallel}, refine footprint {base.refine_footprint}, "
           f"{jax.device_count()} device(s)")
     for name, with_beams in kinds:
         settings = TraceSettings(**{**base.__dict__, "beams": with_beams})

@@ -92,18 +92,30 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
         import torch
 
         from ._backend_torch import trace_torch
-        from ._trace import axis_beam_rows, beams_requested, trace_with_axis_beams
+        from ._trace import (axis_beam_rows, beams_requested, refine_wide_beams,
+                             trace_with_axis_beams)
 
-        axis = axis_beam_rows(metric, beams, beams_requested(beams, settings))
+        with_beams = beams_requested(beams, settings)
+        axis = axis_beam_rows(metric, beams, with_beams)
         if axis is not None:
             # the axis treatment is numpy: these hits carry no autograd history, so
             # differentiate rays, not beams, through the axis
-            return trace_with_axis_beams(
+            hits = trace_with_axis_beams(
                 beams, settings, axis, torch.as_tensor, None,
                 lambda part, part_settings, _progress: to_numpy(
                     trace_torch(metric, part, stops, part_settings, backend)))
-        return trace_torch(metric, beams, stops, settings, backend)
+        else:
+            hits = trace_torch(metric, beams, stops, settings, backend)
+        if settings.refine_footprint is None or not with_beams:
+            return hits
+        # numpy again: refined hits carry no autograd history
+        return refine_wide_beams(hits, beams, settings, torch.as_tensor,
+                                 lambda part, part_settings: to_numpy(trace(
+                                     metric, part, stops, part_settings, backend=backend)))
     if backend.differentiable:
+        if settings.refine_footprint is not None:
+            raise ValueError("TraceSettings.refine_footprint: the differentiable jax trace "
+                             "has no second pass (its hits would lose their gradients)")
         return _trace_jax_differentiable(metric, beams, stops, settings)
     from ._trace import trace as trace_jax
 

@@ -97,6 +97,12 @@ class TraceSettings:
       sphere (True), or at the end of the step that crossed it (False: no root search, and
       the sky map is asymptotic beyond r_escape anyway; the renderer's choice). The disk and
       user level sets are always located.
+    * ``refine_footprint``: None, or a sky footprint (radians of beam semi-major axis):
+      beams that reach the sky with a wider footprint are traced again, whole, at
+      ``refine_tolerance_factor`` times rtol and atol (:func:`refine_wide_beams`). Such beams
+      skim the photon orbit, whose lensing amplifies the integration error as it widens the
+      pixel; this brings them to the accuracy of the others at the cost of a few rays (and,
+      the first time, one more compile). With beams only (rays carry no footprint).
     """
 
     integrator: IntegratorSettings = IntegratorSettings()
@@ -111,11 +117,19 @@ class TraceSettings:
     threads: int = 1
     locate_sky_and_horizon: bool = True
     parallel: str = "threads"
+    refine_footprint: float | None = None
+    refine_tolerance_factor: float = 0.1
 
     def __post_init__(self):
         if self.parallel not in PARALLEL_MODES:
             raise ValueError(f"TraceSettings.parallel must be one of {PARALLEL_MODES}, not "
                              f"{self.parallel!r}")
+        if self.refine_footprint is not None and not self.refine_footprint > 0:
+            raise ValueError("TraceSettings.refine_footprint must be a positive angle "
+                             f"(radians) or None, not {self.refine_footprint!r}")
+        if not 0 < self.refine_tolerance_factor < 1:
+            raise ValueError("TraceSettings.refine_tolerance_factor must lie in (0, 1), not "
+                             f"{self.refine_tolerance_factor!r}")
 
 
 #: fast settings for rendering: the Carter/Mino flow where the metric has it, steps chosen for
@@ -124,8 +138,10 @@ class TraceSettings:
 #: 512x512 on 8192 pixels: p99.9 8.2e-7 rad, beam axes 1.8e-4) but for rays that skim the
 #: photon orbit (4 of 5727 sky rays, up to 4.6e-6 rad), whose pixels cover radians of sky:
 #: relative to the pixel's footprint on the sky no error exceeds 5e-4, and no fixed
-#: tolerance gives them 1e-6 (rtol 5e-9: 25 % more steps, 1.4e-6). Tests of invariants keep
-#: the tight defaults.
+#: tolerance gives them 1e-6 (rtol 5e-9: 25 % more steps, 1.4e-6); ``refine_footprint=1``
+#: does (0 over 1e-6, max 8.1e-7, for a second pass of ~3 % of the frame's time), but costs
+#: one more compile (~24 s) on first use, so it is left to the caller. Tests of invariants
+#: keep the tight defaults.
 RENDER_TRACE_SETTINGS = TraceSettings(
     integrator=IntegratorSettings(rtol=2e-8, atol=2e-10), beams=True, flow="auto",
     deviation_error_weight=0.0, locate_sky_and_horizon=False, min_rays=1 << 14,
@@ -257,11 +273,17 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     with_beams = beams_requested(beams, settings)
     axis = axis_beam_rows(metric, beams, with_beams)
     if axis is not None:
-        return trace_with_axis_beams(
+        hits = trace_with_axis_beams(
             beams, settings, axis, jax.device_put, progress,
             lambda part, part_settings, part_progress: _trace_core(
                 metric, part, stops, part_settings, part_settings.beams, part_progress))
-    return _trace_core(metric, beams, stops, settings, with_beams, progress)
+    else:
+        hits = _trace_core(metric, beams, stops, settings, with_beams, progress)
+    if settings.refine_footprint is None or not with_beams:
+        return hits
+    return refine_wide_beams(hits, beams, settings, jax.device_put,
+                             lambda part, part_settings: trace(metric, part, stops,
+                                                               part_settings))
 
 
 def _host(value):
@@ -318,6 +340,40 @@ def trace_with_axis_beams(beams, settings, axis, to_array, progress, trace_part)
         return to_array(out)
 
     return jax.tree_util.tree_map(merge, others, centres)
+
+
+def refine_wide_beams(hits, beams, settings, to_array, trace_part):
+    """``hits`` with the sky beams wider than ``settings.refine_footprint`` traced again at
+    ``settings.refine_tolerance_factor`` times the tolerances (both backends).
+
+    A refined beam's hits are those of the second trace, but for ``steps`` and ``rejected``,
+    which add both traces' (the work done for that pixel). ``trace_part(beams, settings)``
+    traces a subset and returns hits numpy can read; ``to_array`` turns the merged numpy
+    fields into the backend's arrays. Measured on bench_kerr (a = 0.9, 512x512; reference
+    rtol 1e-12 on 8192 pixels, itself converged to 1e-10 rad there): the 4 sky rays over
+    1e-6 rad (up to 4.6e-6) all have footprints > 16 rad; with ``refine_footprint=1`` 661
+    beams (0.25 %) are traced again at 0.1 x rtol, in 0.3 s of an 11 s frame, and every
+    sampled sky ray is within 8.1e-7 rad."""
+    wide = ((_host(hits.status) == int(Status.SKY))
+            & (_host(hits.beam_major) > settings.refine_footprint))
+    rows = np.flatnonzero(wide)
+    if rows.size == 0:
+        return hits
+    factor = settings.refine_tolerance_factor
+    integrator = dataclasses.replace(settings.integrator, rtol=settings.integrator.rtol * factor,
+                                     atol=settings.integrator.atol * factor)
+    again = trace_part(_rows(beams, rows), dataclasses.replace(
+        settings, integrator=integrator, refine_footprint=None))
+
+    def merge(first, second, add=False):
+        out = np.array(_host(first))
+        out[rows] = _host(second) + (out[rows] if add else 0)
+        return to_array(out)
+
+    fields = {f.name: merge(getattr(hits, f.name), getattr(again, f.name),
+                            add=f.name in ("steps", "rejected"))
+              for f in dataclasses.fields(hits) if f.name != "event_names"}
+    return dataclasses.replace(hits, **fields)
 
 
 @functools.partial(jax.jit, static_argnames=("flow", "with_beams"))
