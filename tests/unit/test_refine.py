@@ -7,19 +7,22 @@ trace at rtol 1e-12.
 """
 
 import dataclasses
+import sys
+from pathlib import Path
 
 import jax
 import numpy as np
 import pytest
 
-import metrics
 from geodesic._backend import JaxBackend
 from geodesic._backend import trace as trace_on
-from geodesic._beams import observer_beams
 from geodesic._integrate import IntegratorSettings
 from geodesic._status import Status
 from geodesic._stops import Stops
 from geodesic._trace import TraceSettings, trace
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
+from _equatorial import equatorial_beams  # noqa: E402
 
 STOPS = Stops(r_escape=1e3)
 LOOSE = TraceSettings(slots=8, integrator=IntegratorSettings(rtol=2e-8, atol=2e-10),
@@ -32,11 +35,7 @@ FIELDS = ("status", "x_up", "p_down", "dx_up", "dp_down", "affine", "sky_theta",
 
 @pytest.fixture(scope="module")
 def traced():
-    metric = metrics.Schwarzschild()
-    psi = np.radians(np.linspace(27.0, 29.0, 40))
-    view = np.stack([-np.cos(psi), 0 * psi, np.sin(psi)], axis=-1)
-    x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (len(psi), 1))
-    beams = observer_beams(metric, x, view, pixel_radius=1e-3)
+    metric, beams = equatorial_beams(27.0, 29.0)
     loose = trace(metric, beams, STOPS, LOOSE)
     refined = trace(metric, beams, STOPS, REFINED)
     ref = trace(metric, beams, STOPS, TraceSettings(

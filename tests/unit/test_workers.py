@@ -9,17 +9,20 @@ Rays (not beams) keep the compiles short: each new worker compiles the loop anew
 import functools
 import os
 import signal
+import sys
 import time
+from pathlib import Path
 
 import jax
 import numpy as np
 import pytest
 
-import metrics
 from geodesic import _compile_clock, _parallel, _workers
-from geodesic._beams import observer_beams
 from geodesic._stops import LevelSet, Stops
 from geodesic._trace import TraceSettings, trace, trace_part
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
+from _equatorial import equatorial_beams  # noqa: E402
 
 FIELDS = ("status", "x_up", "p_down", "affine", "sky_theta", "sky_phi", "steps", "rejected",
           "constraint", "event_count", "event_affine", "event_x_up")
@@ -38,11 +41,7 @@ def assert_same(hits, ref):
 def rays():
     """40 equatorial Schwarzschild rays from r = 10 (psi 20-40 deg around the shadow's edge
     at 27.69 deg: sky and horizon) and their trace in one thread here."""
-    metric = metrics.Schwarzschild()
-    psi = np.radians(np.linspace(20.0, 40.0, 40))
-    view = np.stack([-np.cos(psi), 0 * psi, np.sin(psi)], axis=-1)
-    x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (len(psi), 1))
-    beams = observer_beams(metric, x, view, pixel_radius=1e-3)
+    metric, beams = equatorial_beams(20.0, 40.0)
     one = trace(metric, beams, STOPS, ONE)
     assert set(np.asarray(one.status).tolist()) == {0, 2}
     return metric, beams, one
@@ -220,11 +219,7 @@ def test_an_exception_in_a_worker_is_raised_here_with_its_traceback(rays, monkey
 @pytest.mark.slow
 def test_processes_give_bitwise_the_beams_of_one_thread():
     # the renderer's case: 40 Schwarzschild beams (24 components), as the ray tests (~60 s)
-    metric = metrics.Schwarzschild()
-    psi = np.radians(np.linspace(20.0, 40.0, 40))
-    view = np.stack([-np.cos(psi), 0 * psi, np.sin(psi)], axis=-1)
-    x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (len(psi), 1))
-    beams = observer_beams(metric, x, view, pixel_radius=1e-3)
+    metric, beams = equatorial_beams(20.0, 40.0)
     one = trace(metric, beams, STOPS, TraceSettings(slots=8))
     hits = trace(metric, beams, STOPS, TraceSettings(slots=8, threads=2, parallel="processes"))
     for name in FIELDS + ("beam_major", "beam_minor", "beam_angle", "magnification"):
