@@ -106,7 +106,7 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
                     trace_torch(metric, part, stops, part_settings, backend)))
         else:
             hits = trace_torch(metric, beams, stops, settings, backend)
-        if settings.refine_footprint is None or not with_beams:
+        if settings.refine_footprint is None:
             return hits
         # numpy again: refined hits carry no autograd history
         return refine_wide_beams(hits, beams, settings, torch.as_tensor,

@@ -102,7 +102,7 @@ class TraceSettings:
       ``refine_tolerance_factor`` times rtol and atol (:func:`refine_wide_beams`). Such beams
       skim the photon orbit, whose lensing amplifies the integration error as it widens the
       pixel; this brings them to the accuracy of the others at the cost of a few rays (and,
-      the first time, one more compile). With beams only (rays carry no footprint).
+      the first time, one more compile). Rays carry no footprint (beam_major 0): never refined.
     """
 
     integrator: IntegratorSettings = IntegratorSettings()
@@ -279,7 +279,7 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
                 metric, part, stops, part_settings, part_settings.beams, part_progress))
     else:
         hits = _trace_core(metric, beams, stops, settings, with_beams, progress)
-    if settings.refine_footprint is None or not with_beams:
+    if settings.refine_footprint is None:
         return hits
     return refine_wide_beams(hits, beams, settings, jax.device_put,
                              lambda part, part_settings: trace(metric, part, stops,

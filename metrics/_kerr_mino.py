@@ -51,8 +51,8 @@ derivative: exactly conserved) and the affine parameter lambda as a quadrature. 
 theta'^2 - Theta are first integrals of the second-order system, zero for a state made by
 :func:`mino_state_from_ray`, so the flow stays null up to the integration error. The flow is
 regular at turning points and finite on the horizon (only t diverges there, logarithmically:
-a quadrature nothing reads back, and out of the error norm). K is computed as p_theta^2 + (L / sin theta - a E sin theta)^2, equal to
-Q + (L - a E)^2 identically.
+a quadrature nothing reads back, and out of the error norm). K is computed as
+p_theta^2 + (L / sin theta - a E sin theta)^2, equal to Q + (L - a E)^2 identically.
 
 The right-hand sides and H take sin theta and cos theta from :func:`metrics._sincos.sincos`
 (polynomials, within 2 ulp of libm): XLA's CPU backend calls libm once per element for

@@ -19,6 +19,7 @@ which grows by about pi per pass over a pole) stay far below that.
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 from ._array import namespace
@@ -46,16 +47,9 @@ _C1, _C2, _C3 = _split_half_pi()
 _TWO_OVER_PI = float(2 / _PI)
 
 
-def _factorial(n):
-    out = 1
-    for k in range(2, n + 1):
-        out *= k
-    return out
-
-
 # Taylor coefficients (-1)^j / (2j+1)! for sin (j = 1..8) and (-1)^j / (2j)! for cos (j = 2..9)
-_SIN = tuple((-1) ** j / _factorial(2 * j + 1) for j in range(1, 9))
-_COS = tuple((-1) ** j / _factorial(2 * j) for j in range(2, 10))
+_SIN = tuple((-1) ** j / math.factorial(2 * j + 1) for j in range(1, 9))
+_COS = tuple((-1) ** j / math.factorial(2 * j) for j in range(2, 10))
 
 
 def _horner(coefficients, z):

@@ -1,4 +1,5 @@
-"""The second pass for wide beams (TraceSettings.refine_footprint, geodesic._trace.refine_wide_beams).
+"""The second pass for wide beams (TraceSettings.refine_footprint,
+geodesic._trace.refine_wide_beams).
 
 40 equatorial Schwarzschild beams from a static camera at r = 10, psi 27-29 deg from the hole:
 the shadow's edge is at 27.69 deg (Synge), so 14 fall in and the rest skim the photon orbit
@@ -98,11 +99,15 @@ def test_refining_cuts_the_sky_error_of_the_wide_beams(traced):
 
 
 def test_rays_have_no_footprint_and_are_not_refined(traced):
+    # no special case for rays: their beam_major is 0, so no ray is ever wide
     metric, beams, _, _, _ = traced
     rays = dataclasses.replace(LOOSE, beams=False)
     a = trace(metric, beams, STOPS, rays)
     b = trace(metric, beams, STOPS, dataclasses.replace(rays, refine_footprint=0.05))
-    np.testing.assert_array_equal(np.asarray(a.steps), np.asarray(b.steps))
+    assert np.all(np.asarray(b.beam_major) == 0)
+    for name in ("steps", "sky_phi"):
+        np.testing.assert_array_equal(np.asarray(getattr(a, name)),
+                                      np.asarray(getattr(b, name)), err_msg=name)
 
 
 def test_the_differentiable_trace_refuses_a_second_pass(traced):
