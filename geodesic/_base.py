@@ -89,6 +89,20 @@ class AbstractShape(abc.ABC):
     def area(self):
         """Total surface area (a scalar); +inf for unbounded shapes, which cannot emit."""
 
+    # ---- level-set interface: what a numerically integrated (curved) ray needs to stop on
+    # the shape. Concrete defaults that refuse, so that a shape without it (a test plugin)
+    # still works in flat scenes and fails clearly only when placed in a curved spacetime.
+
+    def _no_level_function(self):
+        return TypeError(f"shape {type(self).__name__} has no level function: it cannot be "
+                         "placed in a curved spacetime")
+
+    def bounding_sphere(self):
+        """A sphere containing the whole shape: (center (3,) float64, radius scalar), world
+        space (scene units, or M in curved scenes). Not necessarily the tightest, but within
+        a factor ~2 of it; radius +inf for unbounded shapes."""
+        raise self._no_level_function()
+
 
 class AbstractEmitter(abc.ABC):
     """Light emitted by a surface."""

@@ -121,3 +121,25 @@ def intersect_object_z0_region(world_from_object, flip_normals, origin, directio
                        miss_normal(origin.shape))
     uv = jnp.where(hit[..., None], jnp.clip(uv_of(p), 0.0, 1.0), 0.0)
     return SurfaceHit(t=jnp.where(hit, t, jnp.inf), normal=normal, uv=uv)
+
+
+def length(v):
+    """Euclidean length over the last axis, (*b,)."""
+    return jnp.sqrt(jnp.sum(v * v, axis=-1))
+
+
+def translation(world_from_object):
+    """World image (3,) of the object origin: the last column of ``world_from_object``."""
+    return world_from_object[:3, 3]
+
+
+def plane_singular_values(world_from_object):
+    """(smallest, largest) singular value of the 3x2 map [A e_x, A e_y] of the object z = 0
+    plane into world space: the least and greatest world length of a unit object vector in
+    that plane. Closed form from the 2x2 Gram matrix G: sigma_max^2 = (tr G + sqrt((g_xx -
+    g_yy)^2 + 4 g_xy^2)) / 2 and sigma_min = |A e_x x A e_y| / sigma_max (det G = sigma_min^2
+    sigma_max^2, no cancellation when the map is nearly degenerate)."""
+    c0, c1 = world_from_object[:3, 0], world_from_object[:3, 1]
+    g00, g11, g01 = jnp.dot(c0, c0), jnp.dot(c1, c1), jnp.dot(c0, c1)
+    sigma_max = jnp.sqrt(0.5 * (g00 + g11 + jnp.sqrt((g00 - g11) ** 2 + 4.0 * g01**2)))
+    return plane_area_factor(world_from_object, 0, 1) / sigma_max, sigma_max

@@ -9,8 +9,8 @@ from geodesic._base import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register
-from ._affine import (IDENTITY, apply_point, apply_vector, as_matrix, inverse, miss_normal,
-                      normal_to_world, plane_area_factor)
+from ._affine import (IDENTITY, apply_point, apply_vector, as_matrix, inverse, length,
+                      miss_normal, normal_to_world, plane_area_factor, translation)
 
 
 def _face_areas(world_from_object):
@@ -128,3 +128,11 @@ class Box(AbstractShape):
     def area(self):
         """Sum of the six faces' world areas."""
         return 2.0 * jnp.sum(_face_areas(as_matrix(self.to_world)))
+
+    def bounding_sphere(self):
+        """(center (3,), radius), world space: the image of the object origin and the longest
+        half-diagonal, max |A e_x +- A e_y +- A e_z| (the corner farthest from the centre)."""
+        m = as_matrix(self.to_world)
+        c0, c1, c2 = m[:3, 0], m[:3, 1], m[:3, 2]
+        diagonals = jnp.stack([c0 + c1 + c2, c0 + c1 - c2, c0 - c1 + c2, c0 - c1 - c2])
+        return translation(m), jnp.max(length(diagonals))

@@ -12,7 +12,7 @@ from metrics import pytree_dataclass
 
 from .._registry import param, register
 from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0_region,
-                      object_z0_normal, plane_area_factor)
+                      object_z0_normal, plane_area_factor, plane_singular_values, translation)
 
 
 @register("shape", "disk")
@@ -86,3 +86,10 @@ class Disk(AbstractShape):
         """pi (1 - r_i^2) |A e_x x A e_y|."""
         inner2 = jnp.asarray(self.inner_radius, dtype=jnp.float64) ** 2
         return math.pi * (1.0 - inner2) * plane_area_factor(as_matrix(self.to_world), 0, 1)
+
+    def bounding_sphere(self):
+        """(center (3,), radius), world space: the image of the object origin and the world
+        semi-major axis of the (elliptical) rim, the largest singular value of [A e_x, A e_y]
+        (the smallest enclosing sphere of the ellipse)."""
+        m = as_matrix(self.to_world)
+        return translation(m), plane_singular_values(m)[1]

@@ -77,3 +77,8 @@ class Plane(AbstractShape):
     def area(self):
         """+inf."""
         return jnp.asarray(jnp.inf)
+
+    def bounding_sphere(self):
+        """(``point`` (3,), +inf): an unbounded shape."""
+        return (jnp.reshape(jnp.asarray(self.point, dtype=jnp.float64), (3,)),
+                jnp.asarray(jnp.inf, dtype=jnp.float64))

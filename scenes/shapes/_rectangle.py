@@ -9,8 +9,8 @@ from geodesic._base import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register
-from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0_region,
-                      object_z0_normal, plane_area_factor)
+from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0_region, length,
+                      object_z0_normal, plane_area_factor, translation)
 
 
 @register("shape", "rectangle")
@@ -63,3 +63,11 @@ class Rectangle(AbstractShape):
     def area(self):
         """4 |A e_x x A e_y|."""
         return 4.0 * plane_area_factor(as_matrix(self.to_world), 0, 1)
+
+    def bounding_sphere(self):
+        """(center (3,), radius), world space: the image of the object origin and the longer
+        half-diagonal max(|A e_x + A e_y|, |A e_x - A e_y|) (the smallest enclosing sphere of a
+        parallelogram)."""
+        m = as_matrix(self.to_world)
+        c0, c1 = m[:3, 0], m[:3, 1]
+        return translation(m), jnp.maximum(length(c0 + c1), length(c0 - c1))

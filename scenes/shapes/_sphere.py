@@ -105,3 +105,8 @@ class Sphere(AbstractShape):
     def area(self):
         """4 pi r^2."""
         return 4.0 * math.pi * jnp.asarray(self.radius, dtype=jnp.float64) ** 2
+
+    def bounding_sphere(self):
+        """(center (3,), radius): the sphere itself (world space)."""
+        return (jnp.reshape(jnp.asarray(self.center, dtype=jnp.float64), (3,)),
+                jnp.asarray(self.radius, dtype=jnp.float64))
