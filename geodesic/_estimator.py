@@ -30,6 +30,7 @@ from . import _rng
 from ._status import Status
 from ._transport import AbstractTransport
 from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
+from ._vertex import emitted as emitted_by, materials, russian_roulette, sample_bsdf, select_rows
 
 DIMS_PER_BOUNCE = 8
 FIRST_BOUNCE_DIM = 2
@@ -70,27 +71,6 @@ def _power_heuristic(pdf_a, pdf_b):
     return jnp.where(a2 > 0, a2 / jnp.where(a2 + b2 > 0, a2 + b2, 1.0), 0.0)
 
 
-def _materials(objects):
-    """Distinct BSDF instances and, per object, the index of its BSDF among them."""
-    bsdfs, index_of, material_index = [], {}, []
-    for obj in objects:
-        key = id(obj.bsdf)
-        if key not in index_of:
-            index_of[key] = len(bsdfs)
-            bsdfs.append(obj.bsdf)
-        material_index.append(index_of[key])
-    return bsdfs, material_index
-
-
-def _select_rows(index, options):
-    """out[i] = options[index[i]][i] for a list of same-shaped batched arrays."""
-    out = options[0]
-    for k in range(1, len(options)):
-        mask = index == k
-        out = jnp.where(mask.reshape(mask.shape + (1,) * (out.ndim - 1)), options[k], out)
-    return out
-
-
 def _offset(position, normal, toward):
     """Move a vertex off its surface, to the side of ``toward``, against self-intersection."""
     scale = 1e-7 * (1.0 + jnp.max(jnp.abs(position), axis=-1, keepdims=True))
@@ -106,7 +86,7 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
     the light that scattered exactly k times; ``radiance == by_bounce.sum(1)`` up to rounding.
     """
     n = origin.shape[0]
-    bsdfs, material_of_object = _materials(objects)
+    bsdfs, material_of_object = materials(objects)
     material_of_object = jnp.asarray(material_of_object, dtype=jnp.int32)
     n_objects = len(objects)
     select_pdf_of_object = np.zeros(max(n_objects, 1))
@@ -115,15 +95,10 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
     select_pdf_of_object = jnp.asarray(select_pdf_of_object)
     area_of_object = jnp.stack([jnp.asarray(obj.shape.area(), dtype=jnp.float64)
                                 for obj in objects] or [jnp.ones(())])
-    emitter_objects = [(i, objects[i].emitter) for i in range(n_objects)
-                       if objects[i].emitter is not None]
     light_cdf = jnp.asarray(np.cumsum(lights.select_pdf)) if lights.emissive else None
 
     def emitted(object_index, cos_out):
-        le = jnp.zeros((object_index.shape[0], 3))
-        for i, emitter in emitter_objects:
-            le = jnp.where((object_index == i)[:, None], emitter.emitted(cos_out), le)
-        return le
+        return emitted_by(objects, object_index, cos_out)
 
     def sample_light(u_select, u_point):
         which = jnp.minimum(jnp.searchsorted(light_cdf, u_select, side="right"),
@@ -135,8 +110,8 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
             normals.append(nrm)
             pdfs.append(pdf_area)
         chosen = jnp.asarray(lights.emissive, dtype=jnp.int32)[which]
-        return (chosen, _select_rows(which, positions), _select_rows(which, normals),
-                _select_rows(which, pdfs))
+        return (chosen, select_rows(which, positions), select_rows(which, normals),
+                select_rows(which, pdfs))
 
     def body(carry):
         depth, origin, direction, throughput, by_bounce, active, prev_pdf, prev_delta = carry
@@ -179,8 +154,8 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
             pdf_light_sa = (select_pdf_of_object[chosen] * light_pdf_area * distance ** 2
                             / jnp.maximum(jnp.abs(cos_light), 1e-300))
             wi = to_local(wi_world, s_axis, t_axis, hits.normal)
-            f = _select_rows(material, [b.eval(wo, wi) for b in bsdfs])
-            pdf_bsdf = _select_rows(material, [b.pdf(wo, wi) for b in bsdfs])
+            f = select_rows(material, [b.eval(wo, wi) for b in bsdfs])
+            pdf_bsdf = select_rows(material, [b.pdf(wo, wi) for b in bsdfs])
             shadow_origin = _offset(hits.position, hits.normal, wi_world)
             shadow_distance = jnp.sqrt(dot(light_pos - shadow_origin, light_pos - shadow_origin))
             blocked = transport.occluded(shadow_origin, wi_world, shadow_distance * (1 - 1e-7),
@@ -193,20 +168,10 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
             by_bounce = by_bounce + next_slot * nee[:, None, :]
 
         # sample the BSDF for the next direction
-        samples = [b.sample(wo, u[:, 3:6]) for b in bsdfs]
-        wi_next = _select_rows(material, [s.wi for s in samples])
-        weight_next = _select_rows(material, [s.weight for s in samples])
-        pdf_next = _select_rows(material, [s.pdf for s in samples])
-        delta_next = _select_rows(material, [jnp.broadcast_to(jnp.asarray(s.is_delta, bool), (n,))
-                                             for s in samples])
+        wi_next, weight_next, pdf_next, delta_next = sample_bsdf(bsdfs, material, wo, u[:, 3:6])
         new_direction = normalize(to_world(wi_next, s_axis, t_axis, hits.normal))
-        new_throughput = throughput * weight_next
-
-        # Russian roulette after rr_depth scatterings
-        survive_p = jnp.where(depth + 1 >= rr_depth,
-                              jnp.minimum(1.0, jnp.max(new_throughput, axis=-1)), 1.0)
-        survives = u[:, 6] < survive_p
-        new_throughput = new_throughput / jnp.where(survive_p > 0, survive_p, 1.0)[:, None]
+        new_throughput, survives = russian_roulette(throughput * weight_next, depth + 1,
+                                                    rr_depth, u[:, 6])
         alive = (scatter & survives & jnp.all(jnp.isfinite(new_throughput), axis=-1)
                  & jnp.any(new_throughput > 0, axis=-1))
 

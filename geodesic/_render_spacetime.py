@@ -34,6 +34,7 @@ does not meet the same crossing again.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -49,7 +50,8 @@ from ._progress import NoProgress
 from ._render import Image, _tile_order, assemble_image, jittered_positions, version
 from ._padding import pad_with_first_row
 from ._status import Status
-from ._stops import DiskStop, Stops
+from ._scatter import scatter
+from ._stops import SHAPE_STATUS_BASE, DiskStop, Stops
 from ._trace import RENDER_TRACE_SETTINGS
 
 #: beams traced per batch: bounds memory (the engine's own working batch is smaller)
@@ -79,10 +81,11 @@ def _direction(theta, phi):
 
 @jax.jit
 def _sky_light(sky, hits_sky, filtered):
+    """The beam-filtered sky where ``filtered`` (n,) is True, the point lookup elsewhere."""
     theta, phi, major, minor, angle, magnification = hits_sky
     beam = sky.incoming_beam(theta, phi, major, minor, angle, magnification)
     point = sky.incoming(_direction(theta, phi))
-    return jnp.where(filtered, beam, point)
+    return jnp.where(filtered[:, None], beam, point)
 
 
 @jax.jit
@@ -98,99 +101,243 @@ def _camera_beams(camera, pixel_xy, radius_scale):
                  dp_down=beams.dp_down, pixel_radius=beams.pixel_radius * radius_scale), energy
 
 
-def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_settings,
-                 backend):
-    """Radiance (n, 3) and the lensing-map channels (dict of (n,)) of beams through
-    ``pixel_xy``; ``footprint_scale`` widens the sky filter relative to the traced beam;
-    ``backend`` traces (a backend object of :func:`geodesic._backend.resolve_backend`)."""
-    settings = scene.settings
-    beams, camera_energy = _camera_beams(scene.camera, jnp.asarray(pixel_xy), radius_scale)
-    n = beams.x_up.shape[0]
-    radiance = np.zeros((n, 3))
-    transmittance = np.ones(n)
-    channels = {"status": None, "sky.theta": np.zeros(n), "sky.phi": np.zeros(n),
-                "beam.major": np.zeros(n), "beam.minor": np.zeros(n), "beam.angle": np.zeros(n),
-                "magnification": np.zeros(n), "redshift": np.ones(n), "hit.r": np.zeros(n),
-                "hit.phi": np.zeros(n), "steps": np.zeros(n), "constraint": np.zeros(n)}
-    active = np.arange(n)
-    first_disk = np.ones(n, dtype=bool)
-    for crossing in range(settings.max_crossings + 1):
-        rows = active
-        if backend.name == "jax" and active.size < min(n, trace_settings.slots) and \
-                trace_settings.min_rays < min(n, trace_settings.slots):
+_CHANNELS = ("sky.theta", "sky.phi", "beam.major", "beam.minor", "beam.angle",
+             "magnification")
+
+
+class _Paths:
+    """Host-side state of the paths of one batch (numpy; sizes vary from segment to segment).
+
+    Row i of every array belongs to path ``path[i]``: its next segment starts at (``x_up``,
+    ``p_down``) with weight ``throughput`` (3,), ``camera_energy`` (the frequency the camera
+    measures per unit frequency of this segment's momentum), ``depth`` scatterings so far and
+    ``crossings`` of the disk; ``beam`` rows are the camera's own beams (deviation vectors
+    ``dx_up``, ``dp_down``: their sky lookups are filtered over the beam's footprint).
+    """
+
+    def __init__(self, **fields):
+        self.__dict__.update(fields)
+
+    def take(self, rows):
+        return _Paths(**{k: v[rows] for k, v in self.__dict__.items()})
+
+    @staticmethod
+    def concat(parts):
+        parts = [p for p in parts if p.path.size]
+        if not parts:
+            return None
+        return _Paths(**{k: np.concatenate([getattr(p, k) for p in parts])
+                         for k in parts[0].__dict__})
+
+
+class _Film:
+    """Per-pixel sums of the samples: the mean, its variance and the light per bounce."""
+
+    def __init__(self, pixels: int, max_depth: int):
+        self.sum = np.zeros((pixels, 3))
+        self.sum_sq = np.zeros((pixels, 3))
+        self.count = np.zeros(pixels)
+        self.by_bounce = np.zeros((pixels, max_depth + 1, 3))
+
+    def add(self, pixels, radiance, by_bounce):
+        self.sum[pixels] += radiance
+        self.sum_sq[pixels] += radiance * radiance
+        self.count[pixels] += 1.0
+        self.by_bounce[pixels] += by_bounce
+
+    def mean(self):
+        return self.sum / np.maximum(self.count, 1.0)[:, None]
+
+    def statistics(self):
+        """``variance.{R,G,B}``: the estimated variance of each pixel's mean (the samples'
+        unbiased variance over their count; 0 with fewer than two samples), ``samples``."""
+        count = self.count[:, None]
+        mean = self.mean()
+        spread = np.maximum(self.sum_sq - count * mean * mean, 0.0)
+        variance = np.where(count > 1, spread / np.maximum(count - 1, 1) / np.maximum(count, 1),
+                            0.0)
+        out = {f"variance.{c}": variance[:, k] for k, c in enumerate("RGB")}
+        out["samples"] = self.count.copy()
+        return out
+
+    def bounce_channels(self):
+        bounce = self.by_bounce / np.maximum(self.count, 1.0)[:, None, None]
+        return {f"bounce.{k}.{c}": bounce[:, k, j] for k in range(bounce.shape[1])
+                for j, c in enumerate("RGB")}
+
+
+def _trace_paths(scene, paths, stops, trace_settings, backend):
+    """Hits (numpy) of every row of ``paths``: the camera's beams as beams, the scattered
+    rays as rays (no deviation vectors), each group in one trace."""
+    fields = ("x_up", "p_down", "status", "steps", "constraint", "dx_up", "dp_down",
+              "sky_theta", "sky_phi", "beam_major", "beam_minor", "beam_angle",
+              "magnification")
+    out = {}
+    for is_beam in (True, False):
+        rows = np.flatnonzero(paths.beam == is_beam)
+        if rows.size == 0:
+            continue
+        part = paths.take(rows)
+        beams = Beams(x_up=part.x_up, p_down=part.p_down, dx_up=part.dx_up,
+                      dp_down=part.dp_down, pixel_radius=part.pixel_radius)
+        settings = dataclasses.replace(trace_settings, beams=is_beam)
+        traced = rows
+        if backend.name == "jax" and rows.size < trace_settings.slots and \
+                trace_settings.min_rays < trace_settings.slots:
             # jax compiles one program per padded batch shape below ``slots``: re-tracing
-            # the few rays that go on through the disk padded (by repeats) to the first
-            # pass's size reuses its program instead of compiling a new one per crossing
+            # the few rays that go on padded (by repeats) to ``slots`` reuses one program
             # (not needed when the trace pads to ``min_rays`` itself: its padding rays cost
             # nothing, these repeats are traced in full)
-            rows = np.resize(active, min(n, trace_settings.slots))
-        hits = to_numpy(trace_on(scene.spacetime,
-                                 jax.tree_util.tree_map(lambda a: np.asarray(a)[rows], beams),
-                                 stops, trace_settings, backend=backend))
-        hits = jax.tree_util.tree_map(lambda a: a[:active.size], hits)
-        status = np.asarray(hits.status)
-        if channels["status"] is None:
-            channels["status"] = status.astype(np.float64)
-        channels["steps"][active] += np.asarray(hits.steps)
-        channels["constraint"][active] = np.maximum(channels["constraint"][active],
-                                                    np.asarray(hits.constraint))
-        sky = status == int(Status.SKY)
-        if np.any(sky):
-            rows = active[sky]
-            footprint = tuple(np.asarray(a)[sky] for a in (
-                hits.sky_theta, hits.sky_phi, np.asarray(hits.beam_major) * footprint_scale,
-                np.asarray(hits.beam_minor) * footprint_scale, hits.beam_angle,
-                hits.magnification))
-            light = _bucketed(lambda *f: _sky_light(scene.sky, f, jnp.asarray(settings.beams)),
+            traced = np.resize(np.arange(rows.size), trace_settings.slots)
+            beams = jax.tree_util.tree_map(lambda a: np.asarray(a)[traced], beams)
+        hits = to_numpy(trace_on(scene.spacetime, beams, stops, settings, backend=backend))
+        for name in fields:
+            value = np.asarray(getattr(hits, name))[:rows.size]
+            if name not in out:
+                out[name] = np.zeros((paths.path.size,) + value.shape[1:], value.dtype)
+            out[name][rows] = value
+    return out
+
+
+def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_settings,
+                 backend, pixel_index=None, sample_index=0):
+    """Radiance (n, 3), the light per number of scatterings (n, max_depth + 1, 3), and the
+    lensing-map channels (dict of (n,)) of the paths through ``pixel_xy``.
+
+    One estimator for every scene: each segment of every path is traced through the
+    spacetime (:func:`geodesic._backend.trace`), and what it meets decides what happens
+    next: the sky adds its light (filtered over the beam's footprint for the camera's own
+    beams), the horizon ends the path, the disk adds its redshifted emission and lets the
+    transmitted part go on, and a shape adds its emission and scatters the path by its BSDF
+    (:func:`geodesic._scatter.scatter`) into a new segment, traced along geodesics again.
+    ``footprint_scale`` widens the sky filter relative to the traced beam; ``backend`` traces;
+    ``pixel_index`` (n,) and ``sample_index`` key the random numbers of the scatterings.
+    """
+    settings = scene.settings
+    beams, camera_energy = _camera_beams(scene.camera, jnp.asarray(pixel_xy), radius_scale)
+    beams = jax.tree_util.tree_map(np.asarray, beams)
+    n = beams.x_up.shape[0]
+    pixel_index = np.arange(n) if pixel_index is None else np.asarray(pixel_index)
+    max_depth = settings.max_depth if scene.objects else 0
+    radiance = np.zeros((n, 3))
+    by_bounce = np.zeros((n, max_depth + 1, 3))
+    channels = {"status": np.full(n, float(Status.FAILED)), "redshift": np.ones(n),
+                "hit.r": np.zeros(n), "hit.phi": np.zeros(n), "hit.object": np.full(n, -1.0),
+                "steps": np.zeros(n), "constraint": np.zeros(n)}
+    channels.update({name: np.zeros(n) for name in _CHANNELS})
+    paths = _Paths(path=np.arange(n), x_up=beams.x_up, p_down=beams.p_down,
+                   dx_up=beams.dx_up, dp_down=beams.dp_down,
+                   pixel_radius=np.broadcast_to(beams.pixel_radius, (n,)).copy(),
+                   throughput=np.ones((n, 3)), camera_energy=np.asarray(camera_energy),
+                   depth=np.zeros(n, np.int64), crossings=np.zeros(n, np.int64),
+                   beam=np.ones(n, bool), first=np.ones(n, bool))
+    first_emission = np.ones(n, bool)
+
+    def add(rows, light):
+        radiance[paths.path[rows]] += light
+        np.add.at(by_bounce, (paths.path[rows], paths.depth[rows]), light)
+
+    while paths is not None:
+        hits = _trace_paths(scene, paths, stops, trace_settings, backend)
+        status = hits["status"]
+        first = paths.path[paths.first]
+        channels["status"][first] = np.where(status[paths.first] >= SHAPE_STATUS_BASE,
+                                             float(Status.SURFACE), status[paths.first])
+        np.add.at(channels["steps"], paths.path, hits["steps"])
+        np.maximum.at(channels["constraint"], paths.path, hits["constraint"])
+        going_on = []
+
+        sky = np.flatnonzero(status == int(Status.SKY))
+        if sky.size:
+            filtered = paths.beam[sky] & bool(settings.beams)
+            footprint = (hits["sky_theta"][sky], hits["sky_phi"][sky],
+                         hits["beam_major"][sky] * footprint_scale,
+                         hits["beam_minor"][sky] * footprint_scale, hits["beam_angle"][sky],
+                         hits["magnification"][sky])
+            light = _bucketed(lambda f, *fp: _sky_light(scene.sky, fp, f), filtered,
                               *footprint)
-            radiance[rows] += transmittance[rows, None] * light
-            for name, values in (("sky.theta", hits.sky_theta), ("sky.phi", hits.sky_phi),
-                                 ("beam.major", hits.beam_major),
-                                 ("beam.minor", hits.beam_minor),
-                                 ("beam.angle", hits.beam_angle),
-                                 ("magnification", hits.magnification)):
-                channels[name][rows] = np.asarray(values)[sky]
-        disk = status == int(Status.DISK)
-        if scene.disk is None or not np.any(disk):
-            break
-        rows = active[disk]
-        x_up = np.asarray(hits.x_up)[disk]
-        p_down = np.asarray(hits.p_down)[disk]
-        rgb, alpha, g = _bucketed(lambda *a: _disk_light(scene.disk, *a), x_up, p_down,
-                                  np.asarray(camera_energy)[rows])
-        radiance[rows] += transmittance[rows, None] * rgb
-        transmittance[rows] *= 1.0 - alpha
-        first = first_disk[rows]
-        channels["redshift"][rows[first]] = g[first]
-        channels["hit.r"][rows[first]] = x_up[first, 1]
-        channels["hit.phi"][rows[first]] = x_up[first, 3]
-        first_disk[rows] = False
-        # continue the transmitted part from the crossing (just past the plane)
-        go_on = transmittance[rows] > 1e-4
-        active = rows[go_on]
-        if active.size == 0:
-            break
-        keep = np.flatnonzero(disk)[go_on]
-        # host arrays: their sizes vary from crossing to crossing (no per-shape programs)
-        beams_after = Beams(x_up=np.asarray(hits.x_up)[keep],
-                            p_down=np.asarray(hits.p_down)[keep],
-                            dx_up=np.asarray(hits.dx_up)[keep],
-                            dp_down=np.asarray(hits.dp_down)[keep],
-                            pixel_radius=np.broadcast_to(np.asarray(beams.pixel_radius),
-                                                         (n,))[active])
-        beams = _scatter_beams(beams, active, beams_after, n)
-    return radiance, channels
+            add(sky, paths.throughput[sky] * light)
+            camera = sky[paths.beam[sky]]  # the lensing map: the camera's own beams
+            for name, key in zip(_CHANNELS, ("sky_theta", "sky_phi", "beam_major",
+                                             "beam_minor", "beam_angle", "magnification")):
+                channels[name][paths.path[camera]] = hits[key][camera]
+
+        disk = np.flatnonzero(status == int(Status.DISK))
+        if disk.size and scene.disk is not None:
+            rgb, alpha, g = _bucketed(lambda *a: _disk_light(scene.disk, *a),
+                                      hits["x_up"][disk], hits["p_down"][disk],
+                                      paths.camera_energy[disk])
+            add(disk, paths.throughput[disk] * rgb)
+            _first_emission(channels, first_emission, paths.path[disk], g,
+                            hits["x_up"][disk, 1], hits["x_up"][disk, 3], -1)
+            # the transmitted part goes on from the crossing (just past the plane)
+            through = paths.take(disk)
+            through.throughput = through.throughput * (1.0 - alpha)[:, None]
+            through.crossings = through.crossings + 1
+            for name in ("x_up", "p_down", "dx_up", "dp_down"):
+                setattr(through, name, hits[name][disk])
+            keep = ((through.throughput.max(axis=1) > 1e-4)
+                    & (through.crossings <= settings.max_crossings))
+            going_on.append(through.take(np.flatnonzero(keep)))
+
+        shape = np.flatnonzero(status >= SHAPE_STATUS_BASE)
+        if shape.size:
+            going_on.append(_scatter_paths(scene, paths, hits, shape, max_depth, add,
+                                           channels, first_emission, pixel_index,
+                                           sample_index))
+        paths = _Paths.concat(going_on)
+        if paths is not None:
+            paths.first = np.zeros(paths.path.size, bool)
+    return radiance, by_bounce, channels
 
 
-def _scatter_beams(beams, rows, new, n):
-    """``beams`` with rows ``rows`` replaced by ``new`` (host-side bookkeeping)."""
-    fields = {}
-    for name in ("x_up", "p_down", "dx_up", "dp_down"):
-        values = np.array(np.asarray(getattr(beams, name)))
-        values[rows] = np.asarray(getattr(new, name))
-        fields[name] = jax.device_put(values)
-    radius = np.array(np.broadcast_to(np.asarray(beams.pixel_radius), (n,)))
-    return Beams(pixel_radius=jax.device_put(radius), **fields)
+def _first_emission(channels, first_emission, path, g, r, phi, obj):
+    """Record the redshift and hit coordinates of each path's first emitting hit."""
+    new = first_emission[path]
+    rows = path[new]
+    channels["redshift"][rows] = g[new]
+    channels["hit.r"][rows] = r[new]
+    channels["hit.phi"][rows] = phi[new]
+    channels["hit.object"][rows] = np.broadcast_to(obj, path.shape)[new]
+    first_emission[rows] = False
+
+
+def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emission,
+                   pixel_index, sample_index):
+    """The vertex of the rows ``rows`` that stopped on a shape: add their emission, and the
+    scattered paths that go on (a :class:`_Paths`)."""
+    settings = scene.settings
+    object_index = hits["status"][rows] - SHAPE_STATUS_BASE
+    out = _bucketed(
+        lambda *a: _scatter_jit(scene.spacetime, scene.objects, *a, settings.seed,
+                                max_depth, settings.rr_depth),
+        hits["x_up"][rows], hits["p_down"][rows], object_index.astype(np.int32),
+        paths.throughput[rows], paths.camera_energy[rows], paths.depth[rows],
+        pixel_index[paths.path[rows]].astype(np.uint32),
+        np.full(rows.size, sample_index, np.uint32))
+    add(rows, out["emitted"])
+    _first_emission(channels, first_emission, paths.path[rows], out["redshift"],
+                    hits["x_up"][rows, 1], hits["x_up"][rows, 3], object_index)
+    alive = np.flatnonzero(out["alive"])
+    scattered = paths.take(rows[alive])
+    scattered.x_up = out["x_up"][alive]
+    scattered.p_down = out["p_down"][alive]
+    scattered.throughput = out["throughput"][alive]
+    scattered.camera_energy = out["redshift"][alive]
+    scattered.depth = scattered.depth + 1
+    scattered.beam = np.zeros(alive.size, bool)
+    scattered.dx_up = np.zeros_like(scattered.dx_up)
+    scattered.dp_down = np.zeros_like(scattered.dp_down)
+    return scattered
+
+
+def _scatter_jit(metric, objects, x_up, p_down, object_index, throughput, camera_energy,
+                 depth, pixel, sample, seed, max_depth, rr_depth):
+    return scatter(metric, objects, jnp.asarray(x_up), jnp.asarray(p_down),
+                   jnp.asarray(object_index), jnp.asarray(throughput),
+                   jnp.asarray(camera_energy), jnp.asarray(depth), jnp.asarray(pixel),
+                   jnp.asarray(sample), jnp.asarray(seed, dtype=jnp.uint32),
+                   max_depth=max_depth, rr_depth=rr_depth)
 
 
 def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
@@ -209,7 +356,8 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     stops = Stops(r_escape=settings.escape_radius,
                   disk=None if disk is None else DiskStop(float(disk.inner_edge()),
                                                           float(disk.outer_radius),
-                                                          terminal=True))
+                                                          terminal=True),
+                  shapes=tuple(obj.shape for obj in scene.objects))
     # Mino-time Kerr flow at the tolerance that keeps sky directions within 1e-6 rad of a
     # tight reference, rays skimming the photon orbit aside (RENDER_TRACE_SETTINGS)
     trace_settings = RENDER_TRACE_SETTINGS if trace_settings is None else trace_settings
@@ -218,7 +366,7 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     footprint_scale = settings.beam_radius_pixels * math.sqrt(math.pi)
     order = _tile_order(width, height, settings.tile_size)
     centres = np.stack([order % width + 0.5, order // width + 0.5], axis=-1).astype(np.float64)
-    rgb = np.zeros((width * height, 3))
+    film = _Film(width * height, settings.max_depth if scene.objects else 0)
     maps: dict[str, np.ndarray] = {}
     started, compiled_before = time.perf_counter(), _compile_clock.seconds()
     progress.start(width * height * (1 if spp == 1 else spp + 1), "beams")
@@ -226,27 +374,30 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     try:
         for first in range(0, order.size, BATCH_BEAMS):
             pixels = order[first:first + BATCH_BEAMS]
-            radiance, channels = _shade_batch(scene, centres[first:first + BATCH_BEAMS], 1.0,
-                                              footprint_scale, stops, trace_settings,
-                                              backend)
+            radiance, by_bounce, channels = _shade_batch(
+                scene, centres[first:first + BATCH_BEAMS], 1.0, footprint_scale, stops,
+                trace_settings, backend, pixel_index=pixels, sample_index=0)
             for name, values in channels.items():
                 maps.setdefault(name, np.zeros(width * height))[pixels] = values
             progress.update(pixels.size)
             if spp == 1:
-                rgb[pixels] = radiance
+                film.add(pixels, radiance, by_bounce)
                 continue
-            total = np.zeros((pixels.size, 3))
             for sample in range(spp):
                 xy = jittered_positions(pixels, sample, settings.seed, width, spp)
-                sub, _ = _shade_batch(scene, xy, 1.0 / math.sqrt(spp), footprint_scale, stops,
-                                      trace_settings, backend)
-                total += sub
+                radiance, by_bounce, _ = _shade_batch(
+                    scene, xy, 1.0 / math.sqrt(spp), footprint_scale, stops, trace_settings,
+                    backend, pixel_index=pixels, sample_index=sample)
+                film.add(pixels, radiance, by_bounce)
                 progress.update(pixels.size)
-            rgb[pixels] = total / spp
     except KeyboardInterrupt:
         complete = False
     finally:
         progress.close()
+    rgb = film.mean()
+    maps.update(film.statistics())
+    if settings.bounce_channels:
+        maps.update(film.bounce_channels())
     elapsed = time.perf_counter() - started
     compile_seconds = _compile_clock.seconds() - compiled_before
     meta = {"seed": settings.seed, "spp": spp, "backend": settings.backend,

@@ -13,6 +13,12 @@ traced backward), and a level set's crossing direction is counted in that steppi
   r_inner <= r <= r_outer at the crossing; terminal (``Status.DISK``) or not (first crossing
   recorded, crossings counted: a semi-transparent disk).
 * **extra**: user :class:`LevelSet` functions of (x_up, p_down, metric).
+* **shapes**: the scene's surfaces (:class:`geodesic._base.AbstractShape` with ``level``,
+  ``level_where`` and ``distance_bound``), placed in the chart by
+  :func:`world_position`; a ray stops on the first one it meets with status
+  ``SHAPE_STATUS_BASE + index``. Their parameters travel in the traced ``args`` (so the
+  compiled program depends only on which kinds of shape there are), and each step is capped
+  so that no ray can jump over a shape (:func:`shape_step_cap`).
 
 The numbers (r_escape, epsilon, disk radii) travel in the traced ``args`` of the integrator,
 so changing them does not recompile; the set of surfaces is static.
@@ -51,7 +57,8 @@ class DiskStop:
 class LevelSet:
     """A user stop surface g(x_up, p_down, metric) = 0, with g batched (n, 4) -> (n,).
 
-    ``direction``, ``status``, ``terminal``, ``name`` as for :class:`geodesic._events.Event`.
+    ``direction``, ``status``, ``terminal``, ``name`` as for :class:`geodesic._events.Event`;
+    ``where(x_up, p_down, metric) -> (n,) bool``: a crossing counts only where it is True.
     Reuse the same function object to reuse compiled code.
     """
 
@@ -60,6 +67,7 @@ class LevelSet:
     status: int = int(Status.SURFACE)
     terminal: bool = True
     name: str = ""
+    where: Callable | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,6 +81,8 @@ class Stops:
     * ``horizon``: watch the horizon at all.
     * ``disk``: a :class:`DiskStop` or None.
     * ``extra``: tuple of :class:`LevelSet`.
+    * ``shapes``: tuple of shapes (world positions as :func:`world_position` gives them);
+      needs a ``max_step_fraction`` in the trace settings (their step cap scales it).
     """
 
     r_escape: float = 1e4
@@ -80,6 +90,14 @@ class Stops:
     horizon: bool = True
     disk: DiskStop | None = None
     extra: tuple = ()
+    # not compared or hashed: the shapes are traced values (jax arrays), their kinds reach
+    # the compiled program through the structure of the traced args
+    shapes: tuple = dataclasses.field(default=(), compare=False, hash=False)
+
+
+#: the status of a ray stopped on shape k is SHAPE_STATUS_BASE + k (the renderer maps it
+#: to ``Status.SURFACE`` and the object index)
+SHAPE_STATUS_BASE = 100
 
 
 @pytree_dataclass
@@ -92,6 +110,7 @@ class TraceArgs:
     disk_r_inner: object
     disk_r_outer: object
     step_fraction: object
+    shapes: object = ()
 
 
 def trace_args(metric, stops: Stops, step_fraction=0.0) -> TraceArgs:
@@ -101,7 +120,7 @@ def trace_args(metric, stops: Stops, step_fraction=0.0) -> TraceArgs:
                      horizon_epsilon=f64(stops.horizon_epsilon),
                      disk_r_inner=f64(disk.r_inner if disk else 0.0),
                      disk_r_outer=f64(disk.r_outer if disk else 0.0),
-                     step_fraction=f64(step_fraction))
+                     step_fraction=f64(step_fraction), shapes=tuple(stops.shapes))
 
 
 def horizon_level(y, args):
@@ -144,13 +163,86 @@ _DISK_CROSSING = Event(plane_level, direction=0, status=Status.DISK, terminal=Fa
 def _level_set_event(level_set: LevelSet, flow=None) -> Event:
     # cached so the same LevelSet always gives the same Event object (compile-cache reuse)
     def fn(y, args):
-        if flow is None:
-            return level_set.fn(y[:, :4], y[:, 4:8], args.metric)
-        x_up, p_down = flow.ray_from_state(args.metric, y[:, :flow.size])
-        return level_set.fn(x_up, p_down, args.metric)
+        return level_set.fn(*_flow_ray(flow, y, args), args.metric)
+
+    def where(y, args):
+        return level_set.where(*_flow_ray(flow, y, args), args.metric)
 
     return Event(fn, direction=level_set.direction, status=level_set.status,
-                 terminal=level_set.terminal, name=level_set.name)
+                 terminal=level_set.terminal, name=level_set.name,
+                 where=None if level_set.where is None else where)
+
+
+def world_position(metric, x_up):
+    """The world point (n, 3) of chart positions ``x_up`` (n, 4): the Cartesian components
+    themselves in Cartesian-type charts, r (sin theta cos phi, sin theta sin phi, cos theta)
+    with r the metric's ``radius`` in spherical-type ones (continuous where theta leaves
+    [0, pi] over a pole). Scene shapes near a black hole are placed in this frame."""
+    if metric.chart in CARTESIAN_CHARTS:
+        return x_up[:, 1:4]
+    r = metric.radius(x_up)
+    sin_theta, cos_theta = sincos(x_up[:, 2])
+    sin_phi, cos_phi = sincos(x_up[:, 3])
+    return jnp.stack([r * sin_theta * cos_phi, r * sin_theta * sin_phi, r * cos_theta], axis=-1)
+
+
+def _flow_ray(flow, y, args):
+    if flow is None:
+        return y[:, :4], y[:, 4:8]
+    return flow.ray_from_state(args.metric, y[:, :flow.size])
+
+
+@functools.lru_cache(maxsize=None)
+def _shape_event(index: int, flow=None) -> Event:
+    """The stop surface of shape ``index`` of ``args.shapes`` (cached: one Event object per
+    pair, so every trace of the same kinds of shape shares its compiled program)."""
+    def fn(y, args):
+        x_up, _ = _flow_ray(flow, y, args)
+        return args.shapes[index].level(world_position(args.metric, x_up))
+
+    def where(y, args):
+        x_up, _ = _flow_ray(flow, y, args)
+        return args.shapes[index].level_where(world_position(args.metric, x_up))
+
+    return Event(fn, direction=0, status=SHAPE_STATUS_BASE + index, terminal=True,
+                 name=f"shape {index}", where=where)
+
+
+#: the smallest step cap near a shape, relative to (1 + r): a ray grazing a surface without
+#: meeting it takes steps of this size there, not smaller; a chord of that length can cut
+#: into a surface of curvature radius R by (cap^2 / 8 R) at most, far below a pixel
+SHAPE_STEP_FLOOR = 1e-4
+
+
+def shape_step_cap(metric, x_up, p_down, shapes):
+    """A cap on |d lambda| (n,) that keeps a ray from stepping over any of ``shapes``: half
+    the distance bound to the nearest shape divided by the ray's coordinate speed bound
+    |dX/d lambda| <= -p_t / sqrt(-g_tt) (the energy a static observer measures; the world
+    frame's lengths are within a factor ~1 of proper lengths outside r = 2 M), floored at
+    ``SHAPE_STEP_FLOOR`` (1 + r)."""
+    world = world_position(metric, x_up)
+    distance = shapes[0].distance_bound(world)
+    for shape in shapes[1:]:
+        distance = jnp.minimum(distance, shape.distance_bound(world))
+    g_tt = metric.g_dd(x_up)[:, 0, 0]
+    speed = jnp.abs(p_down[:, 0]) / jnp.sqrt(jnp.maximum(-g_tt, 1e-12))
+    r = metric.radius(x_up)
+    cap = 0.5 * distance / jnp.maximum(speed, 1e-300)
+    return jnp.maximum(cap, SHAPE_STEP_FLOOR * (1.0 + r))
+
+
+@functools.lru_cache(maxsize=None)
+def shape_capped_max_step(flow):
+    """``flow.max_step`` (which keeps |d lambda| <= step_fraction r, in the flow's own time)
+    scaled down where :func:`shape_step_cap` is tighter: the ratio of the two caps in
+    lambda is the ratio in any time along the ray."""
+    def fn(y, args):
+        x_up, p_down = flow.ray_from_state(args.metric, y[:, :flow.size])
+        base = args.step_fraction * args.metric.radius(x_up)
+        cap = shape_step_cap(args.metric, x_up, p_down, args.shapes)
+        return flow.max_step(y, args) * jnp.minimum(1.0, cap / jnp.maximum(base, 1e-300))
+
+    return fn
 
 
 @functools.lru_cache(maxsize=None)
@@ -172,7 +264,8 @@ def _in_flow(event: Event, flow) -> Event:
 
 def build_events(stops: Stops, flow=None, locate_sky_and_horizon: bool = True
                  ) -> tuple[Event, ...]:
-    """The integrator events for ``stops``, in a fixed order: horizon, sky, disk, extra.
+    """The integrator events for ``stops``, in a fixed order: horizon, sky, disk, extra,
+    shapes.
 
     The built-in surfaces read x_up, through ``flow.position`` where a flow's state does not
     start with it; user level sets get (x_up, p_down) through ``flow.ray_from_state``
@@ -192,4 +285,5 @@ def build_events(stops: Stops, flow=None, locate_sky_and_horizon: bool = True
     if stops.disk is not None:
         events.append(_in_flow(_DISK_TERMINAL if stops.disk.terminal else _DISK_CROSSING, flow))
     events += [_level_set_event(ls, flow) for ls in stops.extra]
+    events += [_shape_event(k, flow) for k in range(len(stops.shapes))]
     return tuple(events)

@@ -46,7 +46,7 @@ from ._parallel import PARALLEL_MODES, default_threads, run_in_processes, run_in
 from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
                        sky_angles, sky_jacobian)
 from ._status import Status
-from ._stops import Stops, build_events, trace_args
+from ._stops import Stops, build_events, shape_capped_max_step, trace_args
 
 
 #: rays queued on the device per call of the integrator's refill driver (a longer input is
@@ -394,6 +394,11 @@ def _integrate_part(metric, stops, settings, with_beams, y_part, span_part, prog
     fraction = settings.max_step_fraction
     args = trace_args(metric, stops, step_fraction=0.0 if fraction is None else fraction)
     max_step_fn = None if fraction is None else flow.max_step
+    if stops.shapes:
+        if fraction is None:
+            raise ValueError("a trace with shape stops needs TraceSettings.max_step_fraction "
+                             "(the shapes' step cap scales it)")
+        max_step_fn = shape_capped_max_step(flow)
     integrator = _integrator_settings(settings, flow, with_beams)
     # at most QUEUE_RAYS rays wait on the device at a time (memory bounded by that, not by
     # the number of rays); the results come back to the host after each piece

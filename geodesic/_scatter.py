@@ -1,0 +1,78 @@
+"""One scattering vertex of a curved-space path: emission, the BSDF sample, the next ray.
+
+The vertex itself is :mod:`geodesic._vertex`'s (the flat path tracer's code); what is curved
+is only the frame it happens in (:mod:`geodesic._surfaces`: the static observer at the hit)
+and the ray it hands back to the transport (a chart position and a covariant momentum).
+
+Frequencies (RGB mode; G = c = M = 1): every path segment carries ``camera_energy``, the
+frequency the camera measures for light of unit frequency in the segment's momentum units
+(for the camera's own beams p_t = -1 and this is the camera's ``frequency_ratio``). At a hit
+the surface measures nu_s = -p . u_static, so light leaving the surface reaches the camera
+shifted by g = camera_energy / nu_s (the ``redshift`` channel); the scattered segment
+starts with frequency 1 in the surface's frame, so its ``camera_energy`` is that g. In RGB
+mode an RGB emitter is not shifted (its colour has no spectrum to shift); the disk's
+emission is evaluated at the whole path's shift (exact for grey reflectances).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+
+from . import _rng
+from ._stops import world_position
+from ._surfaces import leave_surface, surface_frame
+from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
+from ._vertex import emitted, materials, russian_roulette, sample_bsdf, select_rows
+
+#: random dimensions of the path: 0-1 jitter the pixel sample, each scattering d uses the 8
+#: starting at 2 + 8 d (the flat estimator's layout, :mod:`geodesic._estimator`)
+FIRST_BOUNCE_DIM = 2
+DIMS_PER_BOUNCE = 8
+
+
+@functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
+def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_energy, depth,
+            pixel_index, sample_index, seed, *, max_depth: int, rr_depth: int):
+    """One vertex for n rays that stopped on shape ``object_index`` (n,) at (``x_up``,
+    ``p_down``) (n, 4) with path ``throughput`` (n, 3), ``camera_energy`` (n,) and
+    ``depth`` (n,) scatterings so far.
+
+    Returns a dict: ``emitted`` (n, 3) the light the surface sends along the path (throughput
+    applied), ``redshift`` (n,) g = nu_camera / nu_surface, ``x_up``, ``p_down`` (n, 4) the
+    next ray, ``throughput`` (n, 3) its weight (Russian roulette applied), ``alive`` (n,)
+    whether the path goes on, ``uv`` (n, 2) and ``world`` (n, 3) of the hit.
+    """
+    bsdfs, material_of_object = materials(objects)
+    material = jnp.asarray(material_of_object, dtype=jnp.int32)[object_index]
+    world = world_position(metric, x_up)
+    surface = [obj.shape.surface_at(world) for obj in objects]
+    world_normal = normalize(select_rows(object_index, [s.normal for s in surface]))
+    uv = select_rows(object_index, [s.uv for s in surface])
+    level = select_rows(object_index, [obj.shape.level(world) for obj in objects])
+    _, normal, wo_frame, energy = surface_frame(metric, x_up, p_down, world_normal)
+    redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
+
+    light = throughput * emitted(objects, object_index, dot(normal, wo_frame))
+
+    dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * depth)[:, None].astype(jnp.uint32) \
+        + jnp.arange(DIMS_PER_BOUNCE, dtype=jnp.uint32)[None, :]
+    u = _rng.uniform(seed, pixel_index[:, None], sample_index[:, None], dims)
+    s_axis, t_axis = orthonormal_basis(normal)
+    wo = to_local(wo_frame, s_axis, t_axis, normal)
+    wi, weight, _, _ = sample_bsdf(bsdfs, material, wo, u[:, 3:6])
+    wi_frame = normalize(to_world(wi, s_axis, t_axis, normal))
+    new_throughput, survives = russian_roulette(throughput * weight, depth + 1, rr_depth,
+                                                u[:, 6])
+    alive = ((depth < max_depth) & survives & (energy > 0)
+             & jnp.all(jnp.isfinite(new_throughput), axis=-1)
+             & jnp.any(new_throughput > 0, axis=-1))
+    x_next, p_next = leave_surface(metric, x_up, world_normal, normal, wi_frame, level)
+    alive = alive & jnp.all(jnp.isfinite(p_next), axis=-1)
+    return {"emitted": jnp.where(jnp.isfinite(light), light, 0.0),
+            "redshift": jnp.where(jnp.isfinite(redshift), redshift, 0.0),
+            "x_up": x_next, "p_down": p_next,
+            "throughput": jnp.where(alive[:, None], new_throughput, 0.0), "alive": alive,
+            "uv": uv, "world": world}
