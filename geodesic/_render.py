@@ -22,6 +22,7 @@ from metrics import AbstractSphericalWormhole
 from . import _rng
 from metrics import Minkowski
 
+from ._accumulator import SampleAccumulator
 from ._base import AbstractBeamCamera
 from ._estimator import LightTable, trace_paths
 from ._progress import AbstractProgressMeter, NoProgress
@@ -193,10 +194,9 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
         return (jnp.asarray(pixel, dtype=jnp.uint32), jnp.asarray(sample, dtype=jnp.uint32),
                 jnp.asarray(weight), seed, jnp.asarray(spp, dtype=jnp.int64))
 
-    rgb_sum = np.zeros((width * height, 3))
-    samples_done = np.zeros(width * height)  # per pixel: an interrupted render stays unbiased
-    bounce_sum = (np.zeros((width * height, settings.max_depth + 1, 3))
-                  if settings.bounce_channels else None)
+    # per pixel: an interrupted render stays unbiased
+    film = SampleAccumulator(width * height,
+                             settings.max_depth if settings.bounce_channels else None)
     started = time.perf_counter()
     compiled, compile_seconds = _compiled_batch(content, batch(0), static)
     complete = True
@@ -206,10 +206,8 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
             count = min(n, job_pixel.size - first)
             pixels = job_pixel[first:first + count]
             radiance, by_bounce = compiled(content, *batch(first))
-            np.add.at(rgb_sum, pixels, np.asarray(radiance)[:count])
-            np.add.at(samples_done, pixels, 1.0)
-            if bounce_sum is not None:
-                np.add.at(bounce_sum, pixels, np.asarray(by_bounce)[:count])
+            film.add(pixels, np.asarray(radiance)[:count],
+                     None if by_bounce is None else np.asarray(by_bounce)[:count])
             progress.update(count)
     except KeyboardInterrupt:  # keep what is finished: the caller decides what to write
         complete = False
@@ -218,15 +216,11 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     elapsed = time.perf_counter() - started
 
     channels = {}
-    per_pixel = np.maximum(samples_done, 1.0)[:, None]
-    rgb = (rgb_sum / per_pixel).reshape(height, width, 3)
+    rgb = film.mean().reshape(height, width, 3)
     for c, name in enumerate("RGB"):
         channels[name] = rgb[..., c]
-    if bounce_sum is not None:
-        bounce = (bounce_sum / per_pixel[:, :, None]).reshape(height, width, -1, 3)
-        for k in range(bounce.shape[2]):
-            for c, name in enumerate("RGB"):
-                channels[f"bounce.{k}.{name}"] = bounce[:, :, k, c]
+    for name, values in {**film.bounce_channels(), **film.statistics()}.items():
+        channels[name] = values.reshape(height, width)
     meta = {"seed": settings.seed, "spp": spp, "max_depth": settings.max_depth,
             # straight lines integrate no ODE: the flat path tracer runs on jax whatever
             # render.backend says (docs/backends.md)

@@ -43,6 +43,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _compile_clock
+from ._accumulator import SampleAccumulator
 from ._backend import resolve_backend, to_numpy
 from ._backend import trace as trace_on
 from ._beams import Beams
@@ -128,42 +129,6 @@ class _Paths:
             return None
         return _Paths(**{k: np.concatenate([getattr(p, k) for p in parts])
                          for k in parts[0].__dict__})
-
-
-class _Film:
-    """Per-pixel sums of the samples: the mean, its variance and the light per bounce."""
-
-    def __init__(self, pixels: int, max_depth: int):
-        self.sum = np.zeros((pixels, 3))
-        self.sum_sq = np.zeros((pixels, 3))
-        self.count = np.zeros(pixels)
-        self.by_bounce = np.zeros((pixels, max_depth + 1, 3))
-
-    def add(self, pixels, radiance, by_bounce):
-        self.sum[pixels] += radiance
-        self.sum_sq[pixels] += radiance * radiance
-        self.count[pixels] += 1.0
-        self.by_bounce[pixels] += by_bounce
-
-    def mean(self):
-        return self.sum / np.maximum(self.count, 1.0)[:, None]
-
-    def statistics(self):
-        """``variance.{R,G,B}``: the estimated variance of each pixel's mean (the samples'
-        unbiased variance over their count; 0 with fewer than two samples), ``samples``."""
-        count = self.count[:, None]
-        mean = self.mean()
-        spread = np.maximum(self.sum_sq - count * mean * mean, 0.0)
-        variance = np.where(count > 1, spread / np.maximum(count - 1, 1) / np.maximum(count, 1),
-                            0.0)
-        out = {f"variance.{c}": variance[:, k] for k, c in enumerate("RGB")}
-        out["samples"] = self.count.copy()
-        return out
-
-    def bounce_channels(self):
-        bounce = self.by_bounce / np.maximum(self.count, 1.0)[:, None, None]
-        return {f"bounce.{k}.{c}": bounce[:, k, j] for k in range(bounce.shape[1])
-                for j, c in enumerate("RGB")}
 
 
 def _trace_paths(scene, paths, stops, trace_settings, backend):
@@ -366,7 +331,7 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     footprint_scale = settings.beam_radius_pixels * math.sqrt(math.pi)
     order = _tile_order(width, height, settings.tile_size)
     centres = np.stack([order % width + 0.5, order // width + 0.5], axis=-1).astype(np.float64)
-    film = _Film(width * height, settings.max_depth if scene.objects else 0)
+    film = SampleAccumulator(width * height, settings.max_depth if scene.objects else 0)
     maps: dict[str, np.ndarray] = {}
     started, compiled_before = time.perf_counter(), _compile_clock.seconds()
     progress.start(width * height * (1 if spp == 1 else spp + 1), "beams")

@@ -57,6 +57,7 @@ import numpy as np
 from metrics import pytree_dataclass
 
 from . import _compile_clock
+from ._accumulator import SampleAccumulator
 from ._backend import resolve_backend, to_numpy
 from ._backend import trace as trace_on
 from ._base import AbstractSky
@@ -291,7 +292,7 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
     n_pixels = width * height
     index = np.arange(n_pixels)
     centres = np.stack([index % width + 0.5, index // width + 0.5], axis=-1).astype(np.float64)
-    rgb = np.zeros((n_pixels, 3))
+    film = SampleAccumulator(n_pixels, None)
     channels = {name: np.zeros(n_pixels) for name in CHANNELS}
     channels["redshift"][:] = 1.0
     progress.start(n_pixels * (1 if spp == 1 else spp + 1), "pixels")
@@ -305,18 +306,19 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
                     channels[name][rows] = maps[name]
             progress.update(rows.size)
             if spp == 1:
-                rgb[rows] = _radiance(scene, maps, footprint_scale)
+                film.add(rows, _radiance(scene, maps, footprint_scale))
                 continue
-            total = np.zeros((rows.size, 3))
             for sample in range(spp):
                 xy = jittered_positions(rows, sample, settings.seed, width, spp)
-                total += _radiance(scene, maps_of(xy, 1.0 / math.sqrt(spp)), footprint_scale)
+                film.add(rows, _radiance(scene, maps_of(xy, 1.0 / math.sqrt(spp)),
+                                         footprint_scale))
                 progress.update(rows.size)
-            rgb[rows] = total / spp
     except KeyboardInterrupt:
         complete = False
     finally:
         progress.close()
+    rgb = film.mean()
+    channels.update(film.statistics())
     elapsed = time.perf_counter() - started
     compile_seconds = _compile_clock.seconds() - compiled_before
     meta = {"seed": settings.seed, "spp": spp, "backend": settings.backend,

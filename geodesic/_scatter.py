@@ -10,8 +10,9 @@ frequency the camera measures for light of unit frequency in the segment's momen
 the surface measures nu_s = -p . u_static, so light leaving the surface reaches the camera
 shifted by g = camera_energy / nu_s (the ``redshift`` channel); the scattered segment
 starts with frequency 1 in the surface's frame, so its ``camera_energy`` is that g. In RGB
-mode an RGB emitter is not shifted (its colour has no spectrum to shift); the disk's
-emission is evaluated at the whole path's shift (exact for grey reflectances).
+mode an RGB emitter is not shifted (its colour has no spectrum to shift), a blackbody emitter
+is (exactly: it is a blackbody at g T); the disk's emission is evaluated at the whole path's
+shift (exact for grey reflectances), the sky is not shifted (as for the camera's own rays).
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_ener
     _, normal, wo_frame, energy = surface_frame(metric, x_up, p_down, world_normal)
     redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
 
-    light = throughput * emitted(objects, object_index, dot(normal, wo_frame))
+    light = throughput * emitted(objects, object_index, dot(normal, wo_frame), redshift)
 
     dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * depth)[:, None].astype(jnp.uint32) \
         + jnp.arange(DIMS_PER_BOUNCE, dtype=jnp.uint32)[None, :]

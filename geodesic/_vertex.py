@@ -33,13 +33,16 @@ def select_rows(index, options):
     return out
 
 
-def emitted(objects, object_index, cos_out):
+def emitted(objects, object_index, cos_out, g=None):
     """Radiance (n, 3) that object ``object_index`` (n,) (-1: none) emits at cosine
-    ``cos_out`` (n,) to its normal; zero for objects without an emitter."""
+    ``cos_out`` (n,) to its normal; zero for objects without an emitter. With a frequency
+    shift ``g`` (n,) (nu_obs / nu_em) the emitters' ``emitted_shifted`` light."""
     le = jnp.zeros((object_index.shape[0], 3))
     for i, obj in enumerate(objects):
         if obj.emitter is not None:
-            le = jnp.where((object_index == i)[:, None], obj.emitter.emitted(cos_out), le)
+            light = (obj.emitter.emitted(cos_out) if g is None
+                     else obj.emitter.emitted_shifted(cos_out, g))
+            le = jnp.where((object_index == i)[:, None], light, le)
     return le
 
 

@@ -135,13 +135,44 @@ def _blackbody_table() -> tuple[np.ndarray, np.ndarray]:
     Same spectral data and sums as :func:`_blackbody_rgb_unnormalised` (colour's Planck law
     on the CMF wavelengths, 1 nm rectangle rule, BT.709 matrix), for all nodes at once.
     """
+    log_t, rgb, _ = _blackbody_tables()
+    return log_t, rgb
+
+
+@functools.lru_cache(maxsize=1)
+def _blackbody_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(log T nodes, luminance-normalised rgb (TABLE_SIZE, 3), log of the absolute
+    luminance (TABLE_SIZE,), W sr^-1 m^-2 times the CMF's lumen factor left out)."""
     colour, cmfs, rec709 = _colour_tables()
     log_t = np.linspace(math.log(TABLE_MIN_K), math.log(TABLE_MAX_K), TABLE_SIZE)
     wavelengths_m = cmfs.wavelengths * 1e-9
     spectral_radiance = colour.colorimetry.planck_law(wavelengths_m, np.exp(log_t))  # (nwl, nT)
     xyz = spectral_radiance.T @ cmfs.values
     rgb = xyz @ np.asarray(rec709.matrix_XYZ_to_RGB).T
-    return log_t, rgb / luminance(rgb)[:, None]
+    y = luminance(rgb)
+    return log_t, rgb / y[:, None], np.log(y)
+
+
+def blackbody_rgb_shifted_fast(temperature_k, g, *, clip_negative: bool = True):
+    """The colour (*b, 3) of a blackbody at ``temperature_k`` (K) of luminance 1 seen with
+    frequency shift ``g`` = nu_obs / nu_em (*b,): exactly a blackbody at g T (I_nu / nu^3 is
+    invariant, so g^3 B_nu(nu / g; T) = B_nu(nu; g T)), scaled by the ratio of the absolute
+    luminances Y(g T) / Y(T) (about g^4 where the visible band sits on the Planck peak).
+    Tables of :func:`blackbody_rgb_fast` (temperatures clamped to 500-100000 K); g <= 0 or
+    non-finite gives 0, never NaN."""
+    log_t_nodes, rgb_nodes, log_y_nodes = _blackbody_tables()
+    temperature_k = jnp.asarray(temperature_k, dtype=jnp.float64)
+    g = jnp.asarray(g, dtype=jnp.float64)
+    ok = jnp.isfinite(g) & (g > 0)
+    shifted = temperature_k * jnp.where(ok, g, 1.0)
+    rgb = blackbody_rgb_fast(shifted, clip_negative=clip_negative)
+
+    def log_y(t):
+        log_t = jnp.clip(jnp.log(jnp.maximum(t, TABLE_MIN_K)), log_t_nodes[0], log_t_nodes[-1])
+        return jnp.interp(log_t, log_t_nodes, log_y_nodes)
+
+    ratio = jnp.exp(log_y(shifted) - log_y(temperature_k))
+    return jnp.where(ok[..., None], rgb * ratio[..., None], 0.0)
 
 
 def blackbody_rgb_fast(temperature_k, *, white_balance=None, clip_negative: bool = False):

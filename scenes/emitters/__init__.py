@@ -1,6 +1,8 @@
 """Emitters: light leaving surfaces (``geodesic.AbstractEmitter``).
 
-Importing this package registers the emitter ``type`` name "area" with the scene loader.
+Importing this package registers the emitter ``type`` names "area" and "blackbody" with the
+scene loader.
 """
 
 from ._area import AreaEmitter as AreaEmitter
+from ._blackbody import BlackbodyEmitter as BlackbodyEmitter
