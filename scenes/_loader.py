@@ -57,6 +57,7 @@ from . import _plugins
 from ._errors import SceneError
 from ._overrides import ANY_KEY, apply_overrides, format_key_path
 from ._registry import lookup, names, parameters
+from ._rules import check_scene
 from ._toml_lines import dump_value, dumps, key_lines, line_of
 from ._units import UnitError, parse_quantity, unit_factor
 
@@ -872,9 +873,11 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
     objects, shape_sources = _read_shapes(tree.get("shapes"), ctx)
     if shape_sources:
         source["shapes"] = shape_sources
-    return Scene(camera=camera, objects=objects, sky=sky, settings=settings, spacetime=spacetime,
-                 disk=disk, sky_lower=sky_lower, source=source,
-                 path=None if file is None else str(file))
+    scene = Scene(camera=camera, objects=objects, sky=sky, settings=settings, spacetime=spacetime,
+                  disk=disk, sky_lower=sky_lower, source=source,
+                  path=None if file is None else str(file))
+    check_scene(scene, ctx)  # the rules across sections (scenes/_rules.py)
+    return scene
 
 
 def _read_wormhole_skies(table, ctx):
