@@ -86,6 +86,11 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
     the light that scattered exactly k times; ``radiance == by_bounce.sum(1)`` up to rounding.
     """
     n = origin.shape[0]
+    if not objects:  # nothing to scatter from: every camera ray sees the sky
+        hits = transport.trace(origin, direction, 0.0)
+        light = jnp.where((hits.status == int(Status.SKY))[:, None],
+                          sky.incoming(hits.direction), 0.0)
+        return light, jnp.zeros((n, max_depth + 1, 3)).at[:, 0].set(light)
     bsdfs, material_of_object = materials(objects)
     material_of_object = jnp.asarray(material_of_object, dtype=jnp.int32)
     n_objects = len(objects)

@@ -53,7 +53,7 @@ def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_ener
     world_normal = normalize(select_rows(object_index, [s.normal for s in surface]))
     uv = select_rows(object_index, [s.uv for s in surface])
     level = select_rows(object_index, [obj.shape.level(world) for obj in objects])
-    _, normal, wo_frame, energy = surface_frame(metric, x_up, p_down, world_normal)
+    tetrad, normal, wo_frame, energy = surface_frame(metric, x_up, p_down, world_normal)
     redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
 
     light = throughput * emitted(objects, object_index, dot(normal, wo_frame), redshift)
@@ -70,7 +70,7 @@ def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_ener
     alive = ((depth < max_depth) & survives & (energy > 0)
              & jnp.all(jnp.isfinite(new_throughput), axis=-1)
              & jnp.any(new_throughput > 0, axis=-1))
-    x_next, p_next = leave_surface(metric, x_up, world_normal, normal, wi_frame, level)
+    x_next, p_next = leave_surface(metric, x_up, tetrad, normal, wi_frame, level)
     alive = alive & jnp.all(jnp.isfinite(p_next), axis=-1)
     return {"emitted": jnp.where(jnp.isfinite(light), light, 0.0),
             "redshift": jnp.where(jnp.isfinite(redshift), redshift, 0.0),

@@ -24,23 +24,9 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from metrics._base import CARTESIAN_CHARTS
-
 from ._beams import p_down_from_view
 from ._stops import world_position
 from ._vec import dot, normalize
-
-
-def chart_position(metric, world, t):
-    """The chart position x_up (n, 4) of world points ``world`` (n, 3) at coordinate time ``t``
-    (n,): the inverse of :func:`geodesic._stops.world_position` (r = |X| the metric's
-    radius in spherical-type charts)."""
-    if metric.chart in CARTESIAN_CHARTS:
-        return jnp.concatenate([t[:, None], world], axis=-1)
-    x, y, z = world[:, 0], world[:, 1], world[:, 2]
-    rho = jnp.sqrt(x * x + y * y)
-    return jnp.stack([t, jnp.sqrt(rho * rho + z * z), jnp.arctan2(rho, z), jnp.arctan2(y, x)],
-                     axis=-1)
 
 
 def _world_jacobian(metric, x_up):
@@ -80,16 +66,16 @@ def surface_frame(metric, x_up, p_down, world_normal):
 OFFSET_FRACTION = 1e-7
 
 
-def leave_surface(metric, x_up, world_normal, normal, wi, level):
+def leave_surface(metric, x_up, tetrad, normal, wi, level):
     """The start (x_up, p_down), each (n, 4), of the backward ray leaving a surface at
     ``x_up`` toward the tetrad direction ``wi`` (n, 3) (its side of the surface set by the
-    sign of wi . ``normal``), moved off the surface along the world normal by
-    ``OFFSET_FRACTION`` (1 + r) + 2 |``level``| so it does not meet the surface it leaves;
-    its momentum has frequency 1 in the static frame there."""
-    world = world_position(metric, x_up)
+    sign of wi . ``normal``), moved off the surface along the normal by a proper length of
+    ``OFFSET_FRACTION`` (1 + r) + 2 |``level``| (through the static ``tetrad``'s legs: the
+    same in any chart) so it does not meet the surface it leaves; its momentum has frequency
+    1 in the static frame there."""
     side = jnp.where(dot(wi, normal) >= 0, 1.0, -1.0)
-    r = jnp.sqrt(dot(world, world))
-    shift = OFFSET_FRACTION * (1.0 + r) + 2.0 * jnp.abs(level)
-    x_new = chart_position(metric, world + (side * shift)[:, None] * world_normal, x_up[:, 0])
+    shift = OFFSET_FRACTION * (1.0 + metric.radius(x_up)) + 2.0 * jnp.abs(level)
+    normal_up = jnp.einsum("na,nam->nm", normal, tetrad[:, 1:, :])
+    x_new = x_up + (side * shift)[:, None] * normal_up
     p_new = p_down_from_view(metric, x_new, metric.static_tetrad(x_new), wi)
     return x_new, p_new

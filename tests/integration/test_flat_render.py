@@ -120,3 +120,14 @@ def test_emitter_seen_directly_has_its_radiance():
 def test_presets_render_finite(preset):
     image = _render(preset, "camera.width=16", "camera.height=12", "render.spp=1")
     assert np.isfinite(image.rgb).all() and image.rgb.min() >= 0 and image.rgb.max() > 0
+
+
+def test_scene_without_shapes_shows_its_sky():
+    # no [[shapes]]: every pixel is the constant sky (it used to fail in the estimator)
+    scene = {"camera": {"type": "pinhole", "position": [0, 0, 0], "look_at": [0, 0, -1],
+                        "fov": "60 deg", "width": 8, "height": 6},
+             "sky": {"type": "constant", "radiance": [0.5, 0.25, 1.0]}, "render": {"spp": 2}}
+    image = render(scenes.load(scene))
+    np.testing.assert_array_equal(image.rgb.reshape(-1, 3), np.tile([0.5, 0.25, 1.0], (48, 1)))
+    np.testing.assert_array_equal(image.channels["samples"], 2)
+    np.testing.assert_array_equal(image.channels["variance.G"], 0)
