@@ -76,9 +76,13 @@ def pixel_sample_positions(pixel_index, sample_index, seed, width, spp):
 def jittered_positions(pixels, sample: int, seed: int, width: int, spp: int) -> np.ndarray:
     """Film positions (n, 2) of sample number ``sample`` of each pixel in ``pixels`` (host
     arrays): :func:`pixel_sample_positions` for one sample index across many pixels."""
-    return np.asarray(pixel_sample_positions(
-        jnp.asarray(pixels, dtype=jnp.uint32), jnp.full(np.size(pixels), sample, dtype=jnp.uint32),
-        jnp.asarray(seed, dtype=jnp.uint32), width, spp))
+    return np.asarray(_pixel_sample_positions_jit(
+        np.asarray(pixels, dtype=np.uint32), np.full(np.size(pixels), sample, dtype=np.uint32),
+        np.uint32(seed), width, spp))
+
+
+# one compiled program per batch size (eager, its dozen operations compiled one by one)
+_pixel_sample_positions_jit = jax.jit(pixel_sample_positions)
 
 
 def assemble_image(rgb, maps: dict, width: int, height: int, metadata: dict) -> Image:
@@ -121,7 +125,12 @@ def _run_batch(content, pixel_index, sample_index, weight, seed, spp, *, static:
     """Radiance (and per-bounce radiance) of one batch of pixel samples; jit-compiled."""
     camera, objects, sky, transport = content
     film_xy = pixel_sample_positions(pixel_index, sample_index, seed, camera.width, spp)
-    origin, direction = camera.generate_rays(film_xy)
+    lens_rays = getattr(camera, "generate_lens_rays", None)
+    if lens_rays is None:
+        origin, direction = camera.generate_rays(film_xy)
+    else:  # a lens (depth of field): two more numbers, at dimensions the paths never use
+        lens_u = _rng.uniforms(seed, pixel_index, sample_index, camera.lens_dimension, 2)
+        origin, direction = lens_rays(film_xy, lens_u)
     radiance, by_bounce = trace_paths(objects, sky, transport, static.lights, origin, direction,
                                       pixel_index, sample_index, seed,
                                       max_depth=static.max_depth, rr_depth=static.rr_depth)
@@ -166,7 +175,8 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     False. ``transport`` replaces the scene's own (``make_transport(scene)``), e.g. geodesics
     in a chart placed away from the scene.
     """
-    if isinstance(scene.spacetime, AbstractSphericalWormhole):  # two skies, the 1-D table
+    if isinstance(scene.spacetime, AbstractSphericalWormhole) and not scene.objects:
+        # nothing but the two skies: every pixel is a lookup in the 1-D table
         from ._render_wormhole import render_wormhole
 
         return render_wormhole(scene, progress=progress)

@@ -219,8 +219,19 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                          hits["beam_major"][sky] * footprint_scale,
                          hits["beam_minor"][sky] * footprint_scale, hits["beam_angle"][sky],
                          hits["magnification"][sky])
-            light = _bucketed(lambda f, *fp: _sky_light(scene.sky, fp, f), filtered,
-                              *footprint)
+            light = np.array(_bucketed(lambda f, *fp: _sky_light(scene.sky, fp, f), filtered,
+                                       *footprint))
+            side_of = getattr(scene.spacetime, "side", None)
+            if side_of is not None:  # a wormhole: two skies, and the camera's Doppler boost
+                lower = np.asarray(side_of(jnp.asarray(hits["x_up"][sky]))) < 0
+                if scene.sky_lower is not None and np.any(lower):
+                    light[lower] = _bucketed(
+                        lambda f, *fp: _sky_light(scene.sky_lower, fp, f), filtered[lower],
+                        *(a[lower] for a in footprint))
+                light = light * (paths.camera_energy[sky] ** 4)[:, None]
+                camera_lower = float(scene.camera.l) < 0
+                far = paths.first[sky] & (lower != camera_lower)  # seen through the throat
+                channels["status"][paths.path[sky[far]]] = float(Status.FAR_SKY)
             add(sky, paths.throughput[sky] * light)
             camera = sky[paths.beam[sky]]  # the lensing map: the camera's own beams
             for name, key in zip(_CHANNELS, ("sky_theta", "sky_phi", "beam_major",

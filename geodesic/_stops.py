@@ -177,7 +177,9 @@ def world_position(metric, x_up):
     """The world point (n, 3) of chart positions ``x_up`` (n, 4): the Cartesian components
     themselves in Cartesian-type charts, r (sin theta cos phi, sin theta sin phi, cos theta)
     with r the metric's ``radius`` in spherical-type ones (continuous where theta leaves
-    [0, pi] over a pole). Scene shapes near a black hole are placed in this frame."""
+    [0, pi] over a pole) and in a wormhole's (t, l, theta, phi), where r is the areal radius
+    r(l) and the frame covers the upper universe (l > 0; the stop surfaces of shapes count
+    there only). Scene shapes near a black hole or a throat are placed in this frame."""
     if metric.chart in CARTESIAN_CHARTS:
         return x_up[:, 1:4]
     r = metric.radius(x_up)
@@ -202,7 +204,9 @@ def _shape_event(index: int, flow=None) -> Event:
 
     def where(y, args):
         x_up, _ = _flow_ray(flow, y, args)
-        return args.shapes[index].level_where(world_position(args.metric, x_up))
+        on_surface = args.shapes[index].level_where(world_position(args.metric, x_up))
+        side = getattr(args.metric, "side", None)  # a wormhole's shapes are in its upper half
+        return on_surface if side is None else on_surface & (side(x_up) > 0)
 
     return Event(fn, direction=0, status=SHAPE_STATUS_BASE + index, terminal=True,
                  name=f"shape {index}", where=where)

@@ -5,22 +5,20 @@ the built :class:`geodesic.Scene` as a whole, after everything is read, and rais
 :class:`scenes._errors.SceneError` naming the key path for a combination that the renderer
 would crash on, render meaninglessly, or ignore:
 
-* the camera must be the spacetime's kind: a flat camera ("pinhole") in flat space, the
-  black-hole camera ("kerr") around a Kerr or Schwarzschild hole, the wormhole camera
-  ("wormhole") at a wormhole (``camera.type``);
 * a black hole's ``mass`` is 1 (the camera and the renderer measure lengths in M);
-  ``camera.spin`` is [spacetime]'s spin (or left out: it is copied from there);
-* the black-hole camera is outside the horizon (``camera.r`` > r_+), a "static" camera
-  outside the ergoregion, a "circular-orbit" camera where that orbit exists (``camera.frame``);
-* a camera key that its other settings ignore is left at its default (``speed`` and
-  ``direction`` need frame = "zamo", ``fov`` the pinhole projection, ``look_direction``
-  look_at = "direction");
+* the black-hole camera is outside the horizon (r > r_+ in ``camera.position``), a "static"
+  camera outside the ergoregion, a "circular-orbit" camera where that orbit exists
+  (``camera.frame``);
 * a [disk] needs a black hole (flat space: refused by the loader itself);
 * [[shapes]] around a black hole are bounded and their surfaces lie outside r = 2 M, off the
   horizon and out of Kerr's ergoregion: the shape's ``bounding_sphere()`` lies outside
   r = 2 M, or (a shell around the hole) its ``distance_bound`` at the hole exceeds 2 M; they
-  are traced on jax only; a wormhole scene has no shapes yet;
+  are traced on jax only; a wormhole's shapes stay outside its throat (upper universe);
 * a [render] key that the spacetime's renderer never reads is left at its default.
+
+The camera's own rules (which frames, keys and units each spacetime's camera takes; no thin
+lens in curved space) are checked where the ``[camera]`` table is built for the spacetime
+(``scenes/cameras/_camera.py``); the camera type no longer depends on the spacetime.
 
 Lengths near a hole are in M (G = c = M = 1); a shape's world position is
 r (sin theta cos phi, sin theta sin phi, cos theta) in the hole's Boyer-Lindquist chart.
@@ -28,29 +26,17 @@ r (sin theta cos phi, sin theta sin phi, cos theta) in the hole's Boyer-Lindquis
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 
-from geodesic._base import AbstractBeamCamera, AbstractCamera
 from geodesic._scene import RenderSettings
 from metrics import AbstractSphericalWormhole, Minkowski, photon_orbit_radius
 
-from ._registry import lookup, names
 from ._toml_lines import dump_value
 
-#: the chart a camera must produce beams in, for each metric chart (the Kerr camera's
-#: Boyer-Lindquist coordinates are Schwarzschild's at spin 0)
-CAMERA_CHART = {"boyer_lindquist": "boyer_lindquist", "schwarzschild": "boyer_lindquist",
-                "wormhole": "wormhole"}
 #: the metric charts of black holes (a horizon, an equatorial disk)
 BLACK_HOLE_CHARTS = ("boyer_lindquist", "schwarzschild")
-#: what each camera chart is for, in messages
-_CAMERA_FOR = {
-    "boyer_lindquist": 'a black-hole spacetime ([spacetime] type = "kerr" or "schwarzschild")',
-    "wormhole": 'a wormhole spacetime ([spacetime] type = "dneg_wormhole" or "ellis_wormhole")',
-}
 #: shapes near a hole stay outside r = SHAPE_MIN_RADIUS M: off the horizon and out of the
 #: ergoregion (r_ergo <= 2 M), where the static observers a surface scatters in exist
 SHAPE_MIN_RADIUS = 2.0
@@ -91,36 +77,6 @@ def _spacetime_name(scene) -> str:
     return str(scene.source.get("spacetime", {}).get("type", "minkowski"))
 
 
-def _camera_names(flat: bool, chart: str | None = None) -> list[str]:
-    """The registered camera types for flat space, or for beams in ``chart`` (names starting
-    with "_", test-only plugins, last)."""
-    out = []
-    for name in sorted(names("camera"), key=lambda n: (n.startswith("_"), n)):
-        cls = lookup("camera", name)
-        beam = issubclass(cls, AbstractBeamCamera)
-        if flat:
-            fits = issubclass(cls, AbstractCamera) and not beam
-        else:
-            fits = beam and (chart is None or getattr(cls, "chart", None) == chart)
-        if fits:
-            out.append(name)
-    return out
-
-
-def _quoted(items) -> str:
-    return " or ".join(f'"{item}"' for item in items) or "(none registered)"
-
-
-def _default_of(cls, name):
-    for field in dataclasses.fields(cls):
-        if field.name == name:
-            if field.default is not dataclasses.MISSING:
-                return field.default
-            if field.default_factory is not dataclasses.MISSING:
-                return field.default_factory()
-    return None
-
-
 def _differs(value, default) -> bool:
     """Whether a (concrete) parameter value is not its default."""
     if isinstance(value, str) or isinstance(default, str) or value is None or default is None:
@@ -134,58 +90,14 @@ def _differs(value, default) -> bool:
 
 # --- the camera ----------------------------------------------------------------------------
 
-def _check_camera_type(scene, ctx, kind):
-    camera, spacetime = scene.camera, scene.spacetime
-    type_name = getattr(type(camera), "type_name", type(camera).__name__)
-    st_name = _spacetime_name(scene)
-    if kind == "flat":
-        if isinstance(camera, AbstractBeamCamera):
-            wanted = _camera_names(flat=True)
-            used_for = _CAMERA_FOR.get(getattr(camera, "chart", None), "a curved spacetime")
-            raise ctx.error(("camera", "type"), found=type_name,
-                            expected=f"a flat-space camera type ({_quoted(wanted)}) for "
-                            f'[spacetime] type = "{st_name}"',
-                            reason=f'the "{type_name}" camera is for {used_for}; in flat space '
-                            f"set [camera] type = {_quoted(wanted[:1])}, or change [spacetime]")
-        return
-    chart = CAMERA_CHART.get(getattr(spacetime, "chart", None))
-    wanted = _camera_names(flat=False, chart=chart)
-    fits = isinstance(camera, AbstractBeamCamera) and (
-        chart is None or getattr(camera, "chart", None) == chart)
-    if fits:
-        return
-    if isinstance(camera, AbstractBeamCamera):
-        why = (f'the "{type_name}" camera is for '
-               f'{_CAMERA_FOR.get(getattr(camera, "chart", None), "another spacetime")}')
-    else:
-        why = f'"{type_name}" is a flat-space camera, which cannot place beams in curved space'
-    what = "black-hole" if kind == "black_hole" else "wormhole" if kind == "wormhole" else "beam"
-    raise ctx.error(("camera", "type"), found=type_name,
-                    expected=f"the {what} camera type {_quoted(wanted)} for [spacetime] "
-                    f'type = "{st_name}"',
-                    reason=f"{why}: set [camera] type = {_quoted(wanted[:1])}")
-
-
 def _check_black_hole_mass(scene, ctx):
     mass = float(getattr(scene.spacetime, "mass", 1.0))
     if mass != 1.0:
         raise ctx.error(("spacetime", "mass"), found=scene.source["spacetime"].get("mass", mass),
                         expected="1 (lengths near a black hole are in M: G = c = M = 1)",
                         reason="the camera places its beams as if M = 1, so they would not be "
-                        "light rays of this metric: set mass = 1 and give every length (camera.r, "
-                        "disk radii, shapes) in units of M")
-
-
-def _check_camera_spin(scene, ctx):
-    given = scene.source.get("camera", {}).get("spin")
-    spin = float(getattr(scene.spacetime, "spin", 0.0))
-    if given is None or not isinstance(given, (int, float)) or isinstance(given, bool):
-        return
-    if float(given) not in (0.0, spin):  # 0: the default, written back by dump_scene
-        raise ctx.error(("camera", "spin"), found=given,
-                        expected=f"[spacetime]'s spin {_g(spin)} (or no camera.spin at all)",
-                        reason="the camera takes the hole's spin from [spacetime], so this "
-                        "value would be ignored: remove camera.spin or set [spacetime] spin")
+                        "light rays of this metric: set mass = 1 and give every length (r in "
+                        "camera.position, disk radii, shapes) in units of M")
 
 
 def _kerr_speed(r, theta, a, frame):
@@ -212,14 +124,14 @@ def _check_black_hole_camera(scene, ctx):
     r, theta = float(camera.r), float(camera.theta)
     spin = float(getattr(metric, "spin", 0.0))
     r_plus = float(metric.horizon_radius())
-    found_r = scene.source.get("camera", {}).get("r", r)
+    found = scene.source.get("camera", {}).get("position", [r, theta, float(camera.phi)])
     if r <= r_plus:
-        raise ctx.error(("camera", "r"), found=found_r,
+        raise ctx.error(("camera", "position"), found=found,
                         expected=f"r > r_+ = {_g(r_plus)} M, outside the event horizon "
-                        f"(a/M = {_g(spin)})",
+                        f"(a/M = {_g(spin)}), in position = [r, theta, phi]",
                         reason=f"the camera is inside the horizon of this hole, r_+ = M (1 + "
                         f"sqrt(1 - a^2)) = {_g(r_plus)} M, where its ZAMO frame does not exist "
-                        f"(every observer falls inward): place it at r > {_g(r_plus)} M")
+                        f"(every observer falls inward), r = {_g(r)} M: place it at r > {_g(r_plus)} M")
     frame = str(camera.frame)
     where = f"r = {_g(r)} M, theta = {_g(math.degrees(theta))} deg"
     if frame == "static":
@@ -238,33 +150,6 @@ def _check_black_hole_camera(scene, ctx):
                         "speed of light relative to the ZAMO (on the equator: inside the prograde "
                         f"photon orbit, r_ph = {_g(photon_orbit_radius(spin))} M): use frame = "
                         '"zamo", or move the camera out')
-
-
-def _check_camera_keys(scene, ctx):
-    """Camera parameters that the camera's other settings make it ignore: left at defaults."""
-    camera = scene.camera
-    if not isinstance(camera, AbstractBeamCamera) or not dataclasses.is_dataclass(camera):
-        return
-    cls = type(camera)
-    field_names = {field.name for field in dataclasses.fields(cls)}
-    frame, projection, look_at = (getattr(camera, key, None)
-                                  for key in ("frame", "projection", "look_at"))
-    rules = []
-    if isinstance(frame, str) and frame != "zamo":
-        applies = f'frame = "zamo" only (frame "{frame}" fixes the camera\'s velocity)'
-        rules += [(key, applies, 'set frame = "zamo" to move the camera, or remove')
-                  for key in ("speed", "direction")]
-    if isinstance(projection, str) and projection != "pinhole":
-        applies = f'projection = "pinhole" only (projection "{projection}" shows the full sky)'
-        rules.append(("fov", applies, 'set projection = "pinhole", or remove'))
-    if isinstance(look_at, str) and look_at == "center":
-        applies = 'look_at = "direction" only (look_at = "center" looks at the hole or throat)'
-        rules.append(("look_direction", applies, 'set look_at = "direction", or remove'))
-    for key, applies, fix in rules:
-        if key in field_names and _differs(getattr(camera, key), _default_of(cls, key)):
-            raise ctx.error(("camera", key), found=scene.source.get("camera", {}).get(key),
-                            expected=f"its default (camera.{key} applies to {applies})",
-                            reason=f"this value would be ignored: {fix} camera.{key}")
 
 
 # --- disk, shapes, render --------------------------------------------------------------------
@@ -312,9 +197,8 @@ def _check_shapes(scene, ctx, kind):
     if not scene.objects or kind == "flat":
         return
     if kind == "wormhole":
-        raise ctx.error(("shapes",), expected="no [[shapes]] in a wormhole spacetime",
-                        reason="shapes in a wormhole spacetime are not supported yet (the "
-                        "renderer cannot place them yet): remove the [[shapes]] entries")
+        _check_wormhole_shapes(scene, ctx)
+        return
     mass = float(getattr(scene.spacetime, "mass", 1.0))
     limit = SHAPE_MIN_RADIUS * mass
     for index, obj in enumerate(scene.objects):
@@ -346,9 +230,31 @@ def _check_shapes(scene, ctx, kind):
                         'set render.backend = "jax", or remove the [[shapes]]')
 
 
+def _check_wormhole_shapes(scene, ctx):
+    """A wormhole's shapes live in its upper universe (l > 0), placed at areal radius r(l)
+    (geodesic._stops.world_position): each surface must stay outside the throat, r > r(0)."""
+    throat = float(np.asarray(scene.spacetime.radius(np.zeros((1, 4)))).reshape(-1)[0])
+    for index, obj in enumerate(scene.objects):
+        center, radius, type_name = _bounding_sphere(obj, index, ctx)
+        reach = max(float(np.linalg.norm(center)) - radius, _distance_from_hole(obj.shape), 0.0)
+        if not math.isfinite(radius) or reach <= throat:
+            raise ctx.error(("shapes", index),
+                            expected=f"a bounded shape whose surface stays outside the throat "
+                            f"(areal radius r > {_g(throat)}, in the upper universe l > 0)",
+                            reason=f'the "{type_name}" shape reaches r = {_g(reach)} (the throat '
+                            f"is at r = {_g(throat)}): move it out or make it smaller")
+    if scene.settings.backend != "jax":
+        raise ctx.error(("render", "backend"), found=scene.settings.backend,
+                        expected='"jax" in a curved scene with [[shapes]]',
+                        reason="shapes in a curved spacetime are traced on jax only for now: "
+                        'set render.backend = "jax", or remove the [[shapes]]')
+
+
 def _check_render(scene, ctx, kind):
     defaults = RenderSettings()
     for key, applies in _IGNORED_RENDER_KEYS.get(kind, ()):
+        if kind == "wormhole" and scene.objects and key == "bounce_channels":
+            continue  # with shapes a wormhole scene is path traced: it has bounces
         value = getattr(scene.settings, key, None)
         default = getattr(defaults, key, None)
         if _differs(value, default):
@@ -363,12 +269,9 @@ def check_scene(scene, ctx) -> None:
     """Raise a :class:`SceneError` (through ``ctx.error``) for the first rule ``scene``
     breaks (module docstring); return None when it keeps them all."""
     kind = _kind(scene.spacetime)
-    _check_camera_type(scene, ctx, kind)
     if kind == "black_hole":
         _check_black_hole_mass(scene, ctx)
-        _check_camera_spin(scene, ctx)
         _check_black_hole_camera(scene, ctx)
-    _check_camera_keys(scene, ctx)
     _check_disk(scene, ctx, kind)
     _check_shapes(scene, ctx, kind)
     _check_render(scene, ctx, kind)
