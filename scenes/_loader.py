@@ -59,7 +59,7 @@ from ._overrides import ANY_KEY, apply_overrides, format_key_path
 from ._registry import lookup, names, parameters
 from ._rules import check_scene
 from ._toml_lines import dump_value, dumps, key_lines, line_of
-from ._units import UnitError, parse_quantity, unit_factor
+from ._units import Coordinates, UnitError, parse_coordinate, parse_quantity, unit_factor
 
 TOP_KEYS = ("spacetime", "camera", "sky", "disk", "render", "bsdfs", "shapes")
 #: keys of a [[shapes]] entry that are not parameters of the shape itself
@@ -171,6 +171,12 @@ def describe(meta) -> str:
         return f"an RGB colour (3 numbers, or 1 number for grey) each{rng}"
     if kind == "vec3":
         return "a 3-vector [x, y, z] of numbers"
+    if kind == "vec3_or_choice":
+        return (" or ".join(f'"{c}"' for c in meta.get("choices") or ())
+                + " or a 3-vector [x, y, z] of numbers")
+    if kind == "coordinates":
+        return ("a position [a, b, c] in the spacetime's chart: numbers (lengths, angles in "
+                'radians) or strings with a unit, like "90 deg"')
     if kind == "angle":
         unit = meta.get("unit") or "rad"
         factor = unit_factor(unit, "angle")
@@ -287,6 +293,30 @@ def _read_quantity(value, meta, ctx, path, dimension, default_unit):
         raise ctx.error(path, expected=expected, found=value, reason=error.reason) from None
     _check_range(ctx, path, meta, x, value)
     return x
+
+
+def _read_coordinates(value, meta, ctx, path):
+    """A chart position: 3 elements, each a bare number or a quantity with a unit (converted
+    per element); a :class:`scenes._units.Coordinates` that remembers each element's dimension."""
+    expected = describe(meta)
+    if not isinstance(value, list):
+        raise ctx.error(path, expected=expected, found=value,
+                        reason=f"a {_type_word(value)}, not a list")
+    if len(value) != 3:
+        raise ctx.error(path, expected=expected, found=value,
+                        reason=f"{len(value)} element{'' if len(value) == 1 else 's'}, need 3")
+    numbers, dimensions = [], []
+    for index, item in enumerate(value):
+        try:
+            x, dimension = parse_coordinate(item)
+        except UnitError as error:
+            raise ctx.error(path + (index,), expected="a number or a quantity with a unit "
+                            '(like "90 deg")', found=item, reason=error.reason) from None
+        if not math.isfinite(x):
+            raise ctx.error(path + (index,), expected="a finite number", found=item)
+        numbers.append(x)
+        dimensions.append(dimension)
+    return Coordinates(numbers, dimensions)
 
 
 def _read_transform(value, meta, ctx, path):
@@ -462,6 +492,18 @@ def read_param(value, meta, ctx, path):
         return _read_rgb(value, meta, ctx, path)
     if kind == "vec3":
         return _array(_read_numbers(value, 3, ctx, path, describe(meta)), meta), value
+    if kind == "vec3_or_choice":
+        if isinstance(value, str):
+            choices = tuple(meta.get("choices") or ())
+            if value not in choices:
+                raise ctx.error(path, expected=describe(meta), found=value,
+                                reason=_suggest(value, choices) or "not one of them")
+            return value, value
+        if not isinstance(value, list):
+            raise _wrong_type(ctx, path, meta, value)
+        return _array(_read_numbers(value, 3, ctx, path, describe(meta)), meta), value
+    if kind == "coordinates":
+        return _read_coordinates(value, meta, ctx, path), value
     if kind == "angle":
         unit = meta.get("unit") or "rad"
         return _read_quantity(value, meta, ctx, path, "angle", unit), value
@@ -550,6 +592,12 @@ def build_plugin(kind, table, path, ctx, extra_keys=()):
     known = ("type",) + tuple(fields) + tuple(extra_keys)
     for key in table:
         if key not in known:
+            hint = getattr(cls, "moved_key_hint", None)
+            moved = hint(key) if hint is not None else None
+            if moved:
+                raise ctx.error(path + (key,), found=str(key), reason=moved,
+                                expected=f'a key of a "{cls.type_name}" {kind} '
+                                f"({', '.join(known)})")
             raise _unknown_key(ctx, path, key, known, f'a "{cls.type_name}" {kind}')
     kwargs, source = {}, {"type": table["type"]}
     for name, field in fields.items():
@@ -843,9 +891,7 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
     if "camera" not in tree:
         raise ctx.error(("camera",), expected=describe(_meta("table:camera")),
                         reason="missing required table [camera]")
-    camera, source["camera"] = build_plugin("camera", tree["camera"], ("camera",), ctx)
-    if isinstance(camera, AbstractBeamCamera):
-        camera = camera.with_spacetime(spacetime)
+    camera, source["camera"] = _read_camera(tree["camera"], spacetime, ctx)
     disk = None
     if tree.get("disk") is not None:
         if isinstance(spacetime, (Minkowski, type(None))):
@@ -878,6 +924,47 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
                   path=None if file is None else str(file))
     check_scene(scene, ctx)  # the rules across sections (scenes/_rules.py)
     return scene
+
+
+def _read_camera(table, spacetime, ctx):
+    """(camera, source) of [camera]: the projection's table (scenes/cameras/_camera.py) built
+    for ``spacetime``, with the spacetime's defaults in the source; a camera registered as
+    itself (test plugins) is used as it is (a beam camera placed in the spacetime)."""
+    path = ("camera",)
+    if isinstance(table, dict) and table.get("type") in ("kerr", "wormhole"):
+        from .cameras._camera import old_spelling
+
+        raise ctx.error(path + ("type",), found=table["type"],
+                        expected="a camera projection type (" + ", ".join(
+                            f'"{name}"' for name in names("camera") if not name.startswith("_"))
+                        + ")", reason=old_spelling(table))
+    spec, source = build_plugin("camera", table, path, ctx)
+    if isinstance(spec, AbstractBeamCamera):
+        return spec.with_spacetime(spacetime), source
+    if not hasattr(spec, "for_spacetime"):
+        return spec, source
+    from .cameras._camera import CameraSettingError
+
+    try:
+        camera = spec.for_spacetime(spacetime)
+    except CameraSettingError as error:
+        where = path + error.key
+        found = source
+        for key in where[1:]:
+            try:
+                found = found[key]
+            except (KeyError, IndexError, TypeError):
+                found = _NOTHING
+                break
+        if error.key == ("type",):
+            found = source["type"]
+        raise ctx.error(where, expected=error.expected, found=found,
+                        reason=error.reason) from None
+    filled = spec.source_defaults(spacetime)
+    order = ["type"] + [field.name for field in parameters(type(spec))]
+    source = {key: source[key] if key in source else filled[key] for key in order
+              if key in source or key in filled}
+    return camera, source
 
 
 def _read_wormhole_skies(table, ctx):

@@ -132,3 +132,51 @@ def parse_quantity(value, dimension: str, *, default_unit: str | None = None) ->
             raise UnitError("the unit of a quantity table must be a string")
         return float(number) * unit_factor(unit, dimension)
     raise UnitError(f"a {type(value).__name__} is not a quantity")
+
+
+class Coordinates(tuple):
+    """A point of a spacetime's chart as read from a scene file: three floats in canonical
+    units (lengths in M or scene units, angles in radians), with the dimension each element
+    was written in (``dimensions``: "angle", "length", ... or None for a bare number), so that
+    the camera can check them against its chart. A plain tuple works wherever this does."""
+
+    dimensions: tuple
+
+    def __new__(cls, values, dimensions=None):
+        self = super().__new__(cls, (float(v) for v in values))
+        self.dimensions = tuple(dimensions) if dimensions is not None else (None,) * len(self)
+        return self
+
+    def __reduce__(self):
+        return (Coordinates, (tuple(self), self.dimensions))
+
+
+def parse_coordinate(value) -> tuple[float, str | None]:
+    """One element of a chart position: a bare number (returned as is, dimension None), a
+    string ``"<number> <unit>"`` or a table ``{value, unit}`` with a unit of any known
+    dimension (converted to its canonical unit). Returns (float, dimension or None).
+
+    Raises :class:`UnitError` with a short ``reason``."""
+    if isinstance(value, bool):
+        raise UnitError("a boolean is not a coordinate")
+    if isinstance(value, (int, float)):
+        return float(value), None
+    if isinstance(value, str):
+        match = _NUMBER_AND_UNIT.match(value)
+        if match is None:
+            raise UnitError('not a number followed by a unit, like "90 deg"')
+        number, unit = match.groups()
+        if not unit:
+            return float(number), None
+        dimension = unit_dimension(unit)
+        if dimension is None:
+            known = ", ".join(symbol for factors in UNITS.values() for symbol in factors)
+            raise UnitError(f'unknown unit "{unit}" (units: {known})')
+        return float(number) * unit_factor(unit, dimension), dimension
+    if isinstance(value, dict):
+        unit = value.get("unit")
+        dimension = unit_dimension(unit) if isinstance(unit, str) else None
+        if dimension is None:
+            raise UnitError("a quantity table needs a number value and a known unit")
+        return parse_quantity(value, dimension), dimension
+    raise UnitError(f"a {type(value).__name__} is not a coordinate")

@@ -57,7 +57,7 @@ from geodesic._beams import Beams
 from geodesic._vec import dot, normalize
 from metrics import kerr_lapse_shift, pytree_dataclass, static_field
 
-from .._registry import param, register
+from .._registry import param
 from ._camera_frames import film_directions
 from ._camera_frames import MAX_SPEED, aberrate, dngr_camera_basis, doppler_factor, \
     sky_direction, view_basis
@@ -71,7 +71,6 @@ def _f64(value):
     return jnp.asarray(value, dtype=jnp.float64)
 
 
-@register("camera", "kerr")
 @pytree_dataclass
 class KerrCamera(AbstractBeamCamera):
     """A camera at Boyer-Lindquist (r, theta, phi) near a Kerr hole of spin a/M (DNGR A.1).
@@ -99,16 +98,16 @@ class KerrCamera(AbstractBeamCamera):
     equator the same Omega, no longer a geodesic). ``speed`` and ``direction`` apply to "zamo"
     only.
 
-    ```toml
-    [camera]
-    type = "kerr"
-    r = 6.03
-    theta = "90 deg"
-    frame = "circular-orbit"
-    projection = "equirectangular"
-    width = 1024
-    height = 512
-    ```
+    Built by the ``[camera]`` types ``pinhole`` and ``equirectangular`` near a black hole
+    (``scenes/cameras/_camera.py``: position = [r, theta, phi], look_at = "center" or the
+    look direction, the projection from the type); the table of this camera::
+
+        [camera]
+        type = "equirectangular"
+        position = [6.03, "90 deg", "0 deg"]
+        frame = "circular-orbit"
+        width = 1024
+        height = 512
     """
 
     r: float = param(6.03, kind="float", doc="Boyer-Lindquist radius r (M)", min=0.0)

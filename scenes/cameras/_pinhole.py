@@ -10,10 +10,9 @@ from geodesic._base import AbstractCamera
 from geodesic._vec import cross, normalize
 from metrics import pytree_dataclass
 
-from .._registry import param, register
+from .._registry import param
 
 
-@register("camera", "pinhole")
 @pytree_dataclass
 class PinholeCamera(AbstractCamera):
     """A pinhole camera at ``position`` looking at the point ``look_at`` with ``up`` roughly up.
@@ -30,13 +29,13 @@ class PinholeCamera(AbstractCamera):
     | fov | angle (deg) | 40 deg | horizontal field of view, 0 < fov < 180 deg |
     | width, height | int | 256 | image size in pixels |
 
-    ```toml
-    [camera]
-    type = "pinhole"
-    position = [0, 0, 3.9]
-    look_at = [0, 0, 0]
-    fov = "39.3077 deg"
-    ```
+    Built by the ``[camera]`` type ``pinhole`` in flat space (``scenes/cameras/_camera.py``)::
+
+        [camera]
+        type = "pinhole"
+        position = [0, 0, 3.9]
+        look_at = [0, 0, 0]
+        fov = "39.3077 deg"
     """
 
     position: object = param((0.0, 0.0, 5.0), kind="vec3", doc="the pinhole (world units)")

@@ -51,7 +51,7 @@ from geodesic._beams import Beams
 from geodesic._vec import dot, normalize
 from metrics import pytree_dataclass, static_field
 
-from .._registry import param, register
+from .._registry import param
 from ._camera_frames import film_directions
 from ._camera_frames import MAX_SPEED, aberrate, doppler_factor, view_basis
 
@@ -60,7 +60,6 @@ def _f64(value):
     return jnp.asarray(value, dtype=jnp.float64)
 
 
-@register("camera", "wormhole")
 @pytree_dataclass
 class WormholeCamera(AbstractBeamCamera):
     """A camera at (l, theta, phi) near a spherical wormhole, static or moving (module doc).
@@ -78,14 +77,15 @@ class WormholeCamera(AbstractBeamCamera):
     | fov | angle (deg) | 60 deg | pinhole only: horizontal field of view |
     | width, height | int | 256, 128 | image size in pixels |
 
-    ```toml
-    [camera]
-    type = "wormhole"
-    l = 6.255            # 6.25 rho + a for Interstellar's wormhole
-    fov = "60 deg"
-    width = 640
-    height = 360
-    ```
+    Built by the ``[camera]`` types ``pinhole`` and ``equirectangular`` at a wormhole
+    (``scenes/cameras/_camera.py``: position = [l, theta, phi]); the table of this camera::
+
+        [camera]
+        type = "pinhole"
+        position = [6.255, "90 deg", "0 deg"]   # 6.25 rho + a for Interstellar's wormhole
+        fov = "60 deg"
+        width = 640
+        height = 360
     """
 
     l: float = param(6.255, kind="float", doc="proper radial distance l (metric units, rho)")

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from metrics import Kerr, photon_orbit_radius, spherical_photon_orbit
-from scenes._registry import lookup
+from scenes import load
+from scenes._registry import names
 from scenes.cameras._camera_frames import aberrate, dngr_camera_basis, doppler_factor, \
     relative_speed, sky_direction
 from scenes.cameras._kerr_camera import KerrCamera
@@ -363,7 +364,16 @@ def test_jit_grad_and_finite_fallbacks():
         assert bool(jnp.all(jnp.isfinite(jax.jit(lambda c: c.four_velocity())(c))))
 
 
-def test_registered_for_the_loader():
-    assert lookup("camera", "kerr") is KerrCamera
+def test_built_by_the_loader_near_a_black_hole():
+    # the [camera] types are projections; near a hole they build this camera (the concrete
+    # class is no registered type of its own any more)
     cam = KerrCamera().with_spacetime(Kerr(mass=1.0, spin=0.6))
     assert cam.spin == 0.6
+    scene = load({"spacetime": {"type": "kerr", "spin": 0.6},
+                  "camera": {"type": "equirectangular", "position": [8.0, "60 deg", "10 deg"],
+                             "frame": "circular-orbit", "width": 8, "height": 4}})
+    built = scene.camera
+    assert type(built) is KerrCamera and built.spin == 0.6
+    assert (built.r, built.theta, built.phi) == (8.0, math.radians(60.0), math.radians(10.0))
+    assert built.frame == "circular-orbit" and built.projection == "equirectangular"
+    assert "kerr" not in names("camera") and "pinhole" in names("camera")
