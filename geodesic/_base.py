@@ -59,6 +59,35 @@ class AbstractBSDF(abc.ABC):
     def sample(self, wo, u) -> BSDFSample:
         """Sample wi given wo and uniforms ``u`` of shape (*b, 3) in [0, 1)."""
 
+    def at_surface(self, uv, duv) -> "AbstractBSDF":
+        """The BSDF to use at each of n hits with surface parameters ``uv`` (n, 2) in [0, 1]^2
+        (as the shape reports them), filtered over the beam's footprint ellipse there:
+        ``duv`` (n, 2, 2), ``duv[:, k]`` = (du, dv) the image in uv space of the footprint's
+        k-th semi-axis (the ellipse is {uv + a duv[:, 0] + b duv[:, 1] : a^2 + b^2 <= 1});
+        zeros give point lookups.
+
+        A parameter holding a texture (any value with a ``lookup(uv, duv) -> (n, 3)`` method,
+        scenes/textures) is replaced by its n filtered rows (n, 3); eval / pdf / sample of the
+        copy then work per row on batches (n,). Untextured parameters are left as they are,
+        and a BSDF with none is returned itself. Works on jax tracers (the copy bypasses
+        ``__init__``, as pytree unflattening does)."""
+        import copy
+        import dataclasses
+
+        if not dataclasses.is_dataclass(self):
+            return self
+        textured = {}
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name, None)
+            if callable(getattr(value, "lookup", None)):
+                textured[field.name] = value
+        if not textured:
+            return self
+        out = copy.copy(self)
+        for name, texture in textured.items():
+            object.__setattr__(out, name, texture.lookup(uv, duv))
+        return out
+
 
 @pytree_dataclass
 class SurfaceHit:
@@ -103,6 +132,34 @@ class AbstractShape(abc.ABC):
         a factor ~2 of it; radius +inf for unbounded shapes."""
         raise self._no_level_function()
 
+    def level(self, position):
+        """Level function g(position) (*b,) of world points ``position`` (*b, 3), continuous,
+        with the surface in its zero set (0 there to rounding). Closed shapes: negative inside,
+        positive outside. Open shapes: the signed distance-like value to the supporting plane,
+        positive on the side of the geometric normal *before* ``flip_normals`` (flipping the
+        reported normal never changes g). Units: world lengths (scene units, or M)."""
+        raise self._no_level_function()
+
+    def level_where(self, position):
+        """(*b,) bool: True where a zero of :meth:`level` at ``position`` (*b, 3) lies on the
+        actual surface (a bounded open shape: within its extent, with a relative tolerance of
+        about 1e-9 of it so that roots located on an edge count); True everywhere for shapes
+        whose whole zero set is the surface."""
+        raise self._no_level_function()
+
+    def distance_bound(self, position):
+        """A lower bound (*b,), 0 <= d <= the world Euclidean distance from ``position``
+        (*b, 3) to the nearest point of the actual surface (not of its supporting plane);
+        0 on the surface. World lengths (scene units, or M). An integrator caps its steps by
+        it so that a ray cannot jump over the shape: it must never exceed the distance."""
+        raise self._no_level_function()
+
+    def surface_at(self, position) -> SurfaceHit:
+        """The :class:`SurfaceHit` at a surface point ``position`` (*b, 3) (e.g. a located
+        root of :meth:`level`): t = 0, and ``normal`` and ``uv`` as :meth:`intersect` reports
+        them there (``flip_normals`` included). Off the surface, those of a nearby point."""
+        raise self._no_level_function()
+
 
 class AbstractEmitter(abc.ABC):
     """Light emitted by a surface."""
@@ -110,6 +167,14 @@ class AbstractEmitter(abc.ABC):
     @abc.abstractmethod
     def emitted(self, cos_theta_out):
         """Emitted radiance (*b, 3) leaving at cos(angle to the normal) = ``cos_theta_out``."""
+
+    def emitted_shifted(self, cos_theta_out, g):
+        """The radiance (*b, 3) seen with frequency shift ``g`` = nu_obs / nu_em (*b,). An RGB
+        colour has no spectrum to shift: by default the light is :meth:`emitted` unchanged
+        (RGB mode, "nothing shifts"); emitters that know their spectrum (a blackbody) give
+        the shifted one."""
+        del g
+        return self.emitted(cos_theta_out)
 
 
 class AbstractSky(abc.ABC):
@@ -194,9 +259,13 @@ class AbstractDisk(abc.ABC):
 
 @pytree_dataclass
 class SceneObject:
-    """A shape with its material and optional emitter (pbrt's primitive)."""
+    """A shape with its material, optional emitter and rest frame (pbrt's primitive)."""
 
     shape: AbstractShape
     bsdf: AbstractBSDF
     emitter: AbstractEmitter | None = None
     name: str = static_field(default="")
+    #: curved space: the surface's rest frame rotates rigidly about the polar axis with this
+    #: d phi / d t (0: the static observer; a planet in orbit, tidally locked: its Keplerian
+    #: angular velocity). Flat scenes are at rest (0).
+    angular_velocity: object = 0.0

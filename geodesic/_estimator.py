@@ -146,6 +146,9 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
         s_axis, t_axis = orthonormal_basis(hits.normal)
         wo = to_local(-direction, s_axis, t_axis, hits.normal)
         material = material_of_object[object_index]
+        # textured parameters at the hits (point lookups: no ray differentials in flat space)
+        bsdfs_here = [b.at_surface(hits.uv, jnp.zeros(hits.uv.shape[:1] + (2, 2)))
+                      for b in bsdfs]
 
         # next-event estimation on the area lights
         next_slot = jax.nn.one_hot(depth + 1, max_depth + 1)[None, :, None]
@@ -159,8 +162,8 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
             pdf_light_sa = (select_pdf_of_object[chosen] * light_pdf_area * distance ** 2
                             / jnp.maximum(jnp.abs(cos_light), 1e-300))
             wi = to_local(wi_world, s_axis, t_axis, hits.normal)
-            f = select_rows(material, [b.eval(wo, wi) for b in bsdfs])
-            pdf_bsdf = select_rows(material, [b.pdf(wo, wi) for b in bsdfs])
+            f = select_rows(material, [b.eval(wo, wi) for b in bsdfs_here])
+            pdf_bsdf = select_rows(material, [b.pdf(wo, wi) for b in bsdfs_here])
             shadow_origin = _offset(hits.position, hits.normal, wi_world)
             shadow_distance = jnp.sqrt(dot(light_pos - shadow_origin, light_pos - shadow_origin))
             blocked = transport.occluded(shadow_origin, wi_world, shadow_distance * (1 - 1e-7),
@@ -173,7 +176,8 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
             by_bounce = by_bounce + next_slot * nee[:, None, :]
 
         # sample the BSDF for the next direction
-        wi_next, weight_next, pdf_next, delta_next = sample_bsdf(bsdfs, material, wo, u[:, 3:6])
+        wi_next, weight_next, pdf_next, delta_next = sample_bsdf(bsdfs_here, material, wo,
+                                                                 u[:, 3:6])
         new_direction = normalize(to_world(wi_next, s_axis, t_axis, hits.normal))
         new_throughput, survives = russian_roulette(throughput * weight_next, depth + 1,
                                                     rr_depth, u[:, 6])

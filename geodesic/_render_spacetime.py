@@ -55,6 +55,11 @@ from ._scatter import scatter
 from ._stops import SHAPE_STATUS_BASE, DiskStop, Stops
 from ._trace import RENDER_TRACE_SETTINGS
 
+#: a texture seen by a camera beam is filtered over an ellipse of semi-axes this many times
+#: the beam's radius (the equal-area radius of a pixel, pitch / sqrt(pi)): one pixel pitch,
+#: pbrt's ray-differential footprint
+TEXTURE_FOOTPRINT_SCALE = math.sqrt(math.pi)
+
 #: beams traced per batch: bounds memory (the engine's own working batch is smaller)
 BATCH_BEAMS = 1 << 14
 
@@ -290,7 +295,8 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
         hits["x_up"][rows], hits["p_down"][rows], object_index.astype(np.int32),
         paths.throughput[rows], paths.camera_energy[rows], paths.depth[rows],
         pixel_index[paths.path[rows]].astype(np.uint32),
-        np.full(rows.size, sample_index, np.uint32))
+        np.full(rows.size, sample_index, np.uint32), hits["dx_up"][rows],
+        paths.pixel_radius[rows] * TEXTURE_FOOTPRINT_SCALE)
     add(rows, out["emitted"])
     _first_emission(channels, first_emission, paths.path[rows], out["redshift"],
                     hits["x_up"][rows, 1], hits["x_up"][rows, 3], object_index)
@@ -308,11 +314,12 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
 
 
 def _scatter_jit(metric, objects, x_up, p_down, object_index, throughput, camera_energy,
-                 depth, pixel, sample, seed, max_depth, rr_depth):
+                 depth, pixel, sample, dx_up, footprint_radius, seed, max_depth, rr_depth):
     return scatter(metric, objects, jnp.asarray(x_up), jnp.asarray(p_down),
                    jnp.asarray(object_index), jnp.asarray(throughput),
                    jnp.asarray(camera_energy), jnp.asarray(depth), jnp.asarray(pixel),
                    jnp.asarray(sample), jnp.asarray(seed, dtype=jnp.uint32),
+                   jnp.asarray(dx_up), jnp.asarray(footprint_radius),
                    max_depth=max_depth, rr_depth=rr_depth)
 
 

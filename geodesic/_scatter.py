@@ -24,7 +24,7 @@ import jax.numpy as jnp
 
 from . import _rng
 from ._stops import world_position
-from ._surfaces import leave_surface, surface_frame
+from ._surfaces import footprint_on_surface, leave_surface, surface_frame
 from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
 from ._vertex import emitted, materials, russian_roulette, sample_bsdf, select_rows
 
@@ -36,16 +36,21 @@ DIMS_PER_BOUNCE = 8
 
 @functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
 def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_energy, depth,
-            pixel_index, sample_index, seed, *, max_depth: int, rr_depth: int):
+            pixel_index, sample_index, seed, dx_up, footprint_radius, *, max_depth: int,
+            rr_depth: int):
     """One vertex for n rays that stopped on shape ``object_index`` (n,) at (``x_up``,
     ``p_down``) (n, 4) with path ``throughput`` (n, 3), ``camera_energy`` (n,) and
-    ``depth`` (n,) scatterings so far.
+    ``depth`` (n,) scatterings so far; ``dx_up`` (n, 2, 4) the beam's deviation vectors at
+    the hit (zeros for scattered rays) and ``footprint_radius`` (n,) the angle at the camera
+    they are scaled by: textures are filtered over that footprint
+    (:func:`geodesic._surfaces.footprint_on_surface`; a point lookup for rays).
 
     Returns a dict: ``emitted`` (n, 3) the light the surface sends along the path (throughput
     applied), ``redshift`` (n,) g = nu_camera / nu_surface, ``x_up``, ``p_down`` (n, 4) the
     next ray, ``throughput`` (n, 3) its weight (Russian roulette applied), ``alive`` (n,)
     whether the path goes on, ``uv`` (n, 2) and ``world`` (n, 3) of the hit.
     """
+    n = x_up.shape[0]
     bsdfs, material_of_object = materials(objects)
     material = jnp.asarray(material_of_object, dtype=jnp.int32)[object_index]
     world = world_position(metric, x_up)
@@ -53,7 +58,20 @@ def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_ener
     world_normal = normalize(select_rows(object_index, [s.normal for s in surface]))
     uv = select_rows(object_index, [s.uv for s in surface])
     level = select_rows(object_index, [obj.shape.level(world) for obj in objects])
-    tetrad, normal, wo_frame, energy = surface_frame(metric, x_up, p_down, world_normal)
+    omega = select_rows(object_index, [jnp.broadcast_to(jnp.asarray(obj.angular_velocity,
+                                                                    jnp.float64), (n,))
+                                       for obj in objects])
+    tetrad, normal, wo_frame, energy = surface_frame(metric, x_up, p_down, world_normal, omega)
+    footprint = footprint_on_surface(metric, x_up, p_down, dx_up, world_normal) \
+        * footprint_radius[:, None, None]
+
+    def uv_at(world_point):
+        return select_rows(object_index, [obj.shape.surface_at(world_point).uv
+                                          for obj in objects])
+
+    duv = jnp.stack([jax.jvp(uv_at, (world,), (footprint[:, k],))[1] for k in range(2)],
+                    axis=1)
+    bsdfs = [bsdf.at_surface(uv, duv) for bsdf in bsdfs]
     redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
 
     light = throughput * emitted(objects, object_index, dot(normal, wo_frame), redshift)
@@ -70,7 +88,7 @@ def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_ener
     alive = ((depth < max_depth) & survives & (energy > 0)
              & jnp.all(jnp.isfinite(new_throughput), axis=-1)
              & jnp.any(new_throughput > 0, axis=-1))
-    x_next, p_next = leave_surface(metric, x_up, tetrad, normal, wi_frame, level)
+    x_next, p_next = leave_surface(metric, x_up, tetrad, normal, wi_frame, level, omega)
     alive = alive & jnp.all(jnp.isfinite(p_next), axis=-1)
     return {"emitted": jnp.where(jnp.isfinite(light), light, 0.0),
             "redshift": jnp.where(jnp.isfinite(redshift), redshift, 0.0),

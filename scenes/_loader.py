@@ -63,7 +63,7 @@ from ._units import Coordinates, UnitError, parse_coordinate, parse_quantity, un
 
 TOP_KEYS = ("spacetime", "camera", "sky", "disk", "render", "bsdfs", "shapes")
 #: keys of a [[shapes]] entry that are not parameters of the shape itself
-SHAPE_ENTRY_KEYS = ("name", "bsdf", "emitter")
+SHAPE_ENTRY_KEYS = ("name", "bsdf", "emitter", "frame")
 DEFAULT_SPACETIME = {"type": "minkowski"}
 DEFAULT_SKY = {"type": "constant", "radiance": [0.0, 0.0, 0.0]}
 DEFAULT_BSDF = {"type": "lambertian"}
@@ -678,7 +678,33 @@ def _read_bsdfs(table, ctx):
     return source
 
 
-def _read_shapes(entries, ctx):
+def _read_shape_frame(value, spacetime, shape, ctx, path):
+    """The angular velocity d phi / d t of a shape's rest frame from its ``frame`` key:
+    "static" (0), "orbit" (the prograde Keplerian Omega = 1 / (r^1.5 + a) of a circular
+    equatorial orbit at the radius of its bounding sphere's centre, Bardeen, Press & Teukolsky
+    1972 eq. 2.16: the planet turns with its orbit, tidally locked) or
+    ``{ angular_velocity = Omega }`` (rad per unit coordinate time); black holes only."""
+    flat = spacetime is None or isinstance(spacetime, Minkowski)
+    expected = '"static", "orbit" or { angular_velocity = <rad per unit time> }'
+    if value == "static":
+        return 0.0, value
+    if flat or isinstance(spacetime, AbstractSphericalWormhole):
+        raise ctx.error(path, expected='"static" in flat space and in wormholes', found=value,
+                        reason="surfaces there are at rest (moving shapes are not supported "
+                        "yet)")
+    if value == "orbit":
+        center, _ = shape.bounding_sphere()
+        r = float(np.linalg.norm(np.asarray(center, dtype=np.float64)))
+        mass = float(getattr(spacetime, "mass", 1.0))
+        spin = float(getattr(spacetime, "a", getattr(spacetime, "spin", 0.0)))
+        return float(mass**0.5 / (r**1.5 + spin * mass**0.5)), value
+    if isinstance(value, dict) and set(value) == {"angular_velocity"} and _is_number(
+            value["angular_velocity"]):
+        return float(value["angular_velocity"]), value
+    raise ctx.error(path, expected=expected, found=value)
+
+
+def _read_shapes(entries, ctx, spacetime=None):
     path = ("shapes",)
     entries = [] if entries is None else entries
     if not isinstance(entries, list):
@@ -712,7 +738,12 @@ def _read_shapes(entries, ctx):
         if "emitter" in entry:
             emitter, source["emitter"] = build_plugin("emitter", entry["emitter"],
                                                       where + ("emitter",), ctx)
-        objects.append(SceneObject(shape, bsdf, emitter, name=name or format_key_path(where)))
+        omega = 0.0
+        if "frame" in entry:
+            omega, source["frame"] = _read_shape_frame(entry["frame"], spacetime, shape, ctx,
+                                                       where + ("frame",))
+        objects.append(SceneObject(shape, bsdf, emitter, name=name or format_key_path(where),
+                                   angular_velocity=omega))
         sources.append(source)
     return tuple(objects), sources
 
@@ -916,7 +947,7 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
     settings, source["render"] = _read_render(tree.get("render"), ctx)
     if bsdf_sources:
         source["bsdfs"] = bsdf_sources
-    objects, shape_sources = _read_shapes(tree.get("shapes"), ctx)
+    objects, shape_sources = _read_shapes(tree.get("shapes"), ctx, spacetime)
     if shape_sources:
         source["shapes"] = shape_sources
     scene = Scene(camera=camera, objects=objects, sky=sky, settings=settings, spacetime=spacetime,

@@ -223,11 +223,37 @@ def _check_shapes(scene, ctx, kind):
                             f"and must stay outside r = {_g(SHAPE_MIN_RADIUS)} M: off the horizon "
                             "and out of the ergoregion, where the static observers whose frame a "
                             "surface scatters in do not exist; move it out or make it smaller")
+    _check_shape_frames(scene, ctx)
     if scene.settings.backend != "jax":
         raise ctx.error(("render", "backend"), found=scene.settings.backend,
                         expected='"jax" in a curved scene with [[shapes]]',
                         reason="shapes in a curved spacetime are traced on jax only for now: "
                         'set render.backend = "jax", or remove the [[shapes]]')
+
+
+def _check_shape_frames(scene, ctx):
+    """A rotating rest frame u ~ d_t + Omega d_phi must be timelike on the whole surface
+    (g_tt + 2 Omega g_tphi + Omega^2 g_phiphi < 0), checked on a 32 x 32 grid of the shape's
+    area samples: beyond that the surface would move faster than light."""
+    grid = (np.stack(np.meshgrid(np.linspace(0.0, 1.0, 32), np.linspace(0.0, 1.0, 32)),
+                     axis=-1).reshape(-1, 2) * (1 - 1e-9))
+    for index, obj in enumerate(scene.objects):
+        omega = float(obj.angular_velocity)
+        if omega == 0.0:
+            continue
+        world = np.asarray(obj.shape.sample_area(grid)[0], dtype=np.float64)
+        r = np.linalg.norm(world, axis=-1)
+        x_up = np.stack([np.zeros_like(r), r, np.arccos(np.clip(world[:, 2] / r, -1, 1)),
+                         np.arctan2(world[:, 1], world[:, 0])], axis=-1)
+        g_dd = np.asarray(scene.spacetime.g_dd(x_up))
+        norm2 = g_dd[:, 0, 0] + 2 * omega * g_dd[:, 0, 3] + omega**2 * g_dd[:, 3, 3]
+        if np.any(norm2 >= 0):
+            worst = int(np.argmax(norm2))
+            raise ctx.error(("shapes", index, "frame"), found=omega,
+                            expected="a rest frame slower than light over the whole surface",
+                            reason=f"rotating at d phi/dt = {_g(omega)} the surface at r = "
+                            f"{_g(r[worst])} M would move faster than light: use a smaller "
+                            "angular velocity or a smaller shape")
 
 
 def _check_wormhole_shapes(scene, ctx):

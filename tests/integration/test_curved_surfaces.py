@@ -24,8 +24,8 @@ def _shell_scene(emitter, reflectance=0.0, sky=0.0, max_depth=0, spp=1, size=(12
     on a Schwarzschild hole (normals flipped: the emitting side faces the camera)."""
     return scenes.load({
         "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "kerr", "r": CAMERA_R, "theta": "90 deg", "phi": "0 deg",
-                   "frame": "static", "look_at": "center", "projection": "pinhole",
+        "camera": {"type": "pinhole", "position": [CAMERA_R, "90 deg", "0 deg"],
+                   "frame": "static", "look_at": "center",
                    "fov": "120 deg", "width": size[0], "height": size[1]},
         "sky": {"type": "constant", "radiance": [sky, sky, sky]},
         "render": {"spp": spp, "max_depth": max_depth},
@@ -133,8 +133,8 @@ def _cornell_in_schwarzschild(box_unit: float, width: int, spp: int, seed: int):
     for shape in tree["shapes"]:
         shape["to_world"] = [{"matrix": world_from_box}] + list(shape.get("to_world", []))
     tree["spacetime"] = {"type": "schwarzschild"}
-    tree["camera"] = {"type": "kerr", "r": 3.6 * s, "theta": "90 deg", "phi": "0 deg",
-                      "frame": "static", "look_at": "center", "projection": "pinhole",
+    tree["camera"] = {"type": "pinhole", "position": [3.6 * s, "90 deg", "0 deg"],
+                      "frame": "static", "look_at": "center",
                       "fov": tree["camera"]["fov"], "width": width, "height": width}
     tree["render"] = {**tree["render"], "spp": spp, "seed": seed,
                       "escape_radius": 100.0 * s}
@@ -200,3 +200,33 @@ def test_furnace_beside_the_ellis_throat():
     assert (status == int(Status.SURFACE)).sum() >= 8       # the sphere is in view
     assert (status == int(Status.FAR_SKY)).sum() >= 4       # and the far sky through the throat
     np.testing.assert_allclose(image.rgb, light, rtol=1e-12)
+
+
+def test_rotating_shell_redshift_is_doppler_times_gravity():
+    """A shell rotating rigidly (d phi / dt = Omega) about a Schwarzschild hole, seen from a
+    static camera at r_c inside it looking outward: on the equatorial row (rays in the plane,
+    hitting at theta = pi/2) the redshift channel is the closed form
+    g = nu_cam / nu_em = [1 / sqrt(1 - 2M/r_c)] / [u^t (1 - Omega b)] for p_t = -1,
+    u^t = 1 / sqrt(1 - 2M/R - Omega^2 R^2), b = p_phi the ray's conserved angular momentum
+    (the camera's own constants), to 1e-6 (as for the static shell)."""
+    omega = 0.02
+    scene = scenes.load({
+        "spacetime": {"type": "schwarzschild"},
+        "camera": {"type": "pinhole", "position": [CAMERA_R, "90 deg", "0 deg"],
+                   "frame": "static", "look_at": [1.0, 0.0, 0.0], "fov": "100 deg",
+                   "width": 9, "height": 7},
+        "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
+        "render": {"spp": 1, "max_depth": 0},
+        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": SHELL_RADIUS,
+                    "flip_normals": True, "frame": {"angular_velocity": omega},
+                    "bsdf": {"type": "lambertian", "reflectance": [0.0] * 3},
+                    "emitter": {"type": "area", "radiance": [1.0, 1.0, 1.0]}}]})
+    image = geodesic.render(scene)
+    row = 3  # the middle of 7 rows: rays in the equatorial plane
+    assert np.all(image.channels["status"][row] == int(Status.SURFACE))
+    xy = np.stack([np.arange(9) + 0.5, np.full(9, row + 0.5)], axis=-1)
+    b, _ = scene.camera.constants(xy)
+    u_t = 1 / np.sqrt(1 - 2 / SHELL_RADIUS - (omega * SHELL_RADIUS) ** 2)
+    expected = (1 / np.sqrt(1 - 2 / CAMERA_R)) / (u_t * (1 - omega * np.asarray(b)))
+    assert np.ptp(expected) > 0.05  # one side approaches, the other recedes
+    np.testing.assert_allclose(image.channels["redshift"][row], expected, rtol=0, atol=1e-6)
