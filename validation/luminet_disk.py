@@ -157,9 +157,9 @@ def render_disk(width, height, half_width):
     import scenes
 
     fov = 2 * float(np.arctan(half_width * np.sqrt(1 - 2 / RENDER_DISTANCE) / RENDER_DISTANCE))
-    overrides = [f"camera.r={RENDER_DISTANCE!r}", f'camera.theta="{RENDER_THETA_DEG!r} deg"',
+    overrides = [f'camera.position=[{RENDER_DISTANCE!r}, "{RENDER_THETA_DEG!r} deg", "0 deg"]',
                  'camera.frame="static"', 'camera.look_at="center"',
-                 'camera.projection="pinhole"', f'camera.fov="{fov!r} rad"',
+                 'camera.type="pinhole"', f'camera.fov="{fov!r} rad"',
                  f"camera.width={width}", f"camera.height={height}",
                  f"render.escape_radius={2 * RENDER_DISTANCE!r}",
                  # the channels come from each pixel's central ray: no beam filtering needed

@@ -199,13 +199,12 @@ def render_strip(width, b_lo, b_hi):
     psi_0 = 0.5 * (psi_lo + psi_hi)
     half = math.tan(0.5 * (psi_hi - psi_lo)) * width / (width - 1)
     tree = {"spacetime": {"type": "schwarzschild"},
-            "camera": {"type": "kerr", "frame": "static", "projection": "pinhole",
-                       "look_at": "direction", "theta": "90 deg", "phi": "0 deg"},
+            "camera": {"type": "pinhole", "frame": "static"},
             "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
             "render": {"spp": 1}}
-    overrides = [f"camera.r={r_c!r}", f"camera.width={width}", "camera.height=1",
-                 f'camera.fov="{2 * math.atan(half)!r} rad"',
-                 f"camera.look_direction=[{-math.cos(psi_0)!r}, 0.0, {math.sin(psi_0)!r}]",
+    overrides = [f'camera.position=[{r_c!r}, "90 deg", "0 deg"]', f"camera.width={width}",
+                 "camera.height=1", f'camera.fov="{2 * math.atan(half)!r} rad"',
+                 f"camera.look_at=[{-math.cos(psi_0)!r}, 0.0, {math.sin(psi_0)!r}]",
                  f"render.escape_radius={2 * r_c!r}", "render.beams=false"]
     scene = scenes.load(tree, overrides)
     image = geodesic.render(scene)

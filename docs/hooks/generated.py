@@ -1,7 +1,9 @@
 """mkdocs hooks: pages generated at build time from the code and from the last validation run.
 
 * ``<!-- generated: scene-reference -->``: every registered plugin (``scenes._registry``):
-  its parameters (name, kind, unit, default, bounds, doc line), its doc line, a TOML snippet.
+  its parameters (name, kind, unit, default, bounds, doc line), its doc line, a TOML snippet
+  (a default the class describes in ``default_texts``, e.g. a camera's per spacetime, as it
+  says).
 * ``<!-- generated: presets -->``: the shipped presets with the commands that render them.
 * ``<!-- generated: validation-report -->``: the tables of the last full ``beamtracer
   validate`` run (every check, not ``--quick``): ``$BEAMTRACER_VALIDATION_REPORT`` when set,
@@ -142,8 +144,11 @@ def scene_reference(root):
                         bounds.append(f"<= {meta['max'] * scale:g}")
                     if meta.get("choices"):
                         bounds.append(" / ".join(meta["choices"]))
+                    # a class may describe a default itself (a camera's, per spacetime)
+                    default = getattr(cls, "default_texts", {}).get(field.name) \
+                        or _default_text(field, meta)
                     out.append(f"| `{field.name}` | {meta.get('kind')} | "
-                               f"{meta.get('unit') or ''} | {_escape(_default_text(field, meta))}"
+                               f"{meta.get('unit') or ''} | {_escape(default)}"
                                f" | {_escape(', '.join(bounds))} | {_escape(meta.get('doc', ''))} |")
                 out.append("")
             out.append("```toml\n" + _snippet(kind, name, cls) + "\n```\n")

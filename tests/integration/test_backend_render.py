@@ -55,8 +55,8 @@ ANGLES = ("sky.theta", "sky.phi", "hit.phi")
 def _schwarzschild_disk(width=12, height=8):
     # a semi-transparent disk: the transmitted part restarts from the plane (up to 4 times)
     return {"spacetime": {"type": "schwarzschild"},
-            "camera": {"type": "kerr", "r": 30.0, "theta": "80 deg", "frame": "static",
-                       "fov": "40 deg", "width": width, "height": height},
+            "camera": {"type": "pinhole", "position": [30.0, "80 deg", "0 deg"],
+                       "frame": "static", "fov": "40 deg", "width": width, "height": height},
             "sky": GRID,
             "disk": {"type": "blackbody", "temperature": "4500 K", "inner_radius": "isco",
                      "outer_radius": 15.0, "opacity": 0.5},
@@ -66,8 +66,8 @@ def _schwarzschild_disk(width=12, height=8):
 def _gargantua(width=12, height=8):
     # gargantua.toml's hole, disk and ZAMO camera, closer in (r = 30) and a grid sky
     return {"spacetime": {"type": "kerr", "spin": 0.6},
-            "camera": {"type": "kerr", "r": 30.0, "theta": "86.57 deg", "frame": "zamo",
-                       "fov": "40 deg", "width": width, "height": height},
+            "camera": {"type": "pinhole", "position": [30.0, "86.57 deg", "0 deg"],
+                       "frame": "zamo", "fov": "40 deg", "width": width, "height": height},
             "sky": GRID,
             "disk": {"type": "blackbody", "temperature": "4500 K", "inner_radius": "isco",
                      "outer_radius": 12.0, "opacity": 1.0},
@@ -77,8 +77,8 @@ def _gargantua(width=12, height=8):
 def _ellis(width=8, height=6):
     # ellis_wormhole.toml's camera; both skies grids; the 3-D path on both backends
     return {"spacetime": {"type": "ellis_wormhole", "throat_radius": 1.0},
-            "camera": {"type": "wormhole", "l": 6.25, "fov": "60 deg", "width": width,
-                       "height": height},
+            "camera": {"type": "pinhole", "position": [6.25, "90 deg", "0 deg"],
+                       "fov": "60 deg", "width": width, "height": height},
             "sky": {"upper": GRID, "lower": {"type": "grid", "spacing": "5 deg"}},
             "render": {"spp": 1, "beams": True, "wormhole_fast_path": False}}
 
@@ -125,8 +125,8 @@ def test_gargantua_like_kerr_image_parity():
 # --------------------------------------------------------- d(image) / d(disk temperature)
 def _page_thorne_scene(peak_temperature, backend):
     return load({"spacetime": {"type": "schwarzschild"},
-                 "camera": {"type": "kerr", "r": 30.0, "theta": "80 deg", "frame": "static",
-                            "fov": "30 deg", "width": 6, "height": 4},
+                 "camera": {"type": "pinhole", "position": [30.0, "80 deg", "0 deg"],
+                            "frame": "static", "fov": "30 deg", "width": 6, "height": 4},
                  "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
                  "disk": {"type": "page_thorne", "peak_temperature": peak_temperature,
                           "inner_radius": "isco", "outer_radius": 20.0, "opacity": 1.0,

@@ -37,8 +37,8 @@ PRESETS = ("gargantua", "gargantua_physical", "dngr_fig4", "dngr_fig13", "schwar
 def _scene(spin, *, r=10.0, theta="90 deg", frame="zamo", fov="90 deg", width=31, height=31,
            sky=None, disk=None, render_table=None):
     tree = {"spacetime": {"type": "kerr", "spin": spin},
-            "camera": {"type": "kerr", "r": r, "theta": theta, "frame": frame, "fov": fov,
-                       "width": width, "height": height},
+            "camera": {"type": "pinhole", "position": [r, theta, "0 deg"], "frame": frame,
+                       "fov": fov, "width": width, "height": height},
             "sky": sky or {"type": "constant", "radiance": [1.0, 1.0, 1.0]},
             "render": {"spp": 1, **(render_table or {})}}
     if disk is not None:

@@ -144,6 +144,7 @@ def test_mkdocs_build_strict(tmp_path):
         done.stderr, done.stderr
     page = (tmp_path / "site" / "scene-reference" / "index.html").read_text()
     # the reference is generated from the registry: every kind and a few known types appear
-    for text in ("spacetime.kerr", "camera.kerr", "disk.page_thorne", "bsdf.lambertian"):
+    for text in ("spacetime.kerr", "camera.pinhole", "camera.thin_lens", "disk.page_thorne",
+                 "bsdf.lambertian"):
         assert text in page
     assert "cornell_box" in (tmp_path / "site" / "gallery" / "index.html").read_text()

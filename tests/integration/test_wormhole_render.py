@@ -30,7 +30,8 @@ GRID_SKIES = {"upper": {"type": "grid", "spacing": "7 deg"},
 
 def film_scene(camera=None, sky=None, render=None):
     """Interstellar's wormhole (a = 0.005, W = 0.05) as a dict scene, small frames."""
-    cam = {"type": "wormhole", "l": 6.255, "fov": "24 deg", "width": 12, "height": 8}
+    cam = {"type": "pinhole", "position": [6.255, "90 deg", "0 deg"], "fov": "24 deg",
+           "width": 12, "height": 8}
     cam.update(camera or {})
     settings = {"spp": 1, "beams": True}
     settings.update(render or {})
@@ -157,7 +158,8 @@ def test_two_skies_inside_and_outside_the_disc():
     assert np.any(status == 1.0) and np.any(status == 0.0)
     # from the lower universe (l < 0, looking at the throat) the roles swap: the camera's own
     # sky (status 0) is the lower one, the far sky (1) the upper one
-    lower_side = geodesic.render(scenes.load(film_scene({"l": -6.255})))
+    lower_side = geodesic.render(scenes.load(film_scene(
+        {"position": [-6.255, "90 deg", "0 deg"]})))
     np.testing.assert_array_equal(lower_side.channels["status"], status)  # same |l|: same disc
     flipped = lower_side.rgb
     np.testing.assert_allclose(flipped[status == 1.0], np.broadcast_to(RED, rgb[status == 1.0].shape))
@@ -225,7 +227,7 @@ def test_wormhole_scene_tables_load_override_and_round_trip():
         film_scene() | {"spacetime": {"type": "dneg_wormhole", "lensing_mass": 0.1,
                                       "lensing_width": 0.1}},
         # two skies without a wormhole
-        {"spacetime": {"type": "schwarzschild"}, "camera": {"type": "kerr"},
+        {"spacetime": {"type": "schwarzschild"}, "camera": {"type": "pinhole"},
          "sky": TWO_CONSTANT_SKIES},
         # an unknown key next to the two skies
         film_scene(sky={**TWO_CONSTANT_SKIES, "middle": {"type": "constant"}}),

@@ -440,7 +440,8 @@ def test_loader_refuses_bad_inner_radius_with_the_key_path(tmp_path):
     from scenes._errors import SceneError
     from scenes._loader import load
 
-    head = ('[spacetime]\ntype = "kerr"\nspin = 0.6\n[camera]\ntype = "kerr"\nr = 30.0\n'
+    head = ('[spacetime]\ntype = "kerr"\nspin = 0.6\n[camera]\ntype = "pinhole"\n'
+            'position = [30.0, "90 deg", "0 deg"]\n'
             '[sky]\ntype = "constant"\n[disk]\ntype = "blackbody"\nouter_radius = 20.0\n')
     path = tmp_path / "scene.toml"
     path.write_text(head + "inner_radius = 8\n")
