@@ -143,3 +143,52 @@ def plane_singular_values(world_from_object):
     g00, g11, g01 = jnp.dot(c0, c0), jnp.dot(c1, c1), jnp.dot(c0, c1)
     sigma_max = jnp.sqrt(0.5 * (g00 + g11 + jnp.sqrt((g00 - g11) ** 2 + 4.0 * g01**2)))
     return plane_area_factor(world_from_object, 0, 1) / sigma_max, sigma_max
+
+
+#: tolerance of ``level_where`` on the edges of the bounded planar shapes, in object units (in
+#: which their extent is 1): a root located on an edge, to rounding, still counts as a hit
+EDGE_TOLERANCE = 1e-9
+
+
+def object_z0_plane_coordinates(world_from_object, position):
+    """Where world points ``position`` (*b, 3) project orthogonally onto the world image of the
+    object z = 0 plane (rectangle, disk): (u, v, h), each (*b,). (u, v) are the object-plane
+    coordinates (x, y) of the foot of the perpendicular, and h is the signed world distance to
+    the plane along its unit geometric normal (the image of object +z by the inverse transpose,
+    whatever ``flip_normals``). That is the point's object coordinates in the frame whose third
+    column is that unit normal instead of A e_z: the same as the object (x, y, 0) on the plane,
+    but h is a true world distance and (u, v) do not depend on the object z scale or shear."""
+    n = object_z0_normal(world_from_object, False, (3,))
+    frame = jnp.concatenate([world_from_object[:3, :2], n[:, None], world_from_object[:3, 3:]],
+                            axis=1)
+    frame = jnp.concatenate([frame, world_from_object[3:]], axis=0)
+    q = apply_point(inverse(frame), jnp.asarray(position, dtype=jnp.float64))
+    return q[..., 0], q[..., 1], q[..., 2]
+
+
+def min_singular_value(world_from_object):
+    """Smallest singular value of the linear part A of ``world_from_object`` (a scalar): the
+    least world length of a unit object vector, so |x - y| >= sigma_min |p - q| for world
+    points x, y with object images p, q. Closed form, 1 / sqrt(lambda_max(B^T B)) for
+    B = A^-1, the largest eigenvalue of a symmetric 3x3 matrix by the trigonometric solution of
+    its characteristic cubic (O. K. Smith, "Eigenvalues of a symmetric 3x3 matrix", CACM 4(4),
+    1961); the largest eigenvalue is the well-conditioned one (rounding ~1e-16 relative)."""
+    b = inverse(world_from_object)[:3, :3]
+    g = b.T @ b
+    q = jnp.trace(g) / 3.0
+    shifted = g - q * jnp.eye(3)
+    p = jnp.sqrt(jnp.sum(shifted * shifted) / 6.0)
+    m = shifted / jnp.where(p > 0, p, 1.0)
+    half_det = 0.5 * jnp.dot(m[0], _cross(m[1], m[2]))
+    phi = jnp.arccos(jnp.clip(half_det, -1.0, 1.0)) / 3.0
+    return 1.0 / jnp.sqrt(q + 2.0 * p * jnp.cos(phi))
+
+
+def segment_distance(p, a, b):
+    """World distance (*b,) from points ``p`` (*b, 3) to the segment from ``a`` to ``b``
+    ((3,) each, distinct): to the nearest point a + s (b - a), s clipped to [0, 1]."""
+    ab = b - a
+    ap = p - jnp.broadcast_to(a, jnp.shape(p))
+    s = jnp.clip(jnp.sum(ap * jnp.broadcast_to(ab, jnp.shape(p)), axis=-1) / jnp.dot(ab, ab),
+                 0.0, 1.0)
+    return length(ap - s[..., None] * jnp.broadcast_to(ab, jnp.shape(p)))

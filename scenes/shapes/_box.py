@@ -10,7 +10,8 @@ from metrics import pytree_dataclass
 
 from .._registry import param, register
 from ._affine import (IDENTITY, apply_point, apply_vector, as_matrix, inverse, length,
-                      miss_normal, normal_to_world, plane_area_factor, translation)
+                      min_singular_value, miss_normal, normal_to_world, plane_area_factor,
+                      translation)
 
 
 def _face_areas(world_from_object):
@@ -84,16 +85,31 @@ class Box(AbstractShape):
         d_axis = jnp.take_along_axis(d, axis[..., None], axis=-1)[..., 0]
         # entering through the face the ray comes from (-sign d), leaving through the other
         face_sign = jnp.where(use_enter, -1.0, 1.0) * jnp.sign(d_axis)
+        t_safe = jnp.where(hit, t, 0.0)
+        normal, uv = self._face_normal_uv(object_from_world, o + t_safe[..., None] * d, axis,
+                                          face_sign)
+        normal = jnp.where(hit[..., None], normal, miss_normal(origin.shape))
+        uv = jnp.where(hit[..., None], uv, 0.0)
+        return SurfaceHit(t=t, normal=normal, uv=uv)
+
+    def _face_normal_uv(self, object_from_world, p, axis, face_sign):
+        """Reported world normal (*b, 3) and uv (*b, 2) at object points ``p`` (*b, 3) on the
+        face normal to object ``axis`` (*b,) on the side ``face_sign`` (*b,) = +-1."""
         n_object = face_sign[..., None] * jax.nn.one_hot(axis, 3, dtype=jnp.float64)
         normal = self._sign() * normal_to_world(object_from_world, n_object)
-        normal = jnp.where(hit[..., None], normal, miss_normal(origin.shape))
-        t_safe = jnp.where(hit, t, 0.0)
-        p = o + t_safe[..., None] * d
         u_coord = jnp.take_along_axis(p, ((axis + 1) % 3)[..., None], axis=-1)[..., 0]
         v_coord = jnp.take_along_axis(p, ((axis + 2) % 3)[..., None], axis=-1)[..., 0]
         uv = jnp.clip(0.5 * (jnp.stack([u_coord, v_coord], axis=-1) + 1.0), 0.0, 1.0)
-        uv = jnp.where(hit[..., None], uv, 0.0)
-        return SurfaceHit(t=t, normal=normal, uv=uv)
+        return normal, uv
+
+    def _face_levels(self, position):
+        """(object points p (*b, 3), face terms (*b, 3)): term k = (|p_k| - 1) / |B_k|, the
+        signed world distance to the nearer of the two face planes normal to object axis k
+        (B = A^-1; |B_k|, the length of its row k, is the gradient of p_k in world)."""
+        object_from_world = inverse(as_matrix(self.to_world))
+        p = apply_point(object_from_world, jnp.asarray(position, dtype=jnp.float64))
+        row_lengths = length(object_from_world[:3, :3])
+        return p, (jnp.abs(p) - 1.0) / jnp.broadcast_to(row_lengths, p.shape)
 
     @jax.jit
     def sample_area(self, u):
@@ -136,3 +152,45 @@ class Box(AbstractShape):
         c0, c1, c2 = m[:3, 0], m[:3, 1], m[:3, 2]
         diagonals = jnp.stack([c0 + c1 + c2, c0 + c1 - c2, c0 - c1 + c2, c0 - c1 - c2])
         return translation(m), jnp.max(length(diagonals))
+
+    @jax.jit
+    def level(self, position):
+        """max_k of the signed world distances to the face planes (*b,) of world points
+        (*b, 3): negative inside, positive outside, 0 exactly on the faces; the same with
+        ``flip_normals``. World lengths (scene units, or M): inside it is minus the exact
+        distance to the surface, outside a lower bound of the distance (how far the point is
+        beyond the face plane it is farthest beyond)."""
+        return jnp.max(self._face_levels(position)[1], axis=-1)
+
+    @jax.jit
+    def level_where(self, position):
+        """All True (*b,): the whole zero set of :meth:`level` is the box's surface."""
+        return jnp.ones(jnp.shape(position)[:-1], dtype=bool)
+
+    @jax.jit
+    def distance_bound(self, position):
+        """A lower bound (*b,) of the world distance to the surface: the larger of |level|
+        (exact inside; outside, the distance to a half-space that contains the box) and
+        sigma_min d_object (the object-space distance to the cube's surface times the smallest
+        singular value of the linear part A of to_world), both lower bounds. Exact inside; for
+        a cuboid (to_world without shear) exact off a face and within a factor sqrt(3) off an
+        edge or corner."""
+        p, faces = self._face_levels(position)
+        excess = jnp.abs(p) - 1.0
+        outside = length(jnp.maximum(excess, 0.0))
+        inside = -jnp.minimum(jnp.max(excess, axis=-1), 0.0)
+        d_object = jnp.maximum(outside, inside)  # one of the two is 0
+        sigma = min_singular_value(as_matrix(self.to_world))
+        return jnp.maximum(jnp.abs(jnp.max(faces, axis=-1)), sigma * d_object)
+
+    @jax.jit
+    def surface_at(self, position) -> SurfaceHit:
+        """t = 0, and the normal and uv, as :meth:`intersect` reports them at a hit, of the face
+        whose plane term attains the max in :meth:`level` (the face the point is on)."""
+        position = jnp.asarray(position, dtype=jnp.float64)
+        p, faces = self._face_levels(position)
+        axis = jnp.argmax(faces, axis=-1)
+        p_axis = jnp.take_along_axis(p, axis[..., None], axis=-1)[..., 0]
+        normal, uv = self._face_normal_uv(inverse(as_matrix(self.to_world)), p, axis,
+                                          jnp.where(p_axis >= 0, 1.0, -1.0))
+        return SurfaceHit(t=jnp.zeros(position.shape[:-1]), normal=normal, uv=uv)

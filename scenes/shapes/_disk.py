@@ -11,8 +11,16 @@ from geodesic._base import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register
-from ._affine import (IDENTITY, apply_point, as_matrix, intersect_object_z0_region,
-                      object_z0_normal, plane_area_factor, plane_singular_values, translation)
+from ._affine import (EDGE_TOLERANCE, IDENTITY, apply_point, as_matrix,
+                      intersect_object_z0_region, object_z0_normal, object_z0_plane_coordinates,
+                      plane_area_factor, plane_singular_values, translation)
+
+
+def _uv(x, y):
+    """(r, phi / 2 pi) (*b, 2) of object-plane coordinates, phi = atan2(y, x) in [0, 2 pi)."""
+    phi = jnp.arctan2(y, x)
+    phi = jnp.where(phi < 0, phi + 2.0 * math.pi, phi)
+    return jnp.stack([jnp.hypot(x, y), phi / (2.0 * math.pi)], axis=-1)
 
 
 @register("shape", "disk")
@@ -61,13 +69,9 @@ class Disk(AbstractShape):
             r2 = p[..., 0] ** 2 + p[..., 1] ** 2
             return (r2 <= 1.0) & (r2 >= inner**2)
 
-        def uv_of(p):  # (r, phi / 2 pi), phi in [0, 2 pi)
-            phi = jnp.arctan2(p[..., 1], p[..., 0])
-            phi = jnp.where(phi < 0, phi + 2.0 * math.pi, phi)
-            return jnp.stack([jnp.hypot(p[..., 0], p[..., 1]), phi / (2.0 * math.pi)], axis=-1)
-
         return intersect_object_z0_region(as_matrix(self.to_world), self.flip_normals, origin,
-                                          direction, t_min, inside, uv_of)
+                                          direction, t_min, inside,
+                                          lambda p: _uv(p[..., 0], p[..., 1]))
 
     @jax.jit
     def sample_area(self, u):
@@ -93,3 +97,43 @@ class Disk(AbstractShape):
         (the smallest enclosing sphere of the ellipse)."""
         m = as_matrix(self.to_world)
         return translation(m), plane_singular_values(m)[1]
+
+    @jax.jit
+    def level(self, position):
+        """Signed world distance (*b,) of world points (*b, 3) to the disk's plane, positive
+        on the side of the geometric normal (object +z, before ``flip_normals``); world lengths
+        (scene units, or M). Its zero set is the whole plane: see :meth:`level_where`."""
+        return object_z0_plane_coordinates(as_matrix(self.to_world), position)[2]
+
+    @jax.jit
+    def level_where(self, position):
+        """(*b,) bool: the foot of the perpendicular from ``position`` (*b, 3) to the plane is
+        on the annulus, inner_radius - 1e-9 <= r <= 1 + 1e-9 in object coordinates."""
+        u, v, _ = object_z0_plane_coordinates(as_matrix(self.to_world), position)
+        r = jnp.hypot(u, v)
+        inner = jnp.asarray(self.inner_radius, dtype=jnp.float64)
+        return (r <= 1.0 + EDGE_TOLERANCE) & (r >= inner - EDGE_TOLERANCE)
+
+    @jax.jit
+    def distance_bound(self, position):
+        """A lower bound (*b,) of the world distance to the annulus (not its plane):
+        sqrt(h^2 + (sigma_min e)^2) for the distance h to the plane, the object-space distance
+        e = max(r - 1, inner_radius - r, 0) from the foot of the perpendicular to the annulus,
+        and the smallest singular value sigma_min of [A e_x, A e_y] (exact for a circular disk,
+        within the ratio of the in-plane singular values for an elliptical one)."""
+        m = as_matrix(self.to_world)
+        u, v, h = object_z0_plane_coordinates(m, position)
+        r = jnp.hypot(u, v)
+        inner = jnp.asarray(self.inner_radius, dtype=jnp.float64)
+        e = jnp.maximum(jnp.maximum(r - 1.0, inner - r), 0.0)
+        return jnp.hypot(h, plane_singular_values(m)[0] * e)
+
+    @jax.jit
+    def surface_at(self, position) -> SurfaceHit:
+        """t = 0, the reported normal and the uv of the foot of the perpendicular (clipped to
+        [0, 1]), as :meth:`intersect` reports them at a hit."""
+        position = jnp.asarray(position, dtype=jnp.float64)
+        u, v, _ = object_z0_plane_coordinates(as_matrix(self.to_world), position)
+        return SurfaceHit(t=jnp.zeros(position.shape[:-1]),
+                          normal=self._world_normal(position.shape),
+                          uv=jnp.clip(_uv(u, v), 0.0, 1.0))

@@ -13,6 +13,14 @@ from .._registry import param, register
 from ._affine import as_vec3, miss_normal
 
 
+def _uv(offset, n):
+    """Fractional parts (*b, 2) of ``offset`` = x - point (*b, 3) along the tangents of the
+    unit normal ``n`` (*b, 3) (see the class)."""
+    s, tangent = orthonormal_basis(n)
+    uv = jnp.stack([dot(offset, s), dot(offset, tangent)], axis=-1)
+    return uv - jnp.floor(uv)
+
+
 @register("shape", "plane")
 @pytree_dataclass
 class Plane(AbstractShape):
@@ -61,9 +69,7 @@ class Plane(AbstractShape):
         t = jnp.where(hit, t, jnp.inf)
         t_safe = jnp.where(hit, t, 0.0)
         offset = t_safe[..., None] * direction - to_plane  # hit - point
-        s, tangent = orthonormal_basis(n)
-        uv = jnp.stack([dot(offset, s), dot(offset, tangent)], axis=-1)
-        uv = jnp.where(hit[..., None], uv - jnp.floor(uv), 0.0)
+        uv = jnp.where(hit[..., None], _uv(offset, n), 0.0)
         normal = jnp.where(hit[..., None], self._unit_normal(origin), miss_normal(origin.shape))
         return SurfaceHit(t=t, normal=normal, uv=uv)
 
@@ -82,3 +88,32 @@ class Plane(AbstractShape):
         """(``point`` (3,), +inf): an unbounded shape."""
         return (jnp.reshape(jnp.asarray(self.point, dtype=jnp.float64), (3,)),
                 jnp.asarray(jnp.inf, dtype=jnp.float64))
+
+    @jax.jit
+    def level(self, position):
+        """Signed distance (x - point) . normal / |normal| (*b,) of world points (*b, 3):
+        positive on the side ``normal`` points to, whatever ``flip_normals``; world lengths
+        (scene units, or M)."""
+        position = jnp.asarray(position, dtype=jnp.float64)
+        n = as_vec3(normalize(jnp.asarray(self.normal, dtype=jnp.float64)), position)
+        return dot(position - as_vec3(self.point, position), n)
+
+    @jax.jit
+    def level_where(self, position):
+        """All True (*b,): the whole zero set of :meth:`level` is the plane."""
+        return jnp.ones(jnp.shape(position)[:-1], dtype=bool)
+
+    @jax.jit
+    def distance_bound(self, position):
+        """The exact world distance |level| (*b,) to the plane."""
+        return jnp.abs(self.level(position))
+
+    @jax.jit
+    def surface_at(self, position) -> SurfaceHit:
+        """t = 0, the reported normal (``normal``, or its negative with ``flip_normals``) and
+        the tiling uv of the point, as :meth:`intersect` reports them at a hit."""
+        position = jnp.asarray(position, dtype=jnp.float64)
+        n = as_vec3(normalize(jnp.asarray(self.normal, dtype=jnp.float64)), position)
+        uv = _uv(position - as_vec3(self.point, position), n)
+        return SurfaceHit(t=jnp.zeros(position.shape[:-1]), normal=self._unit_normal(position),
+                          uv=uv)

@@ -15,6 +15,20 @@ from .._registry import param, register
 from ._affine import as_vec3, miss_normal
 
 
+def _uv(outward):
+    """(phi / 2 pi, theta / pi) of unit outward directions (*b, 3) (see the class)."""
+    phi = jnp.arctan2(outward[..., 1], outward[..., 0])
+    phi = jnp.where(phi < 0, phi + 2.0 * math.pi, phi)
+    theta = jnp.arccos(jnp.clip(outward[..., 2], -1.0, 1.0))
+    return jnp.stack([phi / (2.0 * math.pi), theta / math.pi], axis=-1)
+
+
+def _length(v):
+    """|v| over the last axis, with a finite gradient at v = 0 (the centre)."""
+    r2 = dot(v, v)
+    return jnp.where(r2 > 0, jnp.sqrt(jnp.where(r2 > 0, r2, 1.0)), 0.0)
+
+
 @register("shape", "sphere")
 @pytree_dataclass
 class Sphere(AbstractShape):
@@ -81,11 +95,7 @@ class Sphere(AbstractShape):
         # unit to rounding; renormalise so |n| = 1 to 1e-16 whatever the radius
         outward = outward / jnp.sqrt(jnp.maximum(dot(outward, outward), 1e-300))[..., None]
         outward = jnp.where(hit[..., None], outward, miss_normal(origin.shape))
-        phi = jnp.arctan2(outward[..., 1], outward[..., 0])
-        phi = jnp.where(phi < 0, phi + 2.0 * math.pi, phi)
-        theta = jnp.arccos(jnp.clip(outward[..., 2], -1.0, 1.0))
-        uv = jnp.stack([phi / (2.0 * math.pi), theta / math.pi], axis=-1)
-        uv = jnp.where(hit[..., None], uv, 0.0)
+        uv = jnp.where(hit[..., None], _uv(outward), 0.0)
         return SurfaceHit(t=t, normal=self._sign() * outward, uv=uv)
 
     @jax.jit
@@ -110,3 +120,33 @@ class Sphere(AbstractShape):
         """(center (3,), radius): the sphere itself (world space)."""
         return (jnp.reshape(jnp.asarray(self.center, dtype=jnp.float64), (3,)),
                 jnp.asarray(self.radius, dtype=jnp.float64))
+
+    @jax.jit
+    def level(self, position):
+        """Signed distance |x - center| - radius (*b,) of world points (*b, 3): negative
+        inside, world lengths (scene units, or M). The same with ``flip_normals``."""
+        position = jnp.asarray(position, dtype=jnp.float64)
+        return (_length(position - as_vec3(self.center, position))
+                - jnp.asarray(self.radius, dtype=jnp.float64))
+
+    @jax.jit
+    def level_where(self, position):
+        """All True (*b,): the whole zero set of :meth:`level` is the sphere."""
+        return jnp.ones(jnp.shape(position)[:-1], dtype=bool)
+
+    @jax.jit
+    def distance_bound(self, position):
+        """The exact world distance | |x - center| - radius | (*b,) to the sphere."""
+        return jnp.abs(self.level(position))
+
+    @jax.jit
+    def surface_at(self, position) -> SurfaceHit:
+        """t = 0, normal = +-(x - center) / |x - center| (- with ``flip_normals``) and its uv,
+        as :meth:`intersect` reports them at a hit x; at the centre itself normal (0, 0, 1)."""
+        position = jnp.asarray(position, dtype=jnp.float64)
+        f = position - as_vec3(self.center, position)
+        r = _length(f)
+        outward = jnp.where((r > 0)[..., None], f / jnp.where(r > 0, r, 1.0)[..., None],
+                            miss_normal(position.shape))
+        return SurfaceHit(t=jnp.zeros(position.shape[:-1]), normal=self._sign() * outward,
+                          uv=_uv(outward))
