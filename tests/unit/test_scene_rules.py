@@ -149,8 +149,7 @@ def _real_shapes_have_bounding_spheres() -> bool:
 
 
 #: the combinations that must be refused (all others load, the section in the Scene)
-REFUSED = {("disk", "minkowski"), ("disk", "dneg_wormhole"), ("disk", "ellis_wormhole"),
-           ("shapes", "dneg_wormhole"), ("shapes", "ellis_wormhole")}
+REFUSED = {("disk", "minkowski"), ("disk", "dneg_wormhole"), ("disk", "ellis_wormhole")}
 
 
 @pytest.mark.parametrize("spacetime", list(SPACETIMES))
@@ -158,7 +157,7 @@ REFUSED = {("disk", "minkowski"), ("disk", "dneg_wormhole"), ("disk", "ellis_wor
 def test_every_section_in_every_spacetime_is_used_or_refused(section, spacetime):
     tree = _tree(spacetime, **SECTIONS[section])
     refused = (section, spacetime) in REFUSED
-    if section == "shapes" and spacetime in BLACK_HOLES and \
+    if section == "shapes" and spacetime != "minkowski" and \
             not _real_shapes_have_bounding_spheres():
         refused = True  # a shape that cannot say where it is is refused, not dropped
     if not refused:
@@ -456,10 +455,11 @@ def test_shape_without_a_bounding_sphere_in_curved_space_is_refused():
 
 
 @pytest.mark.parametrize("spacetime", WORMHOLES)
-def test_shapes_in_a_wormhole_are_not_supported_yet(spacetime):
-    error = _error(_tree(spacetime, shapes=[_ball([0.0, 12.0, 0.0])]))
-    assert error.key_path == "shapes"
-    assert "shapes in a wormhole spacetime are not supported yet" in error.message
+def test_shapes_in_a_wormhole_stay_outside_the_throat(spacetime):
+    # (the rule of d1289ae: shapes in the upper universe, at areal radius r > rho = 1)
+    assert load(_tree(spacetime, shapes=[_ball([0.0, 12.0, 0.0])])).objects
+    error = _error(_tree(spacetime, shapes=[_ball([0.0, 12.0, 0.0]), _ball([0.0, 1.5, 0.0])]))
+    assert error.key_path == "shapes[1]" and "the throat is at r = 1" in error.message
 
 
 def test_shapes_in_curved_space_need_the_jax_backend():
