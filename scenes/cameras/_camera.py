@@ -41,10 +41,10 @@ same observer, and no circular orbit exists. ``speed`` and ``direction`` boost t
 relative to its frame: near a black hole relative to the ZAMO only (the other frames fix the
 velocity), at a wormhole relative to the static observer; the flat cameras do not move yet.
 
-Anything the built camera would ignore or cannot do is refused with a :class:`CameraSetting
-Error` naming the key (the loader makes it a SceneError), e.g. a thin lens in curved space
-(not supported yet). The old per-spacetime camera types ``kerr`` and ``wormhole`` are gone:
-:func:`old_spelling` says what to write instead.
+Anything the built camera would ignore or cannot do is refused with a
+:class:`CameraSettingError` naming the key (the loader makes it a SceneError), e.g. a thin lens
+in curved space (not supported yet). The old per-spacetime camera types ``kerr`` and
+``wormhole`` are gone: :func:`old_spelling` says what to write instead.
 """
 
 from __future__ import annotations
