@@ -195,6 +195,10 @@ def describe(meta) -> str:
         rng = "" if meta.get("max") is None else f" <= {_number_text(meta['max'])}"
         return (f"a radiance (3 non-negative numbers{rng}, 1 number for grey, or "
                 '{type = "blackbody", temperature = "4500 K", scale = 1})')
+    if kind == "rgb_or_texture":
+        return (describe({**meta, "kind": "rgb"}) + ', or a texture table ({type = "bitmap", '
+                'file = "map.png", scale = 1} or {type = "checkerboard", color0 = [..], '
+                "color1 = [..], frequency = 8})")
     if kind == "choice":
         return "one of " + ", ".join(f'"{c}"' for c in meta.get("choices") or ())
     if kind == "number_or_choice":
@@ -434,6 +438,64 @@ def _read_radiance(value, meta, ctx, path):
     return _array(rgb.tolist(), meta), value
 
 
+def _read_rgb_or_texture(value, meta, ctx, path):
+    """An ``rgb`` as by :func:`_read_rgb`, or a texture table (scenes/textures): its keys read
+    by the kinds of the texture's own parameters (``file``: a path relative to the scene
+    file), colours within the parameter's bounds, and the texture's values checked against
+    them. Returns (an rgb array or the texture, source with defaults filled in)."""
+    if not isinstance(value, dict):
+        return _read_rgb(value, meta, ctx, path)
+    from .textures import TEXTURE_TYPES
+
+    known_types = ", ".join(f'"{name}"' for name in sorted(TEXTURE_TYPES))
+    if "type" not in value:
+        raise ctx.error(path + ("type",), expected=f"a texture type ({known_types})",
+                        reason='missing required key "type" of a texture table')
+    type_name = value["type"]
+    if not isinstance(type_name, str) or type_name not in TEXTURE_TYPES:
+        reason = (_suggest(type_name, TEXTURE_TYPES) or "unknown texture type"
+                  if isinstance(type_name, str) else f"a {_type_word(type_name)}")
+        raise ctx.error(path + ("type",), expected=f"a texture type ({known_types})",
+                        found=type_name, reason=reason)
+    cls = TEXTURE_TYPES[type_name]
+    fields = {field.name: field for field in parameters(cls)}
+    known = ("type",) + tuple(fields)
+    for key in value:
+        if key not in known:
+            raise _unknown_key(ctx, path, key, known, f'a "{type_name}" texture')
+    low, high = meta.get("min"), meta.get("max")
+    kwargs, source = {}, {"type": type_name}
+    for name, field in fields.items():
+        field_meta = field.metadata
+        if field_meta["kind"] == "rgb":  # a colour of the texture: the parameter's bounds
+            field_meta = {**field_meta, "min": low, "max": high}
+        if name in value:
+            kwargs[name], source[name] = read_param(value[name], field_meta, ctx, path + (name,))
+        elif _has_default(field):
+            default = _default_source(field)
+            if default is not None:
+                source[name] = default
+        else:
+            raise ctx.error(path + (name,), expected=describe(field_meta),
+                            reason=f'missing required key "{name}" of a "{type_name}" texture')
+    try:
+        texture = cls.from_params(**kwargs)
+    except (ValueError, TypeError, OSError) as error:
+        raise ctx.error(path, reason=f'invalid "{type_name}" texture: {error}') from None
+    smallest, largest = texture.value_range()
+    where = path + ("scale",) if "scale" in value else path
+    found = value.get("scale", value)
+    if high is not None and largest > high:
+        raise ctx.error(where, expected=describe(meta), found=found,
+                        reason=f"the texture reaches {largest:g}, above the maximum "
+                        f"{_number_text(high)}")
+    if low is not None and smallest < low:
+        raise ctx.error(where, expected=describe(meta), found=found,
+                        reason=f"the texture reaches {smallest:g}, below the minimum "
+                        f"{_number_text(low)}")
+    return texture, source
+
+
 def _read_bsdf_ref(value, ctx, path):
     if isinstance(value, str):
         if value not in ctx.bsdfs:
@@ -515,6 +577,8 @@ def read_param(value, meta, ctx, path):
         return _read_path(value, meta, ctx, path)
     if kind == "radiance":
         return _read_radiance(value, meta, ctx, path)
+    if kind == "rgb_or_texture":
+        return _read_rgb_or_texture(value, meta, ctx, path)
     if kind.startswith("table:"):
         return build_plugin(kind.split(":", 1)[1], value, path, ctx)
     if kind == "ref:bsdf":
@@ -780,6 +844,8 @@ def _child_schema(schema, key, node):
                 return ("plugin", kind.split(":", 1)[1], ())
             if kind == "ref:bsdf":
                 return ("plugin", "bsdf", ())
+            if kind == "rgb_or_texture":
+                return ("texture",)
     return ("opaque",)
 
 
@@ -790,6 +856,16 @@ def _plugin_fields(kind, node) -> dict:
         return {field.name: field for field in parameters(lookup(kind, node["type"]))}
     except KeyError:
         return {}
+
+
+def _texture_keys(node):
+    """The keys of a texture table ``node`` of a known type (else none: an rgb, or unknown)."""
+    from .textures import TEXTURE_TYPES
+
+    type_name = node.get("type") if isinstance(node, dict) else None
+    if not isinstance(type_name, str) or type_name not in TEXTURE_TYPES:
+        return ()
+    return ("type",) + tuple(field.name for field in parameters(TEXTURE_TYPES[type_name]))
 
 
 def known_keys(path, tree):
@@ -812,6 +888,8 @@ def known_keys(path, tree):
         return ANY_KEY
     if form == "wormhole_sky":
         return WORMHOLE_SKY_KEYS
+    if form == "texture":
+        return _texture_keys(node)
     if form == "plugin":
         return ("type",) + tuple(schema[2]) + tuple(_plugin_fields(schema[1], node))
     return ()

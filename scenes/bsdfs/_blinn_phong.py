@@ -40,7 +40,7 @@ class BlinnPhong(AbstractBSDF):
 
     | parameter | kind | default | meaning |
     |---|---|---|---|
-    | diffuse_reflectance | rgb, 0..1 | 0.5 | kd |
+    | diffuse_reflectance | rgb or texture, 0..1 | 0.5 | kd |
     | specular_reflectance | rgb, 0..1 | 0.2 | ks |
     | exponent | float >= 0 | 30 | n |
 
@@ -53,8 +53,9 @@ class BlinnPhong(AbstractBSDF):
     ```
     """
 
-    diffuse_reflectance: object = param((0.5, 0.5, 0.5), kind="rgb", doc="diffuse albedo kd",
-                                        min=0.0, max=1.0)
+    diffuse_reflectance: object = param((0.5, 0.5, 0.5), kind="rgb_or_texture",
+                                        doc="diffuse albedo kd, or a texture of it", min=0.0,
+                                        max=1.0)
     specular_reflectance: object = param((0.2, 0.2, 0.2), kind="rgb",
                                          doc="specular reflectance ks", min=0.0, max=1.0)
     exponent: object = param(30.0, kind="float", doc="Blinn-Phong exponent n", min=0.0)

@@ -103,7 +103,7 @@ class Dichromatic(AbstractBSDF):
 
     | parameter | kind | default | meaning |
     |---|---|---|---|
-    | body_reflectance | rgb, 0..1 | 0.5 | body (diffuse) colour rho |
+    | body_reflectance | rgb or texture, 0..1 | 0.5 | body (diffuse) colour rho |
     | roughness | float 0.001..1 | 0.1 | GGX alpha of the interface |
     | ior | float >= 1 | 1.5 | refractive index of the medium under the interface |
 
@@ -116,8 +116,9 @@ class Dichromatic(AbstractBSDF):
     ```
     """
 
-    body_reflectance: object = param((0.5, 0.5, 0.5), kind="rgb", doc="body colour rho",
-                                     min=0.0, max=1.0)
+    body_reflectance: object = param((0.5, 0.5, 0.5), kind="rgb_or_texture",
+                                     doc="body colour rho, or a texture of it", min=0.0,
+                                     max=1.0)
     roughness: object = param(0.1, kind="float", doc="GGX alpha of the interface",
                               min=0.001, max=1.0)
     ior: object = param(1.5, kind="float", doc="refractive index of the body under the "

@@ -16,15 +16,16 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from ._sampling import (INV_PI, finish_sample, flip_z, rgb, same_side, side_sign,
-                        square_to_cosine_hemisphere)
+from ._sampling import (INV_PI, channel_mean, finish_sample, flip_z, rgb, same_side,
+                        side_sign, square_to_cosine_hemisphere)
 
 
 def lobe_probability(diffuse, specular):
     """Probability of sampling the specular lobe: mean(ks) / (mean(kd) + mean(ks)), 0.5 when
-    both vanish (then every weight is 0 anyway). Depends on the parameters only."""
-    wd = jnp.mean(jnp.asarray(diffuse, dtype=jnp.float64))
-    ws = jnp.mean(jnp.asarray(specular, dtype=jnp.float64))
+    both vanish (then every weight is 0 anyway). Depends on the parameters only: a scalar,
+    or (n,) per row where a parameter is textured (per-row colours (n, 3))."""
+    wd = channel_mean(diffuse)
+    ws = channel_mean(specular)
     total = wd + ws
     return jnp.where(total > 0.0, ws / jnp.where(total > 0.0, total, 1.0), 0.5)
 

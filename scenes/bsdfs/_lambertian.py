@@ -24,17 +24,24 @@ class Lambertian(AbstractBSDF):
 
     | parameter | kind | default | meaning |
     |---|---|---|---|
-    | reflectance | rgb, 0..1 | 0.5 | albedo rho per channel |
+    | reflectance | rgb or texture, 0..1 | 0.5 | albedo rho per channel |
 
     ```toml
     [bsdfs.white]
     type = "lambertian"
     reflectance = [0.8, 0.8, 0.8]
     ```
+
+    ``reflectance`` may be a texture (scenes/textures), e.g. ``reflectance = { type =
+    "bitmap", file = "../data/ocean_planet.png" }`` or ``{ type = "checkerboard", color0 =
+    [0.8, 0.8, 0.8], color1 = [0.1, 0.1, 0.1], frequency = 8 }``; renderers then evaluate
+    ``at_surface(uv, duv)``, a Lambertian whose reflectance is one row (n, 3) per hit, before
+    eval / pdf / sample.
     """
 
-    reflectance: object = param((0.5, 0.5, 0.5), kind="rgb", doc="albedo rho per channel",
-                                min=0.0, max=1.0)
+    reflectance: object = param((0.5, 0.5, 0.5), kind="rgb_or_texture",
+                                doc="albedo rho per channel, or a texture of it", min=0.0,
+                                max=1.0)
 
     def eval(self, wo, wi):
         rho = rgb(self.reflectance, wo.shape[:-1])

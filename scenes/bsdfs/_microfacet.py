@@ -89,7 +89,7 @@ class Microfacet(AbstractBSDF):
     | distribution | choice ggx, beckmann (static) | ggx | microfacet normal distribution |
     | roughness | float 0.001..1 | 0.2 | alpha |
     | specular_reflectance | rgb, 0..1 | 0.9 | Schlick F0 |
-    | diffuse_reflectance | rgb, 0..1 | 0 | kd |
+    | diffuse_reflectance | rgb or texture, 0..1 | 0 | kd |
 
     ```toml
     [bsdfs.brushed]
@@ -106,9 +106,9 @@ class Microfacet(AbstractBSDF):
     specular_reflectance: object = param((0.9, 0.9, 0.9), kind="rgb",
                                          doc="Fresnel F0 at normal incidence (Schlick)",
                                          min=0.0, max=1.0)
-    diffuse_reflectance: object = param((0.0, 0.0, 0.0), kind="rgb",
-                                        doc="albedo of an added Lambertian term",
-                                        min=0.0, max=1.0)
+    diffuse_reflectance: object = param((0.0, 0.0, 0.0), kind="rgb_or_texture",
+                                        doc="albedo of an added Lambertian term, or a texture "
+                                        "of it", min=0.0, max=1.0)
 
     def __post_init__(self):
         if self.distribution not in ("ggx", "beckmann"):

@@ -110,8 +110,20 @@ def flip_z(w, sign):
 
 
 def rgb(value, batch_shape):
-    """An rgb parameter (a scalar grey or three values) broadcast to (*batch_shape, 3)."""
+    """An rgb parameter (a scalar grey, three values, or per-row values (n, 3) of a textured
+    parameter after :meth:`geodesic.AbstractBSDF.at_surface`) broadcast to
+    (*batch_shape, 3)."""
+    if callable(getattr(value, "lookup", None)):
+        raise TypeError(f"a textured parameter ({type(value).__name__}) has no value without "
+                        "a surface point: evaluate bsdf.at_surface(uv, duv) instead")
     return jnp.broadcast_to(jnp.asarray(value, dtype=jnp.float64), tuple(batch_shape) + (3,))
+
+
+def channel_mean(value):
+    """The mean over the colour channels of an rgb parameter: a scalar for a grey or an
+    (3,) colour, (n,) for per-row colours (n, 3) (textured parameters at n hits)."""
+    value = jnp.asarray(value, dtype=jnp.float64)
+    return value if value.ndim == 0 else jnp.mean(value, axis=-1)
 
 
 def safe_divide(a, b):
