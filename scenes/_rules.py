@@ -31,12 +31,11 @@ import math
 import numpy as np
 
 from geodesic._scene import RenderSettings
-from metrics import AbstractSphericalWormhole, Minkowski, photon_orbit_radius
+from metrics import photon_orbit_radius
 
 from ._toml_lines import dump_value
+from .cameras._camera import spacetime_setting
 
-#: the metric charts of black holes (a horizon, an equatorial disk)
-BLACK_HOLE_CHARTS = ("boyer_lindquist", "schwarzschild")
 #: shapes near a hole stay outside r = SHAPE_MIN_RADIUS M: off the horizon and out of the
 #: ergoregion (r_ergo <= 2 M), where the static observers a surface scatters in exist
 SHAPE_MIN_RADIUS = 2.0
@@ -64,13 +63,9 @@ def _g(x) -> str:
 
 
 def _kind(spacetime) -> str:
-    if spacetime is None or isinstance(spacetime, Minkowski):
-        return "flat"
-    if isinstance(spacetime, AbstractSphericalWormhole):
-        return "wormhole"
-    if getattr(spacetime, "chart", None) in BLACK_HOLE_CHARTS:
-        return "black_hole"
-    return "curved"
+    """"flat", "black_hole", "wormhole" or "curved" (the camera's classification)."""
+    setting = spacetime_setting(spacetime)
+    return "curved" if setting == "other" else setting
 
 
 def _spacetime_name(scene) -> str:

@@ -38,25 +38,12 @@ from geodesic._base import AbstractCamera
 from geodesic._vec import dot, normalize
 from metrics import pytree_dataclass
 
+from ..bsdfs._sampling import square_to_concentric_disk
 from ._pinhole import PinholeCamera
 
 #: the first of the two counter-RNG dimensions of the lens sample (the pixel jitter uses 0-1,
 #: bounce d the 8 from 2 + 8 d: a path would need 131071 bounces to reach this)
 LENS_DIMENSION = 1 << 20
-
-
-def concentric_disc(u):
-    """Shirley & Chiu's map of ``u`` (*b, 2) in [0, 1)^2 to the unit disc, (*b, 2)."""
-    a = 2.0 * u[..., 0] - 1.0
-    b = 2.0 * u[..., 1] - 1.0
-    wide = jnp.abs(a) > jnp.abs(b)
-    safe_a = jnp.where(a == 0.0, 1.0, a)
-    safe_b = jnp.where(b == 0.0, 1.0, b)
-    radius = jnp.where(wide, a, b)
-    angle = jnp.where(wide, 0.25 * math.pi * (b / safe_a),
-                      0.5 * math.pi - 0.25 * math.pi * (a / safe_b))
-    radius = jnp.where((a == 0.0) & (b == 0.0), 0.0, radius)
-    return jnp.stack([radius * jnp.cos(angle), radius * jnp.sin(angle)], axis=-1)
 
 
 @pytree_dataclass
@@ -91,7 +78,7 @@ class ThinLensCamera(AbstractCamera):
     def lens_points(self, lens_u):
         """World positions (*b, 3) on the lens of lens samples ``lens_u`` (*b, 2) in [0, 1)^2."""
         position, _, right, true_up = self.pinhole()._basis()
-        disc = concentric_disc(jnp.asarray(lens_u, dtype=jnp.float64))
+        disc = square_to_concentric_disk(jnp.asarray(lens_u, dtype=jnp.float64))
         radius = jnp.asarray(self.aperture, dtype=jnp.float64)
         lead = (1,) * (disc.ndim - 1) + (3,)
         return (position.reshape(lead) + radius * disc[..., 0:1] * right.reshape(lead)
