@@ -22,7 +22,7 @@ from geodesic._preview import write_png
 SHOWCASES = {
     "cornell_black_hole": (96, 96, 16, 0.0),
     "miller_planet": (320, 180, 4, 2.0),
-    "saturn_wormhole": (128, 72, 16, 0.0),
+    "saturn_wormhole": (128, 72, 16, 1.0),
 }
 
 
