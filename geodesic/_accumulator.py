@@ -23,8 +23,17 @@ class SampleAccumulator:
         self.count = np.zeros(pixels)
         self.by_bounce = None if max_depth is None else np.zeros((pixels, max_depth + 1, 3))
 
-    def add(self, pixels, radiance, by_bounce=None):
-        """Add one sample (n, 3) for each entry of ``pixels`` (n,) (repeats allowed)."""
+    def add(self, pixels, radiance, by_bounce=None, *, unique: bool = False):
+        """Add one sample (n, 3) for each entry of ``pixels`` (n,): repeats allowed, or
+        ``unique`` pixels (then plain indexed sums: numpy's unbuffered ``add.at`` costs tens
+        of ms per batch of 16384 rows, a tenth of a second per batch in all)."""
+        if unique:
+            self.sum[pixels] += radiance
+            self.sum_sq[pixels] += radiance * radiance
+            self.count[pixels] += 1.0
+            if self.by_bounce is not None and by_bounce is not None:
+                self.by_bounce[pixels] += by_bounce
+            return
         np.add.at(self.sum, pixels, radiance)
         np.add.at(self.sum_sq, pixels, radiance * radiance)
         np.add.at(self.count, pixels, 1.0)

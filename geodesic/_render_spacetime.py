@@ -204,8 +204,9 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     first_emission = np.ones(n, bool)
 
     def add(rows, light):
+        # a path has one row per segment: plain indexed sums (np.add.at is slow)
         radiance[paths.path[rows]] += light
-        np.add.at(by_bounce, (paths.path[rows], paths.depth[rows]), light)
+        by_bounce[paths.path[rows], paths.depth[rows]] += light
 
     while paths is not None:
         hits = _trace_paths(scene, paths, stops, trace_settings, backend)
@@ -213,8 +214,9 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
         first = paths.path[paths.first]
         channels["status"][first] = np.where(status[paths.first] >= SHAPE_STATUS_BASE,
                                              float(Status.SURFACE), status[paths.first])
-        np.add.at(channels["steps"], paths.path, hits["steps"])
-        np.maximum.at(channels["constraint"], paths.path, hits["constraint"])
+        channels["steps"][paths.path] += hits["steps"]
+        channels["constraint"][paths.path] = np.maximum(channels["constraint"][paths.path],
+                                                        hits["constraint"])
         going_on = []
 
         sky = np.flatnonzero(status == int(Status.SKY))
@@ -364,14 +366,14 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
                 maps.setdefault(name, np.zeros(width * height))[pixels] = values
             progress.update(pixels.size)
             if spp == 1:
-                film.add(pixels, radiance, by_bounce)
+                film.add(pixels, radiance, by_bounce, unique=True)
                 continue
             for sample in range(spp):
                 xy = jittered_positions(pixels, sample, settings.seed, width, spp)
                 radiance, by_bounce, _ = _shade_batch(
                     scene, xy, 1.0 / math.sqrt(spp), footprint_scale, stops, trace_settings,
                     backend, pixel_index=pixels, sample_index=sample)
-                film.add(pixels, radiance, by_bounce)
+                film.add(pixels, radiance, by_bounce, unique=True)
                 progress.update(pixels.size)
     except KeyboardInterrupt:
         complete = False

@@ -306,12 +306,12 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
                     channels[name][rows] = maps[name]
             progress.update(rows.size)
             if spp == 1:
-                film.add(rows, _radiance(scene, maps, footprint_scale))
+                film.add(rows, _radiance(scene, maps, footprint_scale), unique=True)
                 continue
             for sample in range(spp):
                 xy = jittered_positions(rows, sample, settings.seed, width, spp)
                 film.add(rows, _radiance(scene, maps_of(xy, 1.0 / math.sqrt(spp)),
-                                         footprint_scale))
+                                         footprint_scale), unique=True)
                 progress.update(rows.size)
     except KeyboardInterrupt:
         complete = False
