@@ -151,7 +151,6 @@ def _trace_paths(scene, paths, stops, trace_settings, backend):
         beams = Beams(x_up=part.x_up, p_down=part.p_down, dx_up=part.dx_up,
                       dp_down=part.dp_down, pixel_radius=part.pixel_radius)
         settings = dataclasses.replace(trace_settings, beams=is_beam)
-        traced = rows
         if backend.name == "jax" and rows.size < trace_settings.slots and \
                 trace_settings.min_rays < trace_settings.slots:
             # jax compiles one program per padded batch shape below ``slots``: re-tracing
@@ -200,7 +199,7 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                    pixel_radius=np.broadcast_to(beams.pixel_radius, (n,)).copy(),
                    throughput=np.ones((n, 3)), camera_energy=np.asarray(camera_energy),
                    depth=np.zeros(n, np.int64), crossings=np.zeros(n, np.int64),
-                   beam=np.ones(n, bool), first=np.ones(n, bool))
+                   beam=np.ones(n, bool))
     first_emission = np.ones(n, bool)
 
     def add(rows, light):
@@ -208,12 +207,13 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
         radiance[paths.path[rows]] += light
         by_bounce[paths.path[rows], paths.depth[rows]] += light
 
+    first_segment = True  # the camera's beams: their first stop is the status channel
     while paths is not None:
         hits = _trace_paths(scene, paths, stops, trace_settings, backend)
         status = hits["status"]
-        first = paths.path[paths.first]
-        channels["status"][first] = np.where(status[paths.first] >= SHAPE_STATUS_BASE,
-                                             float(Status.SURFACE), status[paths.first])
+        if first_segment:
+            channels["status"][paths.path] = np.where(status >= SHAPE_STATUS_BASE,
+                                                      float(Status.SURFACE), status)
         channels["steps"][paths.path] += hits["steps"]
         channels["constraint"][paths.path] = np.maximum(channels["constraint"][paths.path],
                                                         hits["constraint"])
@@ -226,18 +226,19 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                          hits["beam_major"][sky] * footprint_scale,
                          hits["beam_minor"][sky] * footprint_scale, hits["beam_angle"][sky],
                          hits["magnification"][sky])
-            light = np.array(_bucketed(lambda f, *fp: _sky_light(scene.sky, fp, f), filtered,
-                                       *footprint))
-            side_of = getattr(scene.spacetime, "side", None)
-            if side_of is not None:  # a wormhole: two skies, and the camera's Doppler boost
-                lower = np.asarray(side_of(jnp.asarray(hits["x_up"][sky]))) < 0
-                if scene.sky_lower is not None and np.any(lower):
-                    light[lower] = _bucketed(
-                        lambda f, *fp: _sky_light(scene.sky_lower, fp, f), filtered[lower],
-                        *(a[lower] for a in footprint))
+            side_of = getattr(scene.spacetime, "side", None)  # a wormhole: two skies
+            lower = (np.zeros(sky.size, bool) if side_of is None
+                     else np.asarray(side_of(hits["x_up"][sky])) < 0)
+            light = np.zeros((sky.size, 3))
+            lower_sky = scene.sky if scene.sky_lower is None else scene.sky_lower
+            for rows, sky_there in ((~lower, scene.sky), (lower, lower_sky)):
+                if np.any(rows):
+                    light[rows] = _bucketed(lambda f, *fp, s=sky_there: _sky_light(s, fp, f),
+                                            filtered[rows], *(a[rows] for a in footprint))
+            if side_of is not None:  # and the camera's Doppler boost, as the table path
                 light = light * (paths.camera_energy[sky] ** 4)[:, None]
                 camera_lower = float(scene.camera.l) < 0
-                far = paths.first[sky] & (lower != camera_lower)  # seen through the throat
+                far = first_segment & (lower != camera_lower)  # seen through the throat
                 channels["status"][paths.path[sky[far]]] = float(Status.FAR_SKY)
             add(sky, paths.throughput[sky] * light)
             camera = sky[paths.beam[sky]]  # the lensing map: the camera's own beams
@@ -269,8 +270,7 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                                            channels, first_emission, pixel_index,
                                            sample_index))
         paths = _Paths.concat(going_on)
-        if paths is not None:
-            paths.first = np.zeros(paths.path.size, bool)
+        first_segment = False
     return radiance, by_bounce, channels
 
 
@@ -292,8 +292,8 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     settings = scene.settings
     object_index = hits["status"][rows] - SHAPE_STATUS_BASE
     out = _bucketed(
-        lambda *a: _scatter_jit(scene.spacetime, scene.objects, *a, settings.seed,
-                                max_depth, settings.rr_depth),
+        lambda *a: scatter(scene.spacetime, scene.objects, np.uint32(settings.seed), *a,
+                           max_depth=max_depth, rr_depth=settings.rr_depth),
         hits["x_up"][rows], hits["p_down"][rows], object_index.astype(np.int32),
         paths.throughput[rows], paths.camera_energy[rows], paths.depth[rows],
         pixel_index[paths.path[rows]].astype(np.uint32),
@@ -313,16 +313,6 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     scattered.dx_up = np.zeros_like(scattered.dx_up)
     scattered.dp_down = np.zeros_like(scattered.dp_down)
     return scattered
-
-
-def _scatter_jit(metric, objects, x_up, p_down, object_index, throughput, camera_energy,
-                 depth, pixel, sample, dx_up, footprint_radius, seed, max_depth, rr_depth):
-    return scatter(metric, objects, jnp.asarray(x_up), jnp.asarray(p_down),
-                   jnp.asarray(object_index), jnp.asarray(throughput),
-                   jnp.asarray(camera_energy), jnp.asarray(depth), jnp.asarray(pixel),
-                   jnp.asarray(sample), jnp.asarray(seed, dtype=jnp.uint32),
-                   jnp.asarray(dx_up), jnp.asarray(footprint_radius),
-                   max_depth=max_depth, rr_depth=rr_depth)
 
 
 def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:

@@ -35,8 +35,8 @@ DIMS_PER_BOUNCE = 8
 
 
 @functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
-def scatter(metric, objects, x_up, p_down, object_index, throughput, camera_energy, depth,
-            pixel_index, sample_index, seed, dx_up, footprint_radius, *, max_depth: int,
+def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camera_energy,
+            depth, pixel_index, sample_index, dx_up, footprint_radius, *, max_depth: int,
             rr_depth: int):
     """One vertex for n rays that stopped on shape ``object_index`` (n,) at (``x_up``,
     ``p_down``) (n, 4) with path ``throughput`` (n, 3), ``camera_energy`` (n,) and

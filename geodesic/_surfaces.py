@@ -40,12 +40,6 @@ def _world_jacobian(metric, x_up):
     return jax.vmap(jax.jacfwd(one))(x_up)
 
 
-def static_energy(metric, x_up, p_down):
-    """-p . u of the static observer at ``x_up``: -p_t / sqrt(-g_tt), (n,)."""
-    g_tt = metric.g_dd(x_up)[:, 0, 0]
-    return -p_down[:, 0] / jnp.sqrt(jnp.maximum(-g_tt, 1e-300))
-
-
 def observer_tetrad(metric, x_up, angular_velocity):
     """The orthonormal frame (n, 4, 4) (row a = leg a) of the observer rotating rigidly about
     the chart's polar axis with ``angular_velocity`` (n,) Omega = d phi / d t:
