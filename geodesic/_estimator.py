@@ -79,18 +79,21 @@ def _offset(position, normal, toward):
 
 
 def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, origin,
-                direction, pixel_index, sample_index, seed, *, max_depth: int, rr_depth: int):
+                direction, pixel_index, sample_index, seed, *, max_depth: int, rr_depth: int,
+                channels: int = 3):
     """Radiance along the camera rays ``(origin, direction)`` (n, 3).
 
     Returns ``(radiance (n, 3), by_bounce (n, max_depth + 1, 3))``, where ``by_bounce[:, k]`` is
     the light that scattered exactly k times; ``radiance == by_bounce.sum(1)`` up to rounding.
+    ``channels``: 3 (RGB) or, in spectral mode, the N hero wavelengths of each path, at which
+    ``objects`` and ``sky`` then give their values (n, N) (``geodesic._spectral``).
     """
     n = origin.shape[0]
     if not objects:  # nothing to scatter from: every camera ray sees the sky
         hits = transport.trace(origin, direction, 0.0)
         light = jnp.where((hits.status == int(Status.SKY))[:, None],
                           sky.incoming(hits.direction), 0.0)
-        return light, jnp.zeros((n, max_depth + 1, 3)).at[:, 0].set(light)
+        return light, jnp.zeros((n, max_depth + 1, channels)).at[:, 0].set(light)
     bsdfs, material_of_object = materials(objects)
     material_of_object = jnp.asarray(material_of_object, dtype=jnp.int32)
     n_objects = len(objects)
@@ -103,7 +106,7 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
     light_cdf = jnp.asarray(np.cumsum(lights.select_pdf)) if lights.emissive else None
 
     def emitted(object_index, cos_out):
-        return emitted_by(objects, object_index, cos_out)
+        return emitted_by(objects, object_index, cos_out, channels=channels)
 
     def sample_light(u_select, u_point):
         which = jnp.minimum(jnp.searchsorted(light_cdf, u_select, side="right"),
@@ -195,8 +198,8 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
         depth, active = carry[0], carry[5]
         return (depth <= max_depth) & jnp.any(active)
 
-    carry = (jnp.asarray(0, dtype=jnp.int32), origin, direction, jnp.ones((n, 3)),
-             jnp.zeros((n, max_depth + 1, 3)), jnp.ones((n,), dtype=bool), jnp.zeros((n,)),
+    carry = (jnp.asarray(0, dtype=jnp.int32), origin, direction, jnp.ones((n, channels)),
+             jnp.zeros((n, max_depth + 1, channels)), jnp.ones((n,), dtype=bool), jnp.zeros((n,)),
              jnp.zeros((n,), dtype=bool))
     by_bounce = jax.lax.while_loop(cond, body, carry)[4]
     return by_bounce.sum(axis=1), by_bounce

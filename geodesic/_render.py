@@ -19,7 +19,7 @@ import numpy as np
 
 from metrics import AbstractSphericalWormhole
 
-from . import _rng
+from . import _rng, _spectral
 from metrics import Minkowski
 
 from ._accumulator import SampleAccumulator
@@ -119,11 +119,18 @@ class _Static:
     rr_depth: int
     bounce_channels: bool
     lights: LightTable
+    color: str = "rgb"
 
 
 def _run_batch(content, pixel_index, sample_index, weight, seed, spp, *, static: _Static):
-    """Radiance (and per-bounce radiance) of one batch of pixel samples; jit-compiled."""
-    camera, objects, sky, transport = content
+    """Radiance (and per-bounce radiance) of one batch of pixel samples; jit-compiled.
+
+    ``content`` is (camera, objects, sky, transport), and in spectral mode also the scene's
+    :class:`~geodesic._spectral.AbstractSpectralScene`: each path then draws its hero
+    wavelengths (RNG dimension ``WAVELENGTH_DIMENSION``), the estimator carries N channels,
+    and the film turns them into linear Rec.709 before the weights (``_spectral.film_rgb``).
+    """
+    camera, objects, sky, transport = content[:4]
     film_xy = pixel_sample_positions(pixel_index, sample_index, seed, camera.width, spp)
     lens_rays = getattr(camera, "generate_lens_rays", None)
     if lens_rays is None:
@@ -131,13 +138,32 @@ def _run_batch(content, pixel_index, sample_index, weight, seed, spp, *, static:
     else:  # a lens (depth of field): two more numbers, at dimensions the paths never use
         lens_u = _rng.uniforms(seed, pixel_index, sample_index, camera.lens_dimension, 2)
         origin, direction = lens_rays(film_xy, lens_u)
-    radiance, by_bounce = trace_paths(objects, sky, transport, static.lights, origin, direction,
-                                      pixel_index, sample_index, seed,
-                                      max_depth=static.max_depth, rr_depth=static.rr_depth)
+    if static.color == "spectral":
+        radiance, by_bounce = _trace_spectral(content[4], objects, sky, transport, static,
+                                              origin, direction, pixel_index, sample_index, seed)
+    else:
+        radiance, by_bounce = trace_paths(objects, sky, transport, static.lights, origin,
+                                          direction, pixel_index, sample_index, seed,
+                                          max_depth=static.max_depth, rr_depth=static.rr_depth)
     radiance = radiance * weight[:, None]
     if not static.bounce_channels:
         return radiance, None
     return radiance, by_bounce * weight[:, None, None]
+
+
+def _trace_spectral(spectral, objects, sky, transport, static, origin, direction, pixel_index,
+                    sample_index, seed):
+    """:func:`trace_paths` at each path's hero wavelengths, filmed to RGB: (n, 3) and
+    (n, max_depth + 1, 3)."""
+    u = _rng.uniforms(seed, pixel_index, sample_index, _spectral.WAVELENGTH_DIMENSION, 1)
+    wavelengths = _spectral.hero_wavelengths(u[:, 0], spectral.wavelengths)
+    objects, sky = spectral.resolve(objects, sky, wavelengths)
+    radiance, by_bounce = trace_paths(objects, sky, transport, static.lights, origin, direction,
+                                      pixel_index, sample_index, seed,
+                                      max_depth=static.max_depth, rr_depth=static.rr_depth,
+                                      channels=spectral.wavelengths)
+    return (_spectral.film_rgb(wavelengths, radiance),
+            _spectral.film_rgb(wavelengths[:, None, :], by_bounce))
 
 
 _COMPILED: dict = {}
@@ -195,6 +221,12 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     content = (scene.camera, scene.objects, scene.sky, transport)
     static = _Static(settings.max_depth, settings.rr_depth, settings.bounce_channels,
                      LightTable.build(scene.objects))
+    if settings.color == "spectral":
+        if scene.spectral is None:
+            raise ValueError('render.color = "spectral" needs the scene\'s spectra: load the '
+                             "scene with scenes.load")
+        content = content + (scene.spectral,)
+        static = dataclasses.replace(static, color="spectral")
     seed = jnp.asarray(settings.seed, dtype=jnp.uint32)
 
     def batch(first):
@@ -232,6 +264,7 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     for name, values in {**film.bounce_channels(), **film.statistics()}.items():
         channels[name] = values.reshape(height, width)
     meta = {"seed": settings.seed, "spp": spp, "max_depth": settings.max_depth,
+            "color": settings.color,
             # straight lines integrate no ODE: the flat path tracer runs on jax whatever
             # render.backend says (docs/backends.md)
             "backend": "jax (flat path tracer: straight lines, no ODE)",

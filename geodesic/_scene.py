@@ -33,6 +33,9 @@ class RenderSettings:
     * ``wormhole_fast_path`` (wormhole scenes): map every pixel through the 1-D table of the
       spherically symmetric sky map (``geodesic._render_wormhole``); false traces every
       beam in 3-D through the metric's Hamiltonian (the reference, much slower).
+    * ``color``: "rgb" (the default: three channels, nothing shifts; faster) or "spectral"
+      (each path carries 4 hero wavelengths, the scene's colours upsampled to spectra, the
+      film integrating CIE 1931 to linear Rec.709: ``geodesic._spectral``; flat scenes).
     """
 
     spp: int = 16
@@ -47,6 +50,7 @@ class RenderSettings:
     escape_radius: float = 1e4
     max_crossings: int = 4
     wormhole_fast_path: bool = True
+    color: str = "rgb"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,7 +63,9 @@ class Scene:
     ``sky_lower`` the lower celestial sphere (l -> -inf) of a wormhole spacetime, ``sky``
     then being the upper one (l -> +inf); None: ``sky`` serves both;
     ``source`` is the resolved scene tree (plain TOML-able data) written into the EXR header;
-    ``path`` the file it came from, if any.
+    ``path`` the file it came from, if any; ``spectral`` the scene's colours as spectra
+    (:class:`geodesic._spectral.AbstractSpectralScene`) when ``settings.color`` is
+    "spectral", else None.
     """
 
     camera: AbstractCamera
@@ -71,3 +77,4 @@ class Scene:
     sky_lower: AbstractSky | None = None
     source: dict = dataclasses.field(default_factory=dict)
     path: str | None = None
+    spectral: Any = None

@@ -31,6 +31,7 @@ always inside [360, 830) nm, where the table is defined.
 
 from __future__ import annotations
 
+import abc
 import functools
 
 import jax.numpy as jnp
@@ -105,3 +106,14 @@ def film_rgb(wavelengths, radiance):
     weights = jnp.broadcast_to(weights, radiance.shape + (3,))
     xyz = jnp.mean(radiance[..., None] * weights, axis=-2)
     return xyz @ jnp.asarray(xyz_to_rgb_matrix()).T
+
+
+class AbstractSpectralScene(abc.ABC):
+    """The spectral content of a scene (built by ``scenes.load`` when ``render.color =
+    "spectral"``): its colours as spectra, resolved per batch at the paths' wavelengths."""
+
+    @abc.abstractmethod
+    def resolve(self, objects, sky, wavelengths):
+        """(objects, sky) whose BSDFs, emitters and sky give their values at each path's
+        ``wavelengths`` (n, N) nm: (n, N) per row instead of RGB (n, 3). Used inside the
+        compiled batch; rows are the batch's paths."""

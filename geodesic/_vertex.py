@@ -33,11 +33,12 @@ def select_rows(index, options):
     return out
 
 
-def emitted(objects, object_index, cos_out, g=None):
+def emitted(objects, object_index, cos_out, g=None, *, channels: int = 3):
     """Radiance (n, 3) that object ``object_index`` (n,) (-1: none) emits at cosine
     ``cos_out`` (n,) to its normal; zero for objects without an emitter. With a frequency
-    shift ``g`` (n,) (nu_obs / nu_em) the emitters' ``emitted_shifted`` light."""
-    le = jnp.zeros((object_index.shape[0], 3))
+    shift ``g`` (n,) (nu_obs / nu_em) the emitters' ``emitted_shifted`` light. ``channels``:
+    N in spectral mode (the emitters then give their spectra at the path's N wavelengths)."""
+    le = jnp.zeros((object_index.shape[0], channels))
     for i, obj in enumerate(objects):
         if obj.emitter is not None:
             light = (obj.emitter.emitted(cos_out) if g is None

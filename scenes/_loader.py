@@ -86,6 +86,8 @@ RENDER_PARAMS = {
     "bounce_channels": _meta("bool", "also write the bounce.k channels"),
     "backend": _meta("choice", "integrator backend of curved renders (flat scenes: no effect)",
                      choices=("jax", "torch")),
+    "color": _meta("choice", "colour transport: rgb (three channels, the default, faster) or "
+                   "spectral (hero wavelengths; flat scenes)", choices=("rgb", "spectral")),
 }
 
 _TRANSFORM_OPS = ("translate", "rotate", "scale", "matrix", "look_at")
@@ -1032,7 +1034,30 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
                   disk=disk, sky_lower=sky_lower, source=source,
                   path=None if file is None else str(file))
     check_scene(scene, ctx)  # the rules across sections (scenes/_rules.py)
+    if settings.color == "spectral":
+        scene = dataclasses.replace(scene, spectral=_spectral_scene(scene, ctx))
     return scene
+
+
+def _spectral_scene(scene, ctx):
+    """The scene's colours as spectra (scenes/_spectral_scene.py), or a SceneError at the key
+    that spectral mode cannot render."""
+    from geodesic._spectral import HERO_WAVELENGTHS
+
+    from ._spectral_scene import SpectralSceneError, build_spectral_scene
+
+    flat = (not isinstance(scene.camera, AbstractBeamCamera)
+            and isinstance(scene.spacetime, (Minkowski, type(None))))
+    if not flat:
+        raise ctx.error(("render", "color"), found="spectral",
+                        expected='"rgb" in a curved spacetime',
+                        reason="spectral transport is built for flat scenes (straight lines) "
+                        "only so far")
+    try:
+        return build_spectral_scene(scene, HERO_WAVELENGTHS)
+    except SpectralSceneError as error:
+        found = _NOTHING if error.found is None else error.found
+        raise ctx.error(error.key_path, found=found, reason=error.reason) from None
 
 
 def _read_camera(table, spacetime, ctx):

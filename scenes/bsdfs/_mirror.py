@@ -10,7 +10,7 @@ from geodesic._base import AbstractBSDF, BSDFSample
 from metrics import pytree_dataclass
 from scenes._registry import param, register
 
-from ._sampling import reflect_about_normal, rgb
+from ._sampling import channels, reflect_about_normal, rgb
 
 
 @register("bsdf", "mirror")
@@ -40,7 +40,7 @@ class Mirror(AbstractBSDF):
                                 min=0.0, max=1.0)
 
     def eval(self, wo, wi):
-        return jnp.zeros(wo.shape[:-1] + (3,))
+        return jnp.zeros(wo.shape[:-1] + (channels(self.reflectance),))
 
     def pdf(self, wo, wi):
         return jnp.zeros(wo.shape[:-1])

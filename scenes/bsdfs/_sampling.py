@@ -112,11 +112,21 @@ def flip_z(w, sign):
 def rgb(value, batch_shape):
     """An rgb parameter (a scalar grey, three values, or per-row values (n, 3) of a textured
     parameter after :meth:`geodesic.AbstractBSDF.at_surface`) broadcast to
-    (*batch_shape, 3)."""
+    (*batch_shape, 3). In spectral mode (scenes/_spectral_scene.py) the parameter holds its
+    spectrum at each path's N wavelengths, (n, N), and keeps its N channels."""
     if callable(getattr(value, "lookup", None)):
         raise TypeError(f"a textured parameter ({type(value).__name__}) has no value without "
                         "a surface point: evaluate bsdf.at_surface(uv, duv) instead")
-    return jnp.broadcast_to(jnp.asarray(value, dtype=jnp.float64), tuple(batch_shape) + (3,))
+    value = jnp.asarray(value, dtype=jnp.float64)
+    return jnp.broadcast_to(value, tuple(batch_shape) + (channels(value),))
+
+
+def channels(value) -> int:
+    """The colour channels of an rgb parameter: 3 for a grey scalar, else its last axis."""
+    if isinstance(value, (tuple, list)):  # three numbers (or tracers, inside jit)
+        return len(value)
+    shape = getattr(value, "shape", ())  # arrays and tracers; a Python number has none
+    return 3 if len(shape) == 0 else int(shape[-1])
 
 
 def channel_mean(value):
