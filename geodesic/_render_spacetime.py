@@ -46,6 +46,9 @@ from . import _compile_clock
 from ._accumulator import SampleAccumulator
 from ._backend import resolve_backend, to_numpy
 from ._backend import trace as trace_on
+from ._connect import BEAM_RADIUS, launch_beams, padded, plane_stops
+from ._light_sampling import nee_capable, on_disk
+from ._next_event import NeeStats, bsdf_hit_weight, disk_next_event, side_normal
 from ._beams import Beams
 from ._progress import NoProgress
 from ._render import Image, _tile_order, assemble_image, jittered_positions, version
@@ -136,15 +139,21 @@ class _Paths:
                          for k in parts[0].__dict__})
 
 
-def _trace_paths(scene, paths, stops, trace_settings, backend):
+def _trace_paths(scene, paths, stops, trace_settings, backend, nee=False):
     """Hits (numpy) of every row of ``paths``: the camera's beams as beams, the scattered
-    rays as rays (no deviation vectors), each group in one trace."""
+    rays as rays (no deviation vectors), each group in one trace. With ``nee``, the rays
+    that leave a next-event vertex (``paths.mis``) are traced as beams (their deviation
+    vectors give the NEE density of their direction) and stop on the whole equatorial plane
+    (:func:`geodesic._connect.plane_stops`: their first crossing decides their class)."""
     fields = ("x_up", "p_down", "status", "steps", "constraint", "dx_up", "dp_down",
               "sky_theta", "sky_phi", "beam_major", "beam_minor", "beam_angle",
               "magnification")
     out = {}
-    for is_beam in (True, False):
-        rows = np.flatnonzero(paths.beam == is_beam)
+    groups = [(paths.beam, stops, True), (~paths.beam & ~paths.mis, stops, False)]
+    if nee:
+        groups.append((~paths.beam & paths.mis, plane_stops(stops), True))
+    for chosen, group_stops, is_beam in groups:
+        rows = np.flatnonzero(chosen)
         if rows.size == 0:
             continue
         part = paths.take(rows)
@@ -159,7 +168,8 @@ def _trace_paths(scene, paths, stops, trace_settings, backend):
             # nothing, these repeats are traced in full)
             traced = np.resize(np.arange(rows.size), trace_settings.slots)
             beams = jax.tree_util.tree_map(lambda a: np.asarray(a)[traced], beams)
-        hits = to_numpy(trace_on(scene.spacetime, beams, stops, settings, backend=backend))
+        hits = to_numpy(trace_on(scene.spacetime, beams, group_stops, settings,
+                                 backend=backend))
         for name in fields:
             value = np.asarray(getattr(hits, name))[:rows.size]
             if name not in out:
@@ -169,7 +179,7 @@ def _trace_paths(scene, paths, stops, trace_settings, backend):
 
 
 def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_settings,
-                 backend, pixel_index=None, sample_index=0):
+                 backend, pixel_index=None, sample_index=0, nee=None):
     """Radiance (n, 3), the light per number of scatterings (n, max_depth + 1, 3), and the
     lensing-map channels (dict of (n,)) of the paths through ``pixel_xy``.
 
@@ -181,6 +191,10 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     (:func:`geodesic._scatter.scatter`) into a new segment, traced along geodesics again.
     ``footprint_scale`` widens the sky filter relative to the traced beam; ``backend`` traces;
     ``pixel_index`` (n,) and ``sample_index`` key the random numbers of the scatterings.
+    ``nee``: a :class:`geodesic._next_event.NeeStats` to sample the disk by next-event
+    estimation at every non-delta vertex, combined with BSDF sampling by MIS
+    (:mod:`geodesic._light_sampling`), counting its connections there; None: BSDF sampling
+    only.
     """
     settings = scene.settings
     beams, camera_energy = _camera_beams(scene.camera, jnp.asarray(pixel_xy), radius_scale)
@@ -199,7 +213,8 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                    pixel_radius=np.broadcast_to(beams.pixel_radius, (n,)).copy(),
                    throughput=np.ones((n, 3)), camera_energy=np.asarray(camera_energy),
                    depth=np.zeros(n, np.int64), crossings=np.zeros(n, np.int64),
-                   beam=np.ones(n, bool))
+                   beam=np.ones(n, bool), mis=np.zeros(n, bool), bsdf_pdf=np.zeros(n),
+                   vertex_world=np.zeros((n, 3)), vertex_side=np.zeros((n, 3)))
     first_emission = np.ones(n, bool)
 
     def add(rows, light):
@@ -207,9 +222,13 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
         radiance[paths.path[rows]] += light
         by_bounce[paths.path[rows], paths.depth[rows]] += light
 
+    def add_next(rows, light):  # light reaching the vertex of these rows: one bounce more
+        radiance[paths.path[rows]] += light
+        by_bounce[paths.path[rows], paths.depth[rows] + 1] += light
+
     first_segment = True  # the camera's beams: their first stop is the status channel
     while paths is not None:
-        hits = _trace_paths(scene, paths, stops, trace_settings, backend)
+        hits = _trace_paths(scene, paths, stops, trace_settings, backend, nee is not None)
         status = hits["status"]
         if first_segment:
             channels["status"][paths.path] = np.where(status >= SHAPE_STATUS_BASE,
@@ -251,15 +270,32 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
             rgb, alpha, g = _bucketed(lambda *a: _disk_light(scene.disk, *a),
                                       hits["x_up"][disk], hits["p_down"][disk],
                                       paths.camera_energy[disk])
+            mis = disk[paths.mis[disk]]  # first crossings after an NEE vertex
+            if mis.size:
+                on = on_disk(scene.disk, hits["x_up"][mis, 1])
+                weight = bsdf_hit_weight(scene, hits["x_up"][mis], hits["p_down"][mis],
+                                         hits["dx_up"][mis], paths.vertex_world[mis],
+                                         paths.vertex_side[mis], paths.bsdf_pdf[mis])
+                factor = np.ones(disk.size)
+                factor[paths.mis[disk]] = np.where(on, weight, 1.0)
+                rgb = rgb * factor[:, None]
             add(disk, paths.throughput[disk] * rgb)
-            _first_emission(channels, first_emission, paths.path[disk], g,
-                            hits["x_up"][disk, 1], hits["x_up"][disk, 3], -1)
+            on = on_disk(scene.disk, hits["x_up"][disk, 1])
+            seen = disk[on]  # (NEE's whole-plane stops also report crossings off it)
+            _first_emission(channels, first_emission, paths.path[seen], g[on],
+                            hits["x_up"][seen, 1], hits["x_up"][seen, 3], -1)
             # the transmitted part goes on from the crossing (just past the plane)
             through = paths.take(disk)
             through.throughput = through.throughput * (1.0 - alpha)[:, None]
-            through.crossings = through.crossings + 1
+            # (a crossing of the plane off the disk, seen by the whole-plane stop of an NEE
+            # vertex's first segment, is no crossing of the disk)
+            through.crossings = through.crossings + on.astype(np.int64)
             for name in ("x_up", "p_down", "dx_up", "dp_down"):
                 setattr(through, name, hits[name][disk])
+            camera_rows = through.beam[:, None, None]
+            through.dx_up = np.where(camera_rows, through.dx_up, 0.0)
+            through.dp_down = np.where(camera_rows, through.dp_down, 0.0)
+            through.mis = np.zeros(disk.size, bool)
             keep = ((through.throughput.max(axis=1) > 1e-4)
                     & (through.crossings <= settings.max_crossings))
             going_on.append(through.take(np.flatnonzero(keep)))
@@ -268,7 +304,8 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
         if shape.size:
             going_on.append(_scatter_paths(scene, paths, hits, shape, max_depth, add,
                                            channels, first_emission, pixel_index,
-                                           sample_index))
+                                           sample_index, nee, add_next, stops,
+                                           trace_settings, backend))
         paths = _Paths.concat(going_on)
         first_segment = False
     return radiance, by_bounce, channels
@@ -286,22 +323,44 @@ def _first_emission(channels, first_emission, path, g, r, phi, obj):
 
 
 def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emission,
-                   pixel_index, sample_index):
-    """The vertex of the rows ``rows`` that stopped on a shape: add their emission, and the
+                   pixel_index, sample_index, nee=None, add_next=None, stops=None,
+                   trace_settings=None, backend=None):
+    """The vertex of the rows ``rows`` that stopped on a shape: add their emission (and, with
+    ``nee``, the disk light found by next-event estimation through ``add_next``), and the
     scattered paths that go on (a :class:`_Paths`)."""
     settings = scene.settings
     object_index = hits["status"][rows] - SHAPE_STATUS_BASE
+    # textures are filtered over the camera's beams only (scattered rays: point lookups)
+    dx_vertex = np.where(paths.beam[rows][:, None, None], hits["dx_up"][rows], 0.0)
     out = _bucketed(
         lambda *a: scatter(scene.spacetime, scene.objects, np.uint32(settings.seed), *a,
                            max_depth=max_depth, rr_depth=settings.rr_depth),
         hits["x_up"][rows], hits["p_down"][rows], object_index.astype(np.int32),
         paths.throughput[rows], paths.camera_energy[rows], paths.depth[rows],
         pixel_index[paths.path[rows]].astype(np.uint32),
-        np.full(rows.size, sample_index, np.uint32), hits["dx_up"][rows],
+        np.full(rows.size, sample_index, np.uint32), dx_vertex,
         paths.pixel_radius[rows] * TEXTURE_FOOTPRINT_SCALE)
     add(rows, out["emitted"])
     _first_emission(channels, first_emission, paths.path[rows], out["redshift"],
                     hits["x_up"][rows, 1], hits["x_up"][rows, 3], object_index)
+    eligible = np.zeros(rows.size, bool)
+    if nee is not None:
+        eligible = (nee_capable(scene.objects)[object_index] & (paths.depth[rows] < max_depth)
+                    & (out["redshift"] > 0))
+        at = np.flatnonzero(eligible)
+        if at.size:
+            vertex = {name: out[name][at] for name in ("tetrad", "normal", "wo", "level",
+                                                        "omega", "world", "world_normal",
+                                                        "redshift")}
+            vertex.update(x_up=hits["x_up"][rows[at]], p_down=hits["p_down"][rows[at]],
+                          object_index=object_index[at], dx_up=dx_vertex[at],
+                          footprint_radius=paths.pixel_radius[rows[at]]
+                          * TEXTURE_FOOTPRINT_SCALE,
+                          throughput=paths.throughput[rows[at]], depth=paths.depth[rows[at]],
+                          pixel_index=pixel_index[paths.path[rows[at]]],
+                          sample_index=np.full(at.size, sample_index))
+            add_next(rows[at], disk_next_event(scene, stops, trace_settings, backend, vertex,
+                                               nee))
     alive = np.flatnonzero(out["alive"])
     scattered = paths.take(rows[alive])
     scattered.x_up = out["x_up"][alive]
@@ -312,6 +371,22 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     scattered.beam = np.zeros(alive.size, bool)
     scattered.dx_up = np.zeros_like(scattered.dx_up)
     scattered.dp_down = np.zeros_like(scattered.dp_down)
+    # a BSDF sample from a next-event vertex (not from a delta lobe): MIS at its disk hit,
+    # with the deviation vectors of its launch (the same launch as the scatter's)
+    scattered.mis = eligible[alive] & ~out["delta"][alive]
+    scattered.bsdf_pdf = out["pdf"][alive]
+    scattered.vertex_world = out["world"][alive]
+    scattered.vertex_side = side_normal(out["world_normal"][alive], out["normal"][alive],
+                                        out["wo"][alive])
+    mis = np.flatnonzero(scattered.mis)
+    if mis.size:
+        at = alive[mis]
+        x_new, p_new, dp, _, _ = padded(
+            lambda *a: launch_beams(scene.spacetime, *a), hits["x_up"][rows[at]],
+            out["tetrad"][at], out["normal"][at], out["level"][at], out["omega"][at],
+            out["wi"][at])
+        scattered.x_up[mis], scattered.p_down[mis], scattered.dp_down[mis] = x_new, p_new, dp
+        scattered.pixel_radius[mis] = BEAM_RADIUS  # the polar-axis treatment's offset
     return scattered
 
 
@@ -342,6 +417,8 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     order = _tile_order(width, height, settings.tile_size)
     centres = np.stack([order % width + 0.5, order // width + 0.5], axis=-1).astype(np.float64)
     film = SampleAccumulator(width * height, settings.max_depth if scene.objects else 0)
+    nee = (NeeStats() if getattr(settings, "light_sampling", "bsdf") == "nee"
+           and disk is not None and scene.objects else None)
     maps: dict[str, np.ndarray] = {}
     started, compiled_before = time.perf_counter(), _compile_clock.seconds()
     progress.start(width * height * (1 if spp == 1 else spp + 1), "beams")
@@ -351,7 +428,7 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
             pixels = order[first:first + BATCH_BEAMS]
             radiance, by_bounce, channels = _shade_batch(
                 scene, centres[first:first + BATCH_BEAMS], 1.0, footprint_scale, stops,
-                trace_settings, backend, pixel_index=pixels, sample_index=0)
+                trace_settings, backend, pixel_index=pixels, sample_index=0, nee=nee)
             for name, values in channels.items():
                 maps.setdefault(name, np.zeros(width * height))[pixels] = values
             progress.update(pixels.size)
@@ -362,7 +439,7 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
                 xy = jittered_positions(pixels, sample, settings.seed, width, spp)
                 radiance, by_bounce, _ = _shade_batch(
                     scene, xy, 1.0 / math.sqrt(spp), footprint_scale, stops, trace_settings,
-                    backend, pixel_index=pixels, sample_index=sample)
+                    backend, pixel_index=pixels, sample_index=sample, nee=nee)
                 film.add(pixels, radiance, by_bounce, unique=True)
                 progress.update(pixels.size)
     except KeyboardInterrupt:
@@ -379,5 +456,9 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
             "render_seconds": elapsed, "compile_seconds": compile_seconds,
             "paths": width * height * spp, "version": version(), "width": width,
             "height": height, "complete": complete}
+    if nee is not None:
+        meta.update(nee_connections=nee.connections, nee_failures=nee.failures,
+                    nee_unconverged=nee.unconverged, nee_occluded=nee.occluded,
+                    nee_newton_traces=nee.iterations)
     return assemble_image(rgb, maps, width, height, meta)
 

@@ -34,22 +34,15 @@ FIRST_BOUNCE_DIM = 2
 DIMS_PER_BOUNCE = 8
 
 
-@functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
-def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camera_energy,
-            depth, pixel_index, sample_index, dx_up, footprint_radius, *, max_depth: int,
-            rr_depth: int):
-    """One vertex for n rays that stopped on shape ``object_index`` (n,) at (``x_up``,
-    ``p_down``) (n, 4) with path ``throughput`` (n, 3), ``camera_energy`` (n,) and
-    ``depth`` (n,) scatterings so far; ``dx_up`` (n, 2, 4) the beam's deviation vectors at
-    the hit (zeros for scattered rays) and ``footprint_radius`` (n,) the angle at the camera
-    they are scaled by: textures are filtered over that footprint
-    (:func:`geodesic._surfaces.footprint_on_surface`; a point lookup for rays).
-
-    Returns a dict: ``emitted`` (n, 3) the light the surface sends along the path (throughput
-    applied), ``redshift`` (n,) g = nu_camera / nu_surface, ``x_up``, ``p_down`` (n, 4) the
-    next ray, ``throughput`` (n, 3) its weight (Russian roulette applied), ``alive`` (n,)
-    whether the path goes on, ``uv`` (n, 2) and ``world`` (n, 3) of the hit.
-    """
+def vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius):
+    """The vertex's frame and materials for n rays that stopped on shape ``object_index``
+    (n,) at (``x_up``, ``p_down``) (n, 4) (arguments as :func:`scatter`): a dict with the
+    rest-frame ``tetrad`` (n, 4, 4), the tetrad-frame unit ``normal`` and ``wo`` (n, 3), the
+    photon's ``energy`` there (n,), the shape's ``level`` value (n,) and frame's ``omega``
+    (n,), the per-hit ``bsdfs`` (list, textures filtered over the footprint) and each row's
+    ``material`` (n,), and ``uv`` (n, 2), ``world`` (n, 3), ``world_normal`` (n, 3) of the
+    hit. Shared by :func:`scatter` and next-event estimation (:mod:`geodesic._light_sampling`),
+    so both see one BSDF."""
     n = x_up.shape[0]
     bsdfs, material_of_object = materials(objects)
     material = jnp.asarray(material_of_object, dtype=jnp.int32)[object_index]
@@ -72,6 +65,35 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
     duv = jnp.stack([jax.jvp(uv_at, (world,), (footprint[:, k],))[1] for k in range(2)],
                     axis=1)
     bsdfs = [bsdf.at_surface(uv, duv) for bsdf in bsdfs]
+    return {"tetrad": tetrad, "normal": normal, "wo": wo_frame, "energy": energy,
+            "level": level, "omega": omega, "bsdfs": bsdfs, "material": material, "uv": uv,
+            "world": world, "world_normal": world_normal}
+
+
+@functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
+def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camera_energy,
+            depth, pixel_index, sample_index, dx_up, footprint_radius, *, max_depth: int,
+            rr_depth: int):
+    """One vertex for n rays that stopped on shape ``object_index`` (n,) at (``x_up``,
+    ``p_down``) (n, 4) with path ``throughput`` (n, 3), ``camera_energy`` (n,) and
+    ``depth`` (n,) scatterings so far; ``dx_up`` (n, 2, 4) the beam's deviation vectors at
+    the hit (zeros for scattered rays) and ``footprint_radius`` (n,) the angle at the camera
+    they are scaled by: textures are filtered over that footprint
+    (:func:`geodesic._surfaces.footprint_on_surface`; a point lookup for rays).
+
+    Returns a dict: ``emitted`` (n, 3) the light the surface sends along the path (throughput
+    applied), ``redshift`` (n,) g = nu_camera / nu_surface, ``x_up``, ``p_down`` (n, 4) the
+    next ray, ``throughput`` (n, 3) its weight (Russian roulette applied), ``alive`` (n,)
+    whether the path goes on, ``uv`` (n, 2) and ``world`` (n, 3) of the hit; for next-event
+    estimation and MIS (:mod:`geodesic._light_sampling`) also the sampled tetrad-frame
+    direction ``wi`` (n, 3), its solid-angle ``pdf`` (n,) and ``delta`` (n,) flag, and the
+    frame of :func:`vertex_setup` (``tetrad``, ``normal``, ``wo``, ``level``, ``omega``,
+    ``world_normal``).
+    """
+    v = vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius)
+    tetrad, normal, wo_frame, energy = v["tetrad"], v["normal"], v["wo"], v["energy"]
+    bsdfs, material, level, omega = v["bsdfs"], v["material"], v["level"], v["omega"]
+    uv, world = v["uv"], v["world"]
     redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
 
     light = throughput * emitted(objects, object_index, dot(normal, wo_frame), redshift)
@@ -81,7 +103,7 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
     u = _rng.uniform(seed, pixel_index[:, None], sample_index[:, None], dims)
     s_axis, t_axis = orthonormal_basis(normal)
     wo = to_local(wo_frame, s_axis, t_axis, normal)
-    wi, weight, _, _ = sample_bsdf(bsdfs, material, wo, u[:, 3:6])
+    wi, weight, pdf, delta = sample_bsdf(bsdfs, material, wo, u[:, 3:6])
     wi_frame = normalize(to_world(wi, s_axis, t_axis, normal))
     new_throughput, survives = russian_roulette(throughput * weight, depth + 1, rr_depth,
                                                 u[:, 6])
@@ -94,4 +116,6 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
             "redshift": jnp.where(jnp.isfinite(redshift), redshift, 0.0),
             "x_up": x_next, "p_down": p_next,
             "throughput": jnp.where(alive[:, None], new_throughput, 0.0), "alive": alive,
-            "uv": uv, "world": world}
+            "uv": uv, "world": world, "wi": wi_frame, "pdf": pdf, "delta": delta,
+            "tetrad": tetrad, "normal": normal, "wo": wo_frame, "level": level, "omega": omega,
+            "world_normal": v["world_normal"]}

@@ -30,6 +30,10 @@ class RenderSettings:
       lookups); ``beam_radius_pixels``: the footprint's radius in pixel pitches (DNGR: 2);
       ``escape_radius``: where rays join the celestial sphere (M); ``max_crossings``: how many
       times a ray may pass through a semi-transparent disk.
+    * ``light_sampling`` (curved scenes): "bsdf" (lights are found by BSDF sampling alone)
+      or "nee" (also next-event estimation toward the accretion disk from every non-delta
+      vertex, combined by MIS: ``geodesic._light_sampling``); the flat path tracer always
+      combines next-event estimation with BSDF sampling, whatever the setting.
     * ``wormhole_fast_path`` (wormhole scenes): map every pixel through the 1-D table of the
       spherically symmetric sky map (``geodesic._render_wormhole``); false traces every
       beam in 3-D through the metric's Hamiltonian (the reference, much slower).
@@ -49,6 +53,7 @@ class RenderSettings:
     beam_radius_pixels: float = 2.0
     escape_radius: float = 1e4
     max_crossings: int = 4
+    light_sampling: str = "bsdf"
     wormhole_fast_path: bool = True
     color: str = "rgb"
 

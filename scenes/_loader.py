@@ -86,6 +86,9 @@ RENDER_PARAMS = {
     "bounce_channels": _meta("bool", "also write the bounce.k channels"),
     "backend": _meta("choice", "integrator backend of curved renders (flat scenes: no effect)",
                      choices=("jax", "torch")),
+    "light_sampling": _meta("choice", "curved scenes: bsdf (BSDF sampling only) or nee (also "
+                            "next-event estimation toward the disk, MIS-combined); flat "
+                            "scenes always use NEE + MIS", choices=("bsdf", "nee")),
     "color": _meta("choice", "colour transport: rgb (three channels, the default, faster) or "
                    "spectral (hero wavelengths; flat scenes)", choices=("rgb", "spectral")),
 }
