@@ -113,9 +113,11 @@ def in_support(vertex_world, side_normal, r, phi, mass=1.0):
 def power_heuristic(pdf_a, pdf_b):
     """Veach's power heuristic (beta = 2) for strategy a: a^2 / (a^2 + b^2), 0 where both are
     0 (Veach 1997 eq. 9.13)."""
-    a2, b2 = np.square(pdf_a), np.square(pdf_b)
-    total = a2 + b2
-    return np.where(total > 0, a2 / np.where(total > 0, total, 1.0), 0.0)
+    pdf_a, pdf_b = np.asarray(pdf_a, np.float64), np.asarray(pdf_b, np.float64)
+    scale = np.maximum(pdf_a, pdf_b)  # scaled first: densities ~1e-200 square to 0
+    safe = np.where(scale > 0, scale, 1.0)
+    a2, b2 = np.square(pdf_a / safe), np.square(pdf_b / safe)
+    return np.where(scale > 0, a2 / np.where(scale > 0, a2 + b2, 1.0), 0.0)
 
 
 def bsdf_toward(bsdfs, material, normal, wo, wi):
