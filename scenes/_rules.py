@@ -48,13 +48,17 @@ _CURVED_ONLY = "curved spacetimes only (black holes, wormholes); flat space trac
 _WORMHOLES_ONLY = "wormhole spacetimes only"
 _DISK_ONLY = "disk crossings around a black hole only"
 _NO_BOUNCES = "path-traced scenes only: the wormhole renderer writes no bounce.k channels"
+_CURVED_NEE_ONLY = ("black holes with a disk only (next-event estimation toward the disk); "
+                    "the flat path tracer always combines NEE with BSDF sampling")
 _IGNORED_RENDER_KEYS = {
     "flat": (("beams", _CURVED_ONLY), ("beam_radius_pixels", _CURVED_ONLY),
              ("escape_radius", _CURVED_ONLY), ("max_crossings", _DISK_ONLY),
-             ("wormhole_fast_path", _WORMHOLES_ONLY)),
+             ("wormhole_fast_path", _WORMHOLES_ONLY),
+             ("light_sampling", _CURVED_NEE_ONLY)),
     "black_hole": (("wormhole_fast_path", _WORMHOLES_ONLY),),
     "wormhole": (("max_crossings", _DISK_ONLY + ": a wormhole has no disk"),
-                 ("bounce_channels", _NO_BOUNCES)),
+                 ("bounce_channels", _NO_BOUNCES),
+                 ("light_sampling", _CURVED_NEE_ONLY + ": a wormhole has no disk")),
 }
 
 
@@ -273,6 +277,11 @@ def _check_wormhole_shapes(scene, ctx):
 
 def _check_render(scene, ctx, kind):
     defaults = RenderSettings()
+    if kind == "black_hole" and scene.settings.light_sampling == "nee" and scene.disk is None:
+        raise ctx.error(("render", "light_sampling"), found="nee",
+                        expected='"bsdf" in a scene without a [disk]',
+                        reason="next-event estimation samples the accretion disk: add a [disk] "
+                        'or set render.light_sampling = "bsdf"')
     for key, applies in _IGNORED_RENDER_KEYS.get(kind, ()):
         if kind == "wormhole" and scene.objects and key == "bounce_channels":
             continue  # with shapes a wormhole scene is path traced: it has bounces

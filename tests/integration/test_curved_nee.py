@@ -116,6 +116,35 @@ def test_light_sampling_setting_is_checked():
         _scene("next_event", 1, 0)
 
 
+def _tree(spacetime, **render):
+    tree = _scene("bsdf", 1, 0).source
+    tree["render"] = {**tree["render"], **render}
+    tree["spacetime"] = {"type": spacetime}
+    if spacetime != "schwarzschild":
+        tree.pop("disk")
+        tree["camera"] = {"type": "pinhole", "width": 4, "height": 4}
+        tree["shapes"][0]["center"] = [0.0, 10.0, 0.0] if spacetime == "ellis_wormhole" \
+            else [0.0, 0.0, -10.0]
+    return tree
+
+
+@pytest.mark.parametrize("spacetime,missing_disk", [("minkowski", False),
+                                                    ("ellis_wormhole", False),
+                                                    ("schwarzschild", True)])
+def test_nee_where_there_is_no_disk_to_sample_is_refused(spacetime, missing_disk):
+    """light_sampling = "nee" is refused (exit 2, with the key path) where it would change
+    nothing: flat scenes (their path tracer always samples lights), wormholes (no disk), a
+    black hole without a [disk]; "bsdf" loads in all of them."""
+    tree = _tree(spacetime, light_sampling="nee")
+    if missing_disk:
+        tree.pop("disk")
+    with pytest.raises(SceneError, match=r"render\.light_sampling") as info:
+        scenes.load(tree)
+    assert "nee" in str(info.value)
+    tree["render"]["light_sampling"] = "bsdf"
+    assert scenes.load(tree).settings.light_sampling == "bsdf"
+
+
 @pytest.mark.slow
 def test_nee_agrees_with_bsdf_sampling_at_high_spp():
     """The issue's check: 32 x 32 pixels at 128 spp, each of the sixteen 8 x 8 blocks within
