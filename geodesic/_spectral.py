@@ -1,23 +1,28 @@
 """Spectral rendering, the render side: hero wavelengths and the film that turns spectra into RGB.
 
 **Hero wavelengths** (Wilkie, Nawaz, Droske, Weidlich & Hanika, "Hero Wavelength Spectral
-Sampling", EGSR 2014, section 3): each path carries N wavelengths (nm), the hero drawn
-uniformly in [LAMBDA_MIN, LAMBDA_MAX) = [360, 830) nm and N - 1 more at equal rotations of
-it in that interval,
+Sampling", EGSR 2014, section 3): each path carries N wavelengths (nm) in [LAMBDA_MIN,
+LAMBDA_MAX) = [360, 830) nm: a hero and N - 1 more at equal rotations of it, the rotations
+taken in the space of the sampling CDF F (as Mitsuba 3 does with ``sample_shifted`` and
+``sample_rgb_spectrum``),
 
-    lambda_j = LAMBDA_MIN + ((u + j / N) mod 1) (LAMBDA_MAX - LAMBDA_MIN),   j = 0 .. N-1,
+    lambda_j = F^-1((u + j / N) mod 1),   j = 0 .. N-1,   u uniform in [0, 1),
 
-so each lambda_j is itself uniform on the interval (pdf p = 1 / 470 nm^-1) and the N of a
-path are stratified over it. Nothing in this renderer makes the sampling of a direction
-depend on the wavelength (no dispersion), so a path's throughput is the same sampled
-estimator for all N and the plain average over them is the one-sample MIS combination of
-the paper's eq. 6 with equal weights (the balance heuristic over N identical pdfs).
+so each lambda_j alone has the pdf p = F' and the N of a path are stratified over it. p is
+piecewise constant on the 1 nm bins of the CIE table, proportional to xbar + ybar + zbar
+(the bin's mean of its two nodes): the film's weights xbar_c / p are then bounded by the
+normalisation constant (no wavelength the observer barely sees gets a large weight), and
+few samples fall at the ends of the band where the eye sees nothing. Nothing in this
+renderer makes the sampling of a direction depend on the wavelength (no dispersion), so a
+path's throughput is the same sampled estimator for all N and the plain average over them is
+the one-sample MIS combination of the paper's eq. 6 with equal weights (the balance
+heuristic over N equal pdfs).
 
 **The film**: a path's N spectral radiances L(lambda_j) (the scene's relative units per nm)
 go to CIE 1931 2-degree XYZ as the Monte Carlo estimate of X = int L(lambda) xbar(lambda)
 dlambda (and Y, Z),
 
-    XYZ = 1/N sum_j L(lambda_j) (xbar, ybar, zbar)(lambda_j) / p,
+    XYZ = 1/N sum_j L(lambda_j) (xbar, ybar, zbar)(lambda_j) / p(lambda_j),
 
 with the colour-matching functions tabulated at 1 nm on 360-830 nm (colour-science's "CIE
 1931 2 Degree Standard Observer") and interpolated linearly, and then to linear Rec.709 by
@@ -73,18 +78,38 @@ def xyz_to_rgb_matrix() -> np.ndarray:
                       dtype=np.float64)
 
 
+@functools.lru_cache(maxsize=1)
+def _sampling_table() -> tuple[np.ndarray, np.ndarray]:
+    """(CDF at the 471 nodes (0 .. 1), pdf of the 470 bins (nm^-1)) of the wavelength pdf."""
+    _, values = cmf_table()
+    total = values.sum(axis=1)
+    mass = 0.5 * (total[:-1] + total[1:])  # per 1 nm bin
+    pdf = mass / mass.sum()
+    return np.concatenate([[0.0], np.cumsum(pdf)]), pdf
+
+
 def hero_wavelengths(u, count: int = HERO_WAVELENGTHS):
-    """Wavelengths (*b, count) nm from uniforms ``u`` (*b,) in [0, 1): the hero lambda_0 =
-    360 + 470 u and its ``count`` - 1 equal rotations in [360, 830) (Wilkie et al. 2014)."""
+    """Wavelengths (*b, count) nm from uniforms ``u`` (*b,) in [0, 1): F^-1 of u and of its
+    ``count`` - 1 equal rotations (u + j / count) mod 1 (Wilkie et al. 2014)."""
     u = jnp.asarray(u, dtype=jnp.float64)
     offsets = (jnp.arange(count, dtype=jnp.float64) / count).reshape((1,) * u.ndim + (count,))
-    fraction = jnp.mod(u[..., None] + offsets, 1.0)
-    return LAMBDA_MIN + fraction * (LAMBDA_MAX - LAMBDA_MIN)
+    v = jnp.mod(u[..., None] + offsets, 1.0)
+    cdf, pdf = _sampling_table()
+    cdf, pdf = jnp.asarray(cdf), jnp.asarray(pdf)
+    bin_index = jnp.clip(jnp.searchsorted(cdf, v, side="right") - 1, 0, pdf.size - 1)
+    offset = (v - cdf[bin_index]) / pdf[bin_index]
+    return jnp.minimum(LAMBDA_MIN + bin_index + jnp.clip(offset, 0.0, 1.0),
+                       jnp.nextafter(LAMBDA_MAX, LAMBDA_MIN))
 
 
-def wavelength_pdf():
-    """The pdf (nm^-1) of each hero wavelength: uniform on [360, 830)."""
-    return 1.0 / (LAMBDA_MAX - LAMBDA_MIN)
+def wavelength_pdf(wavelengths):
+    """The pdf (nm^-1) of each hero wavelength at ``wavelengths`` (*b,) nm (0 outside the
+    band)."""
+    _, pdf = _sampling_table()
+    lam = jnp.asarray(wavelengths, dtype=jnp.float64)
+    bin_index = jnp.clip(jnp.floor(lam - LAMBDA_MIN).astype(jnp.int32), 0, pdf.size - 1)
+    inside = (lam >= LAMBDA_MIN) & (lam < LAMBDA_MAX)
+    return jnp.where(inside, jnp.asarray(pdf)[bin_index], 0.0)
 
 
 def cmf(wavelengths):
@@ -102,7 +127,8 @@ def film_rgb(wavelengths, radiance):
     (mean over the N of L xbar / p) -> RGB. ``radiance`` may carry extra axes before the last
     (e.g. (n, bounces, N)) when ``wavelengths`` broadcasts against it."""
     radiance = jnp.asarray(radiance, dtype=jnp.float64)
-    weights = cmf(wavelengths) / wavelength_pdf()  # (*b, N, 3)
+    pdf = wavelength_pdf(wavelengths)
+    weights = cmf(wavelengths) / jnp.where(pdf > 0, pdf, 1.0)[..., None]  # (*b, N, 3)
     weights = jnp.broadcast_to(weights, radiance.shape + (3,))
     xyz = jnp.mean(radiance[..., None] * weights, axis=-2)
     return xyz @ jnp.asarray(xyz_to_rgb_matrix()).T

@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from geodesic._spectral import (LAMBDA_MAX, LAMBDA_MIN, film_rgb, hero_wavelengths,
+from geodesic._spectral import (LAMBDA_MAX, LAMBDA_MIN, cmf, film_rgb, hero_wavelengths,
                                 wavelength_pdf)
 from scenes._color import blackbody_rgb
 from scenes._spectrum import (blackbody_luminance, blackbody_spectrum, d65, emitter_coefficients,
@@ -20,26 +20,46 @@ _REFLECTANCES = [(0.885809, 0.698859, 0.666422), (0.105421, 0.37798, 0.076425),
                  (0.570068, 0.0430135, 0.0443706), (0.9, 0.05, 0.95), (0.97, 0.96, 0.98)]
 
 
-def test_hero_wavelengths_are_equal_rotations_in_the_band():
+def _cdf_numeric(lam):
+    """F(lambda) by integrating wavelength_pdf on a fine grid (independent of its table)."""
+    grid = np.linspace(LAMBDA_MIN, LAMBDA_MAX, 470 * 64 + 1)
+    mid = 0.5 * (grid[1:] + grid[:-1])
+    cdf = np.concatenate([[0.0], np.cumsum(np.asarray(wavelength_pdf(jnp.asarray(mid)))
+                                           * np.diff(grid))])
+    return np.interp(lam, grid, cdf)
+
+
+def test_wavelength_pdf_is_a_density_proportional_to_the_cmfs():
+    lam = jnp.linspace(LAMBDA_MIN, LAMBDA_MAX, 470 * 8, endpoint=False) + 1 / 16
+    pdf = np.asarray(wavelength_pdf(lam))
+    assert np.all(pdf > 0)
+    assert pdf.sum() / 8 == pytest.approx(1.0, abs=1e-12)  # integral over the band
+    assert float(wavelength_pdf(359.0)) == 0.0 and float(wavelength_pdf(830.0)) == 0.0
+    # proportional to xbar + ybar + zbar (bin means): the peak sits at the CMF sum's peak
+    total = np.asarray(cmf(lam)).sum(axis=1)
+    assert abs(float(lam[np.argmax(pdf)]) - float(lam[np.argmax(total)])) < 2.0
+
+
+def test_hero_wavelengths_are_equal_rotations_in_the_cdf():
     u = np.array([0.0, 0.3, 0.999999])
     lam = np.asarray(hero_wavelengths(jnp.asarray(u), 4))
     assert lam.shape == (3, 4)
     assert np.all(lam >= LAMBDA_MIN) and np.all(lam < LAMBDA_MAX)
-    np.testing.assert_allclose(lam[:, 0], LAMBDA_MIN + u * 470.0, rtol=0, atol=1e-9)
-    # every pair of consecutive wavelengths is a quarter of the band apart, modulo the band
-    gaps = np.mod(np.diff(lam, axis=1), 470.0)
-    np.testing.assert_allclose(gaps, 117.5, rtol=0, atol=1e-9)
-    assert wavelength_pdf() == pytest.approx(1.0 / 470.0)
+    # F(lambda_j) = (u + j / 4) mod 1: the CDF integrated here from the pdf, to 1e-9
+    expected = np.mod(u[:, None] + np.arange(4) / 4, 1.0)
+    np.testing.assert_allclose(_cdf_numeric(lam), expected, rtol=0, atol=1e-9)
 
 
-def test_hero_wavelengths_are_each_uniform():
-    # the j-th wavelength of a uniform u is uniform: its histogram over 10 bins of the band
-    u = (np.arange(100000) + 0.5) / 100000
+def test_hero_wavelengths_follow_their_pdf():
+    # each lambda_j of stratified u: its histogram over 10 bins equals n x the pdf's mass there
+    n = 100000
+    u = (np.arange(n) + 0.5) / n
     lam = np.asarray(hero_wavelengths(jnp.asarray(u), 4))
+    edges = np.linspace(LAMBDA_MIN, LAMBDA_MAX, 11)
+    expected = n * np.diff(_cdf_numeric(edges))
     for j in range(4):
-        counts, _ = np.histogram(lam[:, j], bins=10, range=(LAMBDA_MIN, LAMBDA_MAX))
-        # a stratified u hits each bin 10000 +- 1 times
-        assert np.all(np.abs(counts - 10000) <= 1)
+        counts, _ = np.histogram(lam[:, j], bins=edges)
+        assert np.all(np.abs(counts - expected) <= 2)  # stratified: off by rounding only
 
 
 @pytest.mark.parametrize("rgb", _REFLECTANCES)
@@ -92,11 +112,12 @@ def test_film_maps_an_upsampled_rgb_emitter_back_to_its_rgb(rgb):
 
 def test_hero_film_estimator_agrees_with_the_1nm_rule():
     """film_rgb (the render-side estimator, mean of L xbar / p over hero wavelengths) over a
-    stratified set of 2000 heroes x 4 equals the host's 1 nm sum: both are quadratures of
-    the same integral of piecewise-linear CMFs times a smooth spectrum; 8000 evenly spaced
-    nodes against 471, agreement to 1e-4 relative."""
+    stratified set of 20000 heroes x 4 equals the host's 1 nm sum: both are quadratures of
+    the same integral of piecewise-linear CMFs times a smooth spectrum (80000 nodes spread by
+    the pdf against 471 even ones; measured 2e-5 apart, each ~1e-5 from a 0.005 nm midpoint
+    sum), agreement to 1e-4 relative."""
     c, s = emitter_coefficients((18.387, 13.9873, 6.75357))
-    u = (jnp.arange(2000) + 0.5) / 2000
+    u = (jnp.arange(20000) + 0.5) / 20000
     lam = hero_wavelengths(u, 4)
     radiance = emitter_spectrum(c, s, lam)
     estimate = np.asarray(film_rgb(lam, radiance)).mean(axis=0)
