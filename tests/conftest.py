@@ -1,15 +1,28 @@
+import atexit
 import gc
 import os
+import shutil
+import tempfile
 
-# the tests compile in memory only: the command line's on-disk program cache
-# (geodesic._compile_cache) stays off unless a run asks for it
-os.environ.setdefault("BEAMTRACER_CACHE_DIR", "off")
+# One on-disk program cache for the whole test run, empty when the run starts (as in CI) and
+# removed when it ends: the test modules compile many of the same programs (jax's in-memory
+# caches are dropped after each module, below), and the command-line subprocesses and
+# tracing workers the tests start read it too (they inherit $BEAMTRACER_CACHE_DIR). A run
+# may name its own place, or "off", in $BEAMTRACER_CACHE_DIR.
+if "BEAMTRACER_CACHE_DIR" not in os.environ:
+    _RUN_CACHE = tempfile.mkdtemp(prefix="beamtracer-test-xla-")
+    os.environ["BEAMTRACER_CACHE_DIR"] = _RUN_CACHE
+    atexit.register(shutil.rmtree, _RUN_CACHE, ignore_errors=True)
 
 import jax
 import pytest
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_rank_promotion", "raise")
+
+from geodesic._compile_cache import enable_compile_cache  # noqa: E402
+
+enable_compile_cache()
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -22,3 +35,17 @@ def _free_compiled_programs():
     yield
     jax.clear_caches()
     gc.collect()
+
+
+@pytest.fixture
+def empty_compile_cache(tmp_path):
+    """Point this process's on-disk program cache at an empty folder for one test (one that
+    measures compiling: the run's shared cache would turn its compiles into loads)."""
+    from jax._src import compilation_cache
+
+    before = jax.config.jax_compilation_cache_dir
+    compilation_cache.reset_cache()
+    jax.config.update("jax_compilation_cache_dir", str(tmp_path))
+    yield tmp_path
+    compilation_cache.reset_cache()
+    jax.config.update("jax_compilation_cache_dir", before)

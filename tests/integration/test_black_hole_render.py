@@ -150,10 +150,11 @@ def _keplerian_g(r, b, camera_ratio, a):
     return camera_ratio / (u_t * (1.0 - omega * b))
 
 
-def test_a_render_reports_the_compiling_it_waited_for():
+def test_a_render_reports_the_compiling_it_waited_for(empty_compile_cache):
     # compile_seconds comes from jax's compile events, its tracing workers' included; the
-    # caches are dropped first, so this render compiles at least its shading here: more than
-    # nothing, never more than the render took; the same frame again compiles nothing new
+    # caches are dropped first (the on-disk one is empty), so this render compiles at least its
+    # shading here: more than nothing, never more than the render took; the same frame again
+    # compiles nothing new
     jax.clear_caches()
     scene = load("schwarzschild_disk", overrides=["camera.width=16", "camera.height=9"])
     first = render(scene).metadata
