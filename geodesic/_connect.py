@@ -17,6 +17,13 @@ This is the class the renderer's next-event estimation samples; every other geod
 x to y (crossing the plane before, e.g. under the inner edge, or around the hole) is left to
 BSDF sampling (``geodesic._light_sampling``).
 
+The class holds one geodesic per y in Schwarzschild: the orbit lies in the plane through
+the hole, x and y; a first crossing at y sweeps the angle between them the short way
+(< pi: the long way crosses the plane at the antipode of y first), and along the rays from x
+the swept angle grows monotonically with the launch angle toward the critical one, so each
+winding has one image (the primary here; the secondary images sweep 2 pi minus it). In Kerr
+this is assumed, not proven (the test scenes are Schwarzschild).
+
 **Newton** on the launch direction: w(a, b) = normalize(w_k + a t_1 + b t_2) (t_1, t_2 an
 orthonormal pair perpendicular to w_k: (a, b) are orthonormal angles, so da db is the solid
 angle at x), traced as a beam whose deviation vectors are d(x, p)/d(a, b) (``jax.jvp`` of

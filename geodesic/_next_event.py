@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import jax
 import numpy as np
 
 from . import _rng
@@ -45,6 +46,12 @@ class NeeStats:
     iterations: int = 0  # traces spent by Newton, summed over the connections
 
 
+@jax.jit
+def _uniforms(seed, pixel_index, sample_index, dims):
+    """The uniforms (n, k) of dimensions ``dims`` (n, k) of each row's (pixel, sample)."""
+    return _rng.uniform(seed, pixel_index[:, None], sample_index[:, None], dims)
+
+
 def side_normal(world_normal, normal, wo):
     """The world normal (n, 3) turned to the side of the surface that ``wo`` leaves from
     (tetrad-frame ``normal``, ``wo``)."""
@@ -69,9 +76,9 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
     light = np.zeros((m, 3))
     dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * vertex["depth"])[:, None].astype(np.uint32) \
         + np.array([1, 2], np.uint32)[None, :]
-    u = np.asarray(_rng.uniform(np.uint32(settings.seed),
-                                vertex["pixel_index"][:, None].astype(np.uint32),
-                                vertex["sample_index"][:, None].astype(np.uint32), dims))
+    u = padded(lambda *a: _uniforms(np.uint32(settings.seed), *a),
+               vertex["pixel_index"].astype(np.uint32),
+               vertex["sample_index"].astype(np.uint32), dims)
     r_y, phi_y, p_y = sample_disk(disk, u)
     sides = side_normal(vertex["world_normal"], vertex["normal"], vertex["wo"])
     mass = float(getattr(metric, "mass", 1.0))
