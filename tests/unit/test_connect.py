@@ -16,7 +16,7 @@ import pytest
 from scipy import integrate
 
 import metrics
-from geodesic._connect import (angular_diameter_distance, connect, connection_stops,
+from geodesic._connect import (angular_diameter_distance, connect, connection_stops, trace_launch,
                                launch_beams, padded, straight_line_guess)
 from geodesic._light_sampling import disk_density, in_support, power_heuristic, sample_disk
 from geodesic._stops import Stops, world_position
@@ -182,3 +182,27 @@ def test_power_heuristic_and_support_rule():
     # turned away: out
     sides = down * np.array([[1.0], [1.0], [-1.0]])
     np.testing.assert_array_equal(in_support(vertex, sides, r, phi), [True, False, False])
+
+
+def test_jacobian_of_the_hit_is_the_finite_difference_of_traced_hits():
+    """J = d(r, phi)_hit / d(a, b) from the deviation vectors (slid onto the plane) equals the
+    central difference of two traced rays +-1e-5 rad apart in each launch angle, to 1e-6
+    relative (the difference's truncation error ~ (1e-5)^2, its rounding ~ 1e-11 / 1e-5, far
+    below): the density p_nee = p(y) |det J| that NEE and the MIS weights use rests on it."""
+    metric = metrics.Schwarzschild()
+    vertices = _vertices(metric, 6, seed=8)
+    rng = np.random.default_rng(9)
+    r_y, phi_y = rng.uniform(6.0, 20.0, 6), rng.uniform(-1.0, 2.0, 6)
+    found = _solve(metric, vertices, r_y, phi_y)
+    assert found.converged.all()
+    _, _, _, t_1, t_2 = padded(lambda *a: launch_beams(metric, *a), *vertices, found.w)
+    eps = 1e-5
+    stops = connection_stops(Stops(r_escape=1e4))
+    for k, tangent in enumerate((t_1, t_2)):
+        plus, minus = (trace_launch(metric, *vertices, found.w + sign * eps * tangent, stops,
+                                    SETTINGS, "jax") for sign in (1.0, -1.0))
+        difference = np.stack([plus.x_up[:, 1] - minus.x_up[:, 1],
+                               np.angle(np.exp(1j * (plus.x_up[:, 3] - minus.x_up[:, 3])))],
+                              axis=-1) / (2 * eps)
+        np.testing.assert_allclose(difference, found.jacobian[:, :, k], rtol=0,
+                                   atol=1e-6 * np.abs(found.jacobian).max())
