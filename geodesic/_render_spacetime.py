@@ -55,6 +55,7 @@ from ._render import Image, _tile_order, assemble_image, jittered_positions, ver
 from ._padding import pad_with_first_row
 from ._status import Status
 from ._scatter import scatter
+from . import _spectral_paths
 from ._stops import SHAPE_STATUS_BASE, DiskStop, Stops
 from ._trace import RENDER_TRACE_SETTINGS
 
@@ -202,8 +203,14 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     n = beams.x_up.shape[0]
     pixel_index = np.arange(n) if pixel_index is None else np.asarray(pixel_index)
     max_depth = settings.max_depth if scene.objects else 0
-    radiance = np.zeros((n, 3))
-    by_bounce = np.zeros((n, max_depth + 1, 3))
+    # spectral mode: each path carries camera-frame hero wavelengths (geodesic._spectral_paths)
+    spectral = scene.spectral if settings.color == "spectral" else None
+    n_channels = 3 if spectral is None else spectral.wavelengths
+    wavelengths = (np.zeros((n, 0)) if spectral is None else
+                   _spectral_paths.path_wavelengths(settings.seed, pixel_index,
+                                                    sample_index, n_channels))
+    radiance = np.zeros((n, n_channels))
+    by_bounce = np.zeros((n, max_depth + 1, n_channels))
     channels = {"status": np.full(n, float(Status.FAILED)), "redshift": np.ones(n),
                 "hit.r": np.zeros(n), "hit.phi": np.zeros(n), "hit.object": np.full(n, -1.0),
                 "steps": np.zeros(n), "constraint": np.zeros(n)}
@@ -211,7 +218,8 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     paths = _Paths(path=np.arange(n), x_up=beams.x_up, p_down=beams.p_down,
                    dx_up=beams.dx_up, dp_down=beams.dp_down,
                    pixel_radius=np.broadcast_to(beams.pixel_radius, (n,)).copy(),
-                   throughput=np.ones((n, 3)), camera_energy=np.asarray(camera_energy),
+                   throughput=np.ones((n, n_channels)), camera_energy=np.asarray(camera_energy),
+                   wavelengths=wavelengths,
                    depth=np.zeros(n, np.int64), crossings=np.zeros(n, np.int64),
                    beam=np.ones(n, bool), mis=np.zeros(n, bool), bsdf_pdf=np.zeros(n),
                    vertex_world=np.zeros((n, 3)), vertex_side=np.zeros((n, 3)))
@@ -254,6 +262,10 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                 if np.any(rows):
                     light[rows] = _bucketed(lambda f, *fp, s=sky_there: _sky_light(s, fp, f),
                                             filtered[rows], *(a[rows] for a in footprint))
+            if spectral is not None:  # the sky's spectrum, shifted from infinity
+                light = np.asarray(_spectral_paths.sky_light(
+                    spectral, paths.camera_energy[sky], -hits["p_down"][sky, 0],
+                    paths.wavelengths[sky]))
             if side_of is not None:  # and the camera's Doppler boost, as the table path
                 light = light * (paths.camera_energy[sky] ** 4)[:, None]
                 camera_lower = float(scene.camera.l) < 0
@@ -308,6 +320,9 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                                            trace_settings, backend))
         paths = _Paths.concat(going_on)
         first_segment = False
+    if spectral is not None:  # the film: camera-frame spectra to Rec.709
+        radiance, by_bounce = (np.asarray(a) for a in _spectral_paths.film(
+            wavelengths, radiance, by_bounce))
     return radiance, by_bounce, channels
 
 
@@ -332,14 +347,17 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     object_index = hits["status"][rows] - SHAPE_STATUS_BASE
     # textures are filtered over the camera's beams only (scattered rays: point lookups)
     dx_vertex = np.where(paths.beam[rows][:, None, None], hits["dx_up"][rows], 0.0)
+    spectral = scene.spectral if settings.color == "spectral" else None
+    extra = () if spectral is None else (paths.wavelengths[rows],)  # camera-frame nm
     out = _bucketed(
-        lambda *a: scatter(scene.spacetime, scene.objects, np.uint32(settings.seed), *a,
-                           max_depth=max_depth, rr_depth=settings.rr_depth),
+        lambda *a: scatter(scene.spacetime, scene.objects, np.uint32(settings.seed), *a[:10],
+                           max_depth=max_depth, rr_depth=settings.rr_depth, spectral=spectral,
+                           wavelengths=a[10] if extra else None),
         hits["x_up"][rows], hits["p_down"][rows], object_index.astype(np.int32),
         paths.throughput[rows], paths.camera_energy[rows], paths.depth[rows],
         pixel_index[paths.path[rows]].astype(np.uint32),
         np.full(rows.size, sample_index, np.uint32), dx_vertex,
-        paths.pixel_radius[rows] * TEXTURE_FOOTPRINT_SCALE)
+        paths.pixel_radius[rows] * TEXTURE_FOOTPRINT_SCALE, *extra)
     add(rows, out["emitted"])
     _first_emission(channels, first_emission, paths.path[rows], out["redshift"],
                     hits["x_up"][rows, 1], hits["x_up"][rows, 3], object_index)

@@ -13,6 +13,9 @@ starts with frequency 1 in the surface's frame, so its ``camera_energy`` is that
 mode an RGB emitter is not shifted (its colour has no spectrum to shift), a blackbody emitter
 is (exactly: it is a blackbody at g T); the disk's emission is evaluated at the whole path's
 shift (exact for grey reflectances), the sky is not shifted (as for the camera's own rays).
+In spectral mode (``render.color = "spectral"``) nothing is approximate: the path carries
+camera-frame wavelengths, reflectance and emission are evaluated at g lambda and the light
+scaled by g^5 (:mod:`geodesic._spectral_paths`).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from . import _rng
 from ._stops import world_position
 from ._surfaces import footprint_on_surface, leave_surface, surface_frame
 from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
+from ._spectral_paths import shifted
 from ._vertex import emitted, materials, russian_roulette, sample_bsdf, select_rows
 
 #: random dimensions of the path: 0-1 jitter the pixel sample, each scattering d uses the 8
@@ -73,7 +77,7 @@ def vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_r
 @functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
 def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camera_energy,
             depth, pixel_index, sample_index, dx_up, footprint_radius, *, max_depth: int,
-            rr_depth: int):
+            rr_depth: int, spectral=None, wavelengths=None):
     """One vertex for n rays that stopped on shape ``object_index`` (n,) at (``x_up``,
     ``p_down``) (n, 4) with path ``throughput`` (n, 3), ``camera_energy`` (n,) and
     ``depth`` (n,) scatterings so far; ``dx_up`` (n, 2, 4) the beam's deviation vectors at
@@ -89,6 +93,11 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
     direction ``wi`` (n, 3), its solid-angle ``pdf`` (n,) and ``delta`` (n,) flag, and the
     frame of :func:`vertex_setup` (``tetrad``, ``normal``, ``wo``, ``level``, ``omega``,
     ``world_normal``).
+
+    Spectral mode: ``spectral`` (the scene's :class:`geodesic._spectral.AbstractSpectralScene`)
+    and the path's camera-frame ``wavelengths`` (n, N); the throughputs are then (n, N), the
+    BSDF and the emitter are evaluated at the local wavelengths g lambda and the emission is
+    scaled by g^5 (:mod:`geodesic._spectral_paths`).
     """
     v = vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius)
     tetrad, normal, wo_frame, energy = v["tetrad"], v["normal"], v["wo"], v["energy"]
@@ -96,7 +105,15 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
     uv, world = v["uv"], v["world"]
     redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
 
-    light = throughput * emitted(objects, object_index, dot(normal, wo_frame), redshift)
+    if spectral is None:
+        light = throughput * emitted(objects, object_index, dot(normal, wo_frame), redshift)
+    else:
+        local, factor = shifted(redshift, wavelengths)
+        objects_here = spectral.resolve_objects(objects, local)
+        bsdfs, _ = materials(objects_here)
+        light = throughput * factor * emitted(objects_here, object_index,
+                                              dot(normal, wo_frame),
+                                              channels=wavelengths.shape[-1])
 
     dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * depth)[:, None].astype(jnp.uint32) \
         + jnp.arange(DIMS_PER_BOUNCE, dtype=jnp.uint32)[None, :]

@@ -1049,13 +1049,15 @@ def _spectral_scene(scene, ctx):
 
     from ._spectral_scene import SpectralSceneError, build_spectral_scene
 
-    flat = (not isinstance(scene.camera, AbstractBeamCamera)
-            and isinstance(scene.spacetime, (Minkowski, type(None))))
-    if not flat:
+    if isinstance(scene.spacetime, AbstractSphericalWormhole):
         raise ctx.error(("render", "color"), found="spectral",
-                        expected='"rgb" in a curved spacetime',
-                        reason="spectral transport is built for flat scenes (straight lines) "
-                        "only so far")
+                        expected='"rgb" in a wormhole spacetime',
+                        reason="spectral transport is built for flat scenes and black holes "
+                        "(two skies are not upsampled)")
+    if scene.disk is not None:
+        raise ctx.error(("render", "color"), found="spectral",
+                        expected='"rgb" in a scene with a [disk]',
+                        reason="the accretion disk has no spectral shading yet")
     try:
         return build_spectral_scene(scene, HERO_WAVELENGTHS)
     except SpectralSceneError as error:

@@ -160,6 +160,11 @@ class SpectralScene(AbstractSpectralScene):
     wavelengths: int = static_field(default=4)
 
     def resolve(self, objects, sky, wavelengths):
+        return self.resolve_objects(objects, wavelengths), SampledSky(self.sky.at(wavelengths))
+
+    def resolve_objects(self, objects, wavelengths):
+        """The objects alone at per-row ``wavelengths`` (n, N) (a curved vertex: the local
+        wavelengths of its frame)."""
         resolved_bsdfs: dict[int, AbstractBSDF] = {}
         out = []
         for index, obj in enumerate(objects):
@@ -171,7 +176,7 @@ class SpectralScene(AbstractSpectralScene):
                 emitter = SampledEmitter(self.emitters[index].at(wavelengths),
                                          bool(getattr(obj.emitter, "two_sided", False)))
             out.append(dataclasses.replace(obj, bsdf=resolved_bsdfs[key], emitter=emitter))
-        return tuple(out), SampledSky(self.sky.at(wavelengths))
+        return tuple(out)
 
     def _bsdf_at(self, bsdf, index, wavelengths):
         names = self.bsdf_fields[index]

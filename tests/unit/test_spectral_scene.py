@@ -112,9 +112,11 @@ def test_spectral_refuses_white_balanced_blackbodies():
     assert error.key_path == "shapes[0].emitter.radiance" and "white" in str(error)
 
 
-def test_spectral_refuses_curved_spacetimes():
+def test_spectral_refuses_disks_and_wormholes():
     error = _error("schwarzschild_disk", ["render.color=spectral"])
-    assert error.key_path == "render.color"
+    assert error.key_path == "render.color" and "disk" in str(error)
+    error = _error("ellis_wormhole", ["render.color=spectral"])
+    assert error.key_path == "render.color" and "wormhole" in str(error)
 
 
 def test_cli_exits_2_on_a_bad_color(tmp_path, capsys):

@@ -1,0 +1,88 @@
+"""Spectral transport through curved space: a reflected blackbody seen through a shift.
+
+A static camera at r_c = 12 M looks at a static Lambertian sphere of radius R = 4 M centred on
+a Schwarzschild hole, lit by a constant sky glowing as a blackbody at T (the frame of static
+observers at infinity). R > 3 M, so every ray leaving the sphere's surface outward escapes:
+one scattering (max_depth 1) sees the whole sky. Closed forms (G = c = M = 1):
+
+* sky pixels: the camera's static frame sees the sky blueshifted by g = 1 / sqrt(1 - 2/r_c),
+  I_lambda(lambda) = g^5 I_lambda,sky(g lambda), which for a blackbody is B_lambda(lambda; g T);
+* sphere pixels: the sky reaches the surface shifted by g1 = 1 / sqrt(1 - 2/R), is reflected
+  by rho at the surface's wavelength, and reaches the camera shifted by g2 = sqrt(1 - 2/R) /
+  sqrt(1 - 2/r_c): I_lambda(lambda) = rho(g2 lambda) B_lambda(lambda; g1 g2 T), g1 g2 = g
+  (a Lambertian under uniform light reflects rho times it).
+
+With spp = 1 each pixel is one path at its pixel's hero wavelengths (``path_wavelengths``,
+the renderer's own draw), so the expected RGB of every pixel is the film of those spectra at
+those wavelengths, computed here from Planck's law at g T (not the renderer's g^5 B(g lambda,
+T)) and the sigmoid at g2 lambda. Tolerance 1e-5 relative: the shifts are exact to ~1e-6
+(the hit radius is located to the integrator's tolerance, as the RGB shell test of
+test_curved_surfaces.py states), and B and rho vary by O(1) relative per unit relative g.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import geodesic
+import scenes
+from geodesic import Status
+from geodesic._spectral import film_rgb
+from geodesic._spectral_paths import path_wavelengths
+from scenes._spectrum import (blackbody_luminance, planck, reflectance_coefficients,
+                              sigmoid_polynomial)
+
+CAMERA_R, SPHERE_R, TEMPERATURE = 12.0, 4.0, 6000.0
+REFLECTANCE = (0.2, 0.5, 0.8)
+WIDTH, HEIGHT = 16, 12
+
+
+def _scene(color):
+    return scenes.load({
+        "spacetime": {"type": "schwarzschild"},
+        "camera": {"type": "pinhole", "position": [CAMERA_R, "90 deg", "0 deg"],
+                   "frame": "static", "look_at": "center", "fov": "60 deg",
+                   "width": WIDTH, "height": HEIGHT},
+        "sky": {"type": "constant", "radiance": {"type": "blackbody",
+                                                 "temperature": TEMPERATURE}},
+        "render": {"spp": 1, "max_depth": 1, "color": color},
+        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": SPHERE_R,
+                    "bsdf": {"type": "lambertian", "reflectance": list(REFLECTANCE)}}]})
+
+
+@pytest.fixture(scope="module")
+def spectral_image():
+    return geodesic.render(_scene("spectral"))
+
+
+def _expected(wavelengths, reflectance_shift):
+    """Film RGB (n, 3) of rho(g2 lambda) B(lambda; g T) / Y(T) at per-pixel wavelengths."""
+    g = 1.0 / np.sqrt(1.0 - 2.0 / CAMERA_R)
+    lam = jnp.asarray(wavelengths)
+    spectrum = planck(lam, g * TEMPERATURE) / blackbody_luminance(TEMPERATURE)
+    if reflectance_shift is not None:
+        spectrum = spectrum * sigmoid_polynomial(reflectance_coefficients(REFLECTANCE),
+                                                 reflectance_shift * lam)
+    return np.asarray(film_rgb(lam, spectrum))
+
+
+def test_reflected_blackbody_has_the_colour_of_the_shifted_spectrum(spectral_image):
+    status = spectral_image.channels["status"].ravel()
+    sphere = np.flatnonzero(status == int(Status.SURFACE))
+    sky = np.flatnonzero(status == int(Status.SKY))
+    assert sphere.size > 50 and sky.size > 20
+    wavelengths = path_wavelengths(0, np.arange(WIDTH * HEIGHT), 0, 4)
+    rgb = spectral_image.rgb.reshape(-1, 3)
+    g2 = np.sqrt(1.0 - 2.0 / SPHERE_R) / np.sqrt(1.0 - 2.0 / CAMERA_R)
+    np.testing.assert_allclose(spectral_image.channels["redshift"].ravel()[sphere], g2,
+                               rtol=0, atol=1e-6)
+    np.testing.assert_allclose(rgb[sphere], _expected(wavelengths[sphere], g2), rtol=1e-5,
+                               atol=1e-9)
+    np.testing.assert_allclose(rgb[sky], _expected(wavelengths[sky], None), rtol=1e-5,
+                               atol=1e-9)
+    # not the unshifted reflectance: rho(lambda) instead of rho(g2 lambda) is far off
+    unshifted = _expected(wavelengths[sphere], 1.0)
+    assert np.median(np.abs(rgb[sphere] - unshifted) / np.abs(unshifted).max(axis=1,
+                                                                            keepdims=True)) > 0.05
