@@ -86,3 +86,33 @@ def test_reflected_blackbody_has_the_colour_of_the_shifted_spectrum(spectral_ima
     unshifted = _expected(wavelengths[sphere], 1.0)
     assert np.median(np.abs(rgb[sphere] - unshifted) / np.abs(unshifted).max(axis=1,
                                                                             keepdims=True)) > 0.05
+
+
+def test_emitting_shell_is_the_blackbody_at_g_t():
+    """The emission branch: a static camera at r = 5 M inside a shell of radius 8 M that
+    glows as a blackbody at T (luminance 2 at rest, normals inward) sees on every shell pixel
+    g^5 B(g lambda; T) = B(lambda; g T), g = sqrt(1 - 2/8) / sqrt(1 - 2/5) (blueshift: light
+    falls inward), at each pixel's own hero wavelengths: to 1e-5 relative (as above)."""
+    shell_r, camera_r, temperature = 8.0, 5.0, 4000.0
+    scene = scenes.load({
+        "spacetime": {"type": "schwarzschild"},
+        "camera": {"type": "pinhole", "position": [camera_r, "90 deg", "0 deg"],
+                   "frame": "static", "look_at": "center", "fov": "120 deg",
+                   "width": 12, "height": 8},
+        "sky": {"type": "constant", "radiance": 0.0},
+        "render": {"spp": 1, "max_depth": 0, "color": "spectral"},
+        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": shell_r,
+                    "flip_normals": True, "bsdf": {"type": "lambertian", "reflectance": 0.0},
+                    "emitter": {"type": "blackbody", "temperature": temperature,
+                                "scale": 2.0}}]})
+    image = geodesic.render(scene)
+    shell = np.flatnonzero(image.channels["status"].ravel() == int(Status.SURFACE))
+    assert shell.size > 20
+    g = np.sqrt(1 - 2 / shell_r) / np.sqrt(1 - 2 / camera_r)
+    lam = jnp.asarray(path_wavelengths(0, np.arange(12 * 8), 0, 4)[shell])
+    expected = np.asarray(film_rgb(lam, 2.0 * planck(lam, g * temperature)
+                                   / blackbody_luminance(temperature)))
+    np.testing.assert_allclose(image.rgb.reshape(-1, 3)[shell], expected, rtol=1e-5, atol=1e-12)
+    # the horizon adds nothing
+    horizon = image.channels["status"].ravel() == int(Status.HORIZON)
+    assert horizon.sum() > 5 and np.all(image.rgb.reshape(-1, 3)[horizon] == 0)
