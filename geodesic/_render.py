@@ -201,6 +201,9 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     False. ``transport`` replaces the scene's own (``make_transport(scene)``), e.g. geodesics
     in a chart placed away from the scene.
     """
+    if scene.settings.color == "spectral" and scene.spectral is None:
+        raise ValueError('render.color = "spectral" needs the scene\'s spectra '
+                         "(Scene.spectral): load the scene with scenes.load")
     if isinstance(scene.spacetime, AbstractSphericalWormhole) and not scene.objects:
         # nothing but the two skies: every pixel is a lookup in the 1-D table
         from ._render_wormhole import render_wormhole
@@ -222,9 +225,6 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     static = _Static(settings.max_depth, settings.rr_depth, settings.bounce_channels,
                      LightTable.build(scene.objects))
     if settings.color == "spectral":
-        if scene.spectral is None:
-            raise ValueError('render.color = "spectral" needs the scene\'s spectra: load the '
-                             "scene with scenes.load")
         content = content + (scene.spectral,)
         static = dataclasses.replace(static, color="spectral")
     seed = jnp.asarray(settings.seed, dtype=jnp.uint32)

@@ -26,10 +26,10 @@ import jax
 import jax.numpy as jnp
 
 from . import _rng
+from ._spectral_paths import shifted
 from ._stops import world_position
 from ._surfaces import footprint_on_surface, leave_surface, surface_frame
 from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
-from ._spectral_paths import shifted
 from ._vertex import emitted, materials, russian_roulette, sample_bsdf, select_rows
 
 #: random dimensions of the path: 0-1 jitter the pixel sample, each scattering d uses the 8

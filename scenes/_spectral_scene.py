@@ -1,4 +1,5 @@
-"""A scene's colours as spectra (``[render] color = "spectral"``), built at load, resolved per batch.
+"""A scene's colours as spectra (``[render] color = "spectral"``): built at load, resolved per
+batch.
 
 At load (:func:`build_spectral_scene`) every colour of the scene is turned into a spectrum
 once, on the host (``scenes/_spectrum.py``):

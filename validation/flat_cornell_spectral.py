@@ -128,14 +128,14 @@ def run(quick=False, out=_common.DEFAULT_OUT):
                             float(np.sum(np.abs(z) > 3)), 0, source=source,
                             why="the issue's bound: each block within 3 sigma, on (spectral - "
                                 f"mitsuba spectral) - (rgb - mitsuba rgb); {z.size} tests"))
-    notes = [f"64x64, ours {spp} spp per mode ({result['seconds']:.1f} s for both), mitsuba "
-             f"8 x 1024 spp; spectral image mean relative sigma "
-             f"{np.round(result['relative_sigma'], 5)}",
-             f"max |z| of the spectral transport test {np.abs(z).max():.2f}; direct spectral vs "
+    notes = [(f"64x64, ours {spp} spp per mode ({result['seconds']:.1f} s for both), mitsuba "
+              f"8 x 1024 spp; spectral image mean relative sigma "
+              f"{np.round(result['relative_sigma'], 5)}"),
+             (f"max |z| of the spectral transport test {np.abs(z).max():.2f}; direct spectral vs "
              f"mitsuba spectral: max |z| {np.abs(result['z']).max():.2f}, "
              f"{int(np.sum(np.abs(result['z']) > 3))} beyond 3; RGB vs mitsuba scalar_rgb (the "
              f"shared offset): max |z| {np.abs(result['z_rgb']).max():.2f}, image means "
-             f"{np.round(result['relative_rgb'], 5)}"]
+             f"{np.round(result['relative_rgb'], 5)}")]
 
     def draw(plt):
         fig, axes = plt.subplots(1, 3, figsize=(9.5, 3))

@@ -119,6 +119,16 @@ def test_spectral_refuses_disks_and_wormholes():
     assert error.key_path == "render.color" and "wormhole" in str(error)
 
 
+def test_render_refuses_a_spectral_scene_without_its_spectra():
+    import dataclasses
+
+    import geodesic
+
+    scene = scenes.load(_scene({"type": "lambertian"}))
+    with pytest.raises(ValueError, match="spectra"):
+        geodesic.render(dataclasses.replace(scene, spectral=None))
+
+
 def test_cli_exits_2_on_a_bad_color(tmp_path, capsys):
     out = tmp_path / "x.exr"
     assert main(["render", "furnace", "-o", str(out), "--set", "render.color=hsv", "-q"]) == 2
