@@ -37,14 +37,18 @@ from scenes._spectrum import (blackbody_luminance, planck, reflectance_coefficie
 CAMERA_R, SPHERE_R, TEMPERATURE = 12.0, 4.0, 6000.0
 REFLECTANCE = (0.2, 0.5, 0.8)
 WIDTH, HEIGHT = 16, 12
+FOV = "60 deg"
 
 
-def _scene(color):
+def _scene(color, speed=0.0):
     return scenes.load({
         "spacetime": {"type": "schwarzschild"},
         "camera": {"type": "pinhole", "position": [CAMERA_R, "90 deg", "0 deg"],
-                   "frame": "static", "look_at": "center", "fov": "60 deg",
-                   "width": WIDTH, "height": HEIGHT},
+                   "look_at": "center", "fov": FOV, "width": WIDTH, "height": HEIGHT,
+                   # at a = 0 the ZAMO is the static observer; a boost relative to it,
+                   # toward the hole: along the view axis (-r-hat of the frame)
+                   **({"frame": "static"} if speed == 0 else
+                      {"frame": "zamo", "speed": speed, "direction": [-1, 0, 0]})},
         "sky": {"type": "constant", "radiance": {"type": "blackbody",
                                                  "temperature": TEMPERATURE}},
         "render": {"spp": 1, "max_depth": 1, "color": color},
@@ -57,14 +61,16 @@ def spectral_image():
     return geodesic.render(_scene("spectral"))
 
 
-def _expected(wavelengths, reflectance_shift):
-    """Film RGB (n, 3) of rho(g2 lambda) B(lambda; g T) / Y(T) at per-pixel wavelengths."""
-    g = 1.0 / np.sqrt(1.0 - 2.0 / CAMERA_R)
+def _expected(wavelengths, reflectance_shift, doppler=1.0):
+    """Film RGB (n, 3) of rho(g2 lambda) B(lambda; g T) / Y(T) at per-pixel wavelengths;
+    ``doppler`` (n,) multiplies both shifts (a moving camera's factor)."""
+    doppler = np.asarray(doppler)[..., None]
+    g = doppler / np.sqrt(1.0 - 2.0 / CAMERA_R)
     lam = jnp.asarray(wavelengths)
     spectrum = planck(lam, g * TEMPERATURE) / blackbody_luminance(TEMPERATURE)
     if reflectance_shift is not None:
         spectrum = spectrum * sigmoid_polynomial(reflectance_coefficients(REFLECTANCE),
-                                                 reflectance_shift * lam)
+                                                 reflectance_shift * doppler * lam)
     return np.asarray(film_rgb(lam, spectrum))
 
 
@@ -116,3 +122,37 @@ def test_emitting_shell_is_the_blackbody_at_g_t():
     # the horizon adds nothing
     horizon = image.channels["status"].ravel() == int(Status.HORIZON)
     assert horizon.sum() > 5 and np.all(image.rgb.reshape(-1, 3)[horizon] == 0)
+
+
+def test_reflected_blackbody_through_a_doppler_shift():
+    """The same sphere and sky seen by a camera boosted toward the hole at v = 0.5 relative to
+    the static frame: every photon the static observer there measures at nu_s reaches the
+    moving camera at nu_s D, D = 1 / (gamma (1 - v cos theta')), theta' the angle between the
+    pixel's view direction and the velocity in the camera's frame (the pinhole's
+    cos theta' = 1 / sqrt(1 + X^2 + Y^2), X = (2x/W - 1) tan(fov/2), Y = (1 - 2y/H)
+    tan(fov/2) H/W, the boost along the view axis). So the sphere's shift is g2 D per pixel
+    (to 1e-6, as above) and its colour rho(g2 D lambda) B(lambda; g D T), the sky's
+    B(lambda; g D T): to 1e-5 relative (as above), at shifts D from 1.48 to 1.73 (the
+    sphere looks smaller than from the static camera: aberration)."""
+    speed = 0.5
+    image = geodesic.render(_scene("spectral", speed=speed))
+    status = image.channels["status"].ravel()
+    sphere = np.flatnonzero(status == int(Status.SURFACE))
+    sky = np.flatnonzero(status == int(Status.SKY))
+    assert sphere.size > 30 and sky.size > 20
+    tan_half = np.tan(np.radians(float(FOV.split()[0])) / 2)
+    x = (np.arange(WIDTH) + 0.5)[None, :]
+    y = (np.arange(HEIGHT) + 0.5)[:, None]
+    big_x = (2 * x / WIDTH - 1) * tan_half
+    big_y = (1 - 2 * y / HEIGHT) * tan_half * HEIGHT / WIDTH
+    cos_view = (1 / np.sqrt(1 + big_x**2 + big_y**2)).ravel()
+    doppler = 1 / (np.sqrt(1 / (1 - speed**2)) * (1 - speed * cos_view))
+    g2 = np.sqrt(1.0 - 2.0 / SPHERE_R) / np.sqrt(1.0 - 2.0 / CAMERA_R)
+    np.testing.assert_allclose(image.channels["redshift"].ravel()[sphere],
+                               g2 * doppler[sphere], rtol=0, atol=1e-6)
+    wavelengths = path_wavelengths(0, np.arange(WIDTH * HEIGHT), 0, 4)
+    rgb = image.rgb.reshape(-1, 3)
+    np.testing.assert_allclose(rgb[sphere], _expected(wavelengths[sphere], g2, doppler[sphere]),
+                               rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(rgb[sky], _expected(wavelengths[sky], None, doppler[sky]),
+                               rtol=1e-5, atol=1e-9)
