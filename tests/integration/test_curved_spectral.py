@@ -64,7 +64,8 @@ def spectral_image():
 def _expected(wavelengths, reflectance_shift, doppler=1.0):
     """Film RGB (n, 3) of rho(g2 lambda) B(lambda; g T) / Y(T) at per-pixel wavelengths;
     ``doppler`` (n,) multiplies both shifts (a moving camera's factor)."""
-    doppler = np.asarray(doppler)[..., None]
+    doppler = np.asarray(doppler, dtype=np.float64)
+    doppler = doppler[:, None] if doppler.ndim else doppler  # per pixel, over wavelengths
     g = doppler / np.sqrt(1.0 - 2.0 / CAMERA_R)
     lam = jnp.asarray(wavelengths)
     spectrum = planck(lam, g * TEMPERATURE) / blackbody_luminance(TEMPERATURE)
