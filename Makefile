@@ -20,12 +20,13 @@ demo: $(STAMP)
 	$(BIN)/beamtracer render cornell_box -o out/cornell_box.exr
 	@echo "open out/cornell_box.exr (linear) or out/cornell_box.png (preview)"
 
-# two test processes (pytest-xdist): most of the suite is XLA compiling, one core per compile;
+# two test processes (pytest-xdist), each test file whole in one of them (its tests share their
+# compiled programs, as in one process): most of the suite is XLA compiling, one core per compile;
 # they share the run's on-disk program cache (tests/conftest.py). TEST_PROCESSES=0: one process
 TEST_PROCESSES ?= 2
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_PROCESSES)
+	$(BIN)/python -m pytest -q -n $(TEST_PROCESSES) --dist loadfile
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
