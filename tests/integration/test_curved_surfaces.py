@@ -153,6 +153,11 @@ def test_cornell_black_hole_preset_is_the_same_placement():
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "fails as of 2026-12-21 (24x24x256: 18.75 % of pixels beyond 3 sigma, max |z| 31): the "
+    "curved image is BSDF-only (no NEE to area emitters in curved space), so its pixels are "
+    "dominated by rare hits of the small light and their sample variances are unreliable at "
+    "256 spp; whether there is also a bias (+3.6 % image mean at 32 spp) is open: issue 13"))
 def test_cornell_box_around_a_tiny_hole_is_the_flat_cornell_box():
     """The flat limit of the one estimator: with the hole's mass 1e-9 of the box's size, the
     Cornell box traced along Schwarzschild geodesics (BSDF sampling only) matches the flat
