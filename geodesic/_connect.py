@@ -52,7 +52,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._backend import to_numpy
-from ._padding import pad_with_first_row
+from ._padding import padded_call
 from ._backend import trace as trace_on
 from ._beams import Beams
 from ._status import Status
@@ -124,27 +124,19 @@ def plane_jacobian(metric, x_up, p_down, dx_up):
 @jax.jit
 def straight_line_guess(metric, x_up, tetrad, r_y, phi_y):
     """The tetrad direction (n, 3) at ``x_up`` of the world-frame straight line to the disk
-    point (r_y, phi_y) (world position r (cos phi, sin phi, 0)): the world displacement
-    d = y - X(x) written in the tetrad's legs (their world images dX/dx^mu e_a^mu)."""
-    x_world = world_position(metric, x_up)
+    point (r_y, phi_y) (world position r (cos phi, sin phi, 0)): :func:`straight_line_to`."""
     y_world = jnp.stack([r_y * jnp.cos(phi_y), r_y * jnp.sin(phi_y), jnp.zeros_like(r_y)], -1)
+    return straight_line_to(metric, x_up, tetrad, y_world)
+
+
+def straight_line_to(metric, x_up, tetrad, y_world):
+    """The tetrad direction (n, 3) at ``x_up`` of the world-frame straight line to the world
+    points ``y_world`` (n, 3): the displacement d = y - X(x) written in the tetrad's legs
+    (their world images dX/dx^mu e_a^mu). Traceable (not jitted itself)."""
+    x_world = world_position(metric, x_up)
     legs = jnp.einsum("nkm,nam->nak", _world_jacobian(metric, x_up), tetrad[:, 1:, :])
     w = jnp.linalg.solve(jnp.swapaxes(legs, 1, 2), (y_world - x_world)[:, :, None])[:, :, 0]
     return normalize(w)
-
-
-#: host calls of the jitted helpers are padded to a power of two of at least this many rows
-#: (one compiled program for every batch size, as the renderer's shading calls)
-MIN_ROWS = 1 << 10
-
-
-def padded(fn, *arrays):
-    """``fn(*arrays)`` (numpy in, numpy out) on arrays (n, ...) padded by repeats of row 0 to
-    a power of two >= ``MIN_ROWS``, cut back to n rows: a few compiled shapes serve all n."""
-    n = int(np.shape(arrays[0])[0])
-    size = max(MIN_ROWS, 1 << max(n - 1, 0).bit_length())
-    out = fn(*(jnp.asarray(pad_with_first_row(np.asarray(a), size)) for a in arrays))
-    return jax.tree_util.tree_map(lambda v: np.array(v[:n]), out)
 
 
 def _wrap(angle):
@@ -176,7 +168,7 @@ def trace_launch(metric, x_up, tetrad, normal, level, omega, w, stops, settings,
     """Trace the beams leaving the surface toward ``w`` (:func:`launch_beams`): the hits
     (numpy :class:`geodesic._trace.GeodesicHits`)."""
     n = x_up.shape[0]
-    x_new, p_new, dp, _, _ = padded(lambda *a: launch_beams(metric, *a), x_up, tetrad,
+    x_new, p_new, dp, _, _ = padded_call(lambda *a: launch_beams(metric, *a), x_up, tetrad,
                                     normal, level, omega, w)
     beams = Beams(x_up=x_new, p_down=p_new, dx_up=np.zeros_like(dp), dp_down=dp,
                   pixel_radius=np.full(n, BEAM_RADIUS))
@@ -195,11 +187,38 @@ def connect(metric, x_up, tetrad, normal, level, omega, r_y, phi_y, stops, setti
     :func:`connection_stops`; ``settings`` a :class:`geodesic._trace.TraceSettings`.
     Returns a :class:`Connection`; rows that do not converge in ``max_iterations`` traces
     have ``converged`` False (the caller counts them)."""
-    n = x_up.shape[0]
     r_y = np.asarray(r_y, np.float64)
     phi_y = np.asarray(phi_y, np.float64)
-    w = (padded(lambda *v: straight_line_guess(metric, *v), x_up, tetrad, r_y, phi_y)
+    w = (padded_call(lambda *v: straight_line_guess(metric, *v), x_up, tetrad, r_y, phi_y)
          if w_start is None else np.asarray(w_start, np.float64))
+
+    def evaluate(hits, a):
+        in_class = np.asarray(hits.status) == int(Status.DISK)
+        jac = padded_call(lambda *v: plane_jacobian(metric, *v), hits.x_up, hits.p_down,
+                          hits.dx_up)
+        res = np.stack([hits.x_up[:, 1] - r_y[a], _wrap(hits.x_up[:, 3] - phi_y[a])], -1)
+        done = (np.abs(res[:, 0]) <= R_TOLERANCE * (1.0 + r_y[a])) \
+            & (np.abs(res[:, 1]) <= PHI_TOLERANCE)
+        return in_class, jac, res, done
+
+    return newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backend,
+                  evaluate, max_iterations)
+
+
+def newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backend, evaluate,
+           max_iterations=MAX_ITERATIONS):
+    """Newton on the launch direction ``w`` (n, 3) (tetrad frame; the vertex arguments as
+    :func:`connect`'s): each iteration traces the active rows as beams
+    (:func:`trace_launch`, with ``stops``) and asks ``evaluate(hits, rows)`` for
+    (in_class (k,) bool, jac (k, 2, 2) d(residual) / d(a, b), res (k, 2), done (k,) bool)
+    of those rows; rows done and in the class are converged. A step is limited to
+    ``MAX_STEP``; a trial that leaves the class (or is not finite) is replaced by half the
+    last good step from the last good iterate; a row never in the class is given up.
+    Deterministic given its inputs: the class of a connection may be defined by it.
+    Returns a :class:`Connection` (``x_up``, ``p_down``, ``jacobian``, ``det`` of the
+    converged rows' final traces)."""
+    n = x_up.shape[0]
+    w = np.array(w, np.float64)
     out = Connection(converged=np.zeros(n, bool), w=w.copy(), x_up=np.zeros((n, 4)),
                      p_down=np.zeros((n, 4)), jacobian=np.zeros((n, 2, 2)), det=np.zeros(n),
                      iterations=np.zeros(n, np.int64))
@@ -214,14 +233,10 @@ def connect(metric, x_up, tetrad, normal, level, omega, r_y, phi_y, stops, setti
         hits = trace_launch(metric, x_up[a], tetrad[a], normal[a], level[a], omega[a], w[a],
                             stops, settings, backend)
         out.iterations[a] += 1
-        in_class = np.asarray(hits.status) == int(Status.DISK)
-        jac = padded(lambda *v: plane_jacobian(metric, *v), hits.x_up, hits.p_down,
-                     hits.dx_up)
-        res = np.stack([hits.x_up[:, 1] - r_y[a], _wrap(hits.x_up[:, 3] - phi_y[a])], -1)
+        in_class, jac, res, done = evaluate(hits, a)
         finite = np.all(np.isfinite(jac), axis=(1, 2)) & np.all(np.isfinite(res), axis=1)
-        in_class &= finite
-        done = in_class & (np.abs(res[:, 0]) <= R_TOLERANCE * (1.0 + r_y[a])) \
-            & (np.abs(res[:, 1]) <= PHI_TOLERANCE)
+        in_class = in_class & finite
+        done = in_class & done
         rows = a[done]
         out.converged[rows] = True
         out.w[rows] = w[rows]
@@ -230,8 +245,8 @@ def connect(metric, x_up, tetrad, normal, level, omega, r_y, phi_y, stops, setti
         out.jacobian[rows] = jac[done]
         out.det[rows] = np.abs(np.linalg.det(jac[done]))
         # the next iterate: a Newton step from this one, or half the last good step
-        t_1, t_2 = padded(lambda *v: launch_beams(metric, *v)[3:], x_up[a], tetrad[a],
-                          normal[a], level[a], omega[a], w[a])
+        t_1, t_2 = padded_call(lambda *v: launch_beams(metric, *v)[3:], x_up[a], tetrad[a],
+                               normal[a], level[a], omega[a], w[a])
         basis = np.stack([t_1, t_2], axis=1)
         step = np.zeros((a.size, 2))
         step_ok = in_class & (np.abs(np.linalg.det(np.where(in_class[:, None, None], jac,

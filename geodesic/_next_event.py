@@ -18,8 +18,9 @@ import jax
 import numpy as np
 
 from . import _rng
-from ._connect import (_wrap, connect, connection_stops, padded, plane_jacobian, plane_stops,
+from ._connect import (_wrap, connect, connection_stops, plane_jacobian, plane_stops,
                        trace_launch)
+from ._padding import padded_call
 from ._light_sampling import (disk_density, in_support, power_heuristic, sample_disk,
                               vertex_bsdf_toward)
 from ._scatter import DIMS_PER_BOUNCE, FIRST_BOUNCE_DIM
@@ -37,13 +38,16 @@ VISIBILITY_PHI_TOLERANCE = 1e-6
 class NeeStats:
     """Counts over a render: ``connections`` (disk samples in the support, Newton solves
     started) and ``failures`` (solves that did not converge, or whose visibility trace
-    ended neither at y nor on a shape)."""
+    ended neither at y nor on a shape); ``emitter_connections`` and ``emitter_found`` the
+    same for area emitters (whose class includes visibility: no failure count)."""
 
     connections: int = 0
     failures: int = 0
     occluded: int = 0
     unconverged: int = 0  # of the failures: Newton did not converge
     iterations: int = 0  # traces spent by Newton, summed over the connections
+    emitter_connections: int = 0  # emitter points sampled (geodesic._emitter_next_event)
+    emitter_found: int = 0  # of those: connections in the class (converged, unoccluded)
 
 
 @jax.jit
@@ -76,7 +80,7 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
     light = np.zeros((m, 3))
     dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * vertex["depth"])[:, None].astype(np.uint32) \
         + np.array([1, 2], np.uint32)[None, :]
-    u = padded(lambda *a: _uniforms(np.uint32(settings.seed), *a),
+    u = padded_call(lambda *a: _uniforms(np.uint32(settings.seed), *a),
                vertex["pixel_index"].astype(np.uint32),
                vertex["sample_index"].astype(np.uint32), dims)
     r_y, phi_y, p_y = sample_disk(disk, u)
@@ -112,9 +116,9 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
         return light
     v = {k: a[seen] for k, a in sub.items()}
     from ._render_spacetime import _disk_light  # the same disk shading as the BSDF path
-    rgb, _, _ = padded(lambda *a: _disk_light(disk, *a), found.x_up[ok][seen],
+    rgb, _, _ = padded_call(lambda *a: _disk_light(disk, *a), found.x_up[ok][seen],
                        found.p_down[ok][seen], v["redshift"])
-    f_cos, p_bsdf = padded(
+    f_cos, p_bsdf = padded_call(
         lambda *a: vertex_bsdf_toward(metric, scene.objects, *a),
         v["x_up"], v["p_down"], v["object_index"].astype(np.int32), v["dx_up"],
         v["footprint_radius"], found.w[ok][seen])
@@ -134,7 +138,7 @@ def bsdf_hit_weight(scene, hits_x_up, hits_p_down, hits_dx_up, vertex_world, sid
     the BSDF's density ``bsdf_pdf`` (n,) of the sampled direction: the power heuristic
     against p_nee of the same direction (0 off the disk or outside the support)."""
     disk, metric = scene.disk, scene.spacetime
-    jac = padded(lambda *a: plane_jacobian(metric, *a), hits_x_up, hits_p_down, hits_dx_up)
+    jac = padded_call(lambda *a: plane_jacobian(metric, *a), hits_x_up, hits_p_down, hits_dx_up)
     det = np.abs(np.linalg.det(np.where(np.isfinite(jac), jac, 0.0)))
     r, phi = hits_x_up[:, 1], hits_x_up[:, 3]
     mass = float(getattr(metric, "mass", 1.0))

@@ -73,11 +73,12 @@ def pixel_sample_positions(pixel_index, sample_index, seed, width, spp):
     return jnp.stack([px, py], axis=-1)
 
 
-def jittered_positions(pixels, sample: int, seed: int, width: int, spp: int) -> np.ndarray:
-    """Film positions (n, 2) of sample number ``sample`` of each pixel in ``pixels`` (host
-    arrays): :func:`pixel_sample_positions` for one sample index across many pixels."""
+def jittered_positions(pixels, sample, seed: int, width: int, spp: int) -> np.ndarray:
+    """Film positions (n, 2) of sample number ``sample`` (an int, or one per pixel) of each
+    pixel in ``pixels`` (host arrays): :func:`pixel_sample_positions`."""
     return np.asarray(_pixel_sample_positions_jit(
-        np.asarray(pixels, dtype=np.uint32), np.full(np.size(pixels), sample, dtype=np.uint32),
+        np.asarray(pixels, dtype=np.uint32),
+        np.broadcast_to(np.asarray(sample, dtype=np.uint32), (np.size(pixels),)),
         np.uint32(seed), width, spp))
 
 

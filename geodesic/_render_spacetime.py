@@ -46,13 +46,15 @@ from . import _compile_clock
 from ._accumulator import SampleAccumulator
 from ._backend import resolve_backend, to_numpy
 from ._backend import trace as trace_on
-from ._connect import BEAM_RADIUS, launch_beams, padded, plane_stops
+from ._connect import BEAM_RADIUS, launch_beams, plane_stops
 from ._light_sampling import nee_capable, on_disk
 from ._next_event import NeeStats, bsdf_hit_weight, disk_next_event, side_normal
+from ._emitter_next_event import (EmitterLights, emitter_hit_weight, emitter_next_event,
+                                  frame_side)
 from ._beams import Beams
 from ._progress import NoProgress
 from ._render import Image, _tile_order, assemble_image, jittered_positions, version
-from ._padding import pad_with_first_row
+from ._padding import padded_call
 from ._status import Status
 from ._scatter import scatter
 from . import _spectral_paths
@@ -66,22 +68,6 @@ TEXTURE_FOOTPRINT_SCALE = math.sqrt(math.pi)
 
 #: beams traced per batch: bounds memory (the engine's own working batch is smaller)
 BATCH_BEAMS = 1 << 14
-
-
-#: shading calls are padded to a power of two of at least this many rows: their inputs
-#: (the beams that reached the sky, or the disk) have a different count in every batch, and
-#: jax compiles one program per shape (about 1 s each for a star sky, measured: most of a
-#: small frame's time went into such compiles)
-MIN_SHADE_ROWS = 1 << 10
-
-
-def _bucketed(fn, *arrays):
-    """``fn(*arrays)`` on arrays (n, ...) padded by repeats of row 0 to a power of two
-    (>= ``MIN_SHADE_ROWS``), cut back to n rows: a few shapes serve every batch."""
-    n = int(np.shape(arrays[0])[0])
-    size = max(MIN_SHADE_ROWS, 1 << max(n - 1, 0).bit_length())
-    out = fn(*(jnp.asarray(pad_with_first_row(a, size)) for a in arrays))
-    return jax.tree_util.tree_map(lambda v: np.asarray(v)[:n], out)
 
 
 def _direction(theta, phi):
@@ -180,7 +166,7 @@ def _trace_paths(scene, paths, stops, trace_settings, backend, nee=False):
 
 
 def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_settings,
-                 backend, pixel_index=None, sample_index=0, nee=None):
+                 backend, pixel_index=None, sample_index=0, nee=None, emitters=None):
     """Radiance (n, 3), the light per number of scatterings (n, max_depth + 1, 3), and the
     lensing-map channels (dict of (n,)) of the paths through ``pixel_xy``.
 
@@ -192,16 +178,19 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     (:func:`geodesic._scatter.scatter`) into a new segment, traced along geodesics again.
     ``footprint_scale`` widens the sky filter relative to the traced beam; ``backend`` traces;
     ``pixel_index`` (n,) and ``sample_index`` key the random numbers of the scatterings.
-    ``nee``: a :class:`geodesic._next_event.NeeStats` to sample the disk by next-event
-    estimation at every non-delta vertex, combined with BSDF sampling by MIS
-    (:mod:`geodesic._light_sampling`), counting its connections there; None: BSDF sampling
-    only.
+    ``nee``: a :class:`geodesic._next_event.NeeStats` to sample the disk (if any) by
+    next-event estimation at every non-delta vertex, combined with BSDF sampling by MIS
+    (:mod:`geodesic._light_sampling`), and the area emitters ``emitters`` (an
+    :class:`geodesic._emitter_next_event.EmitterLights`, or None) likewise
+    (:mod:`geodesic._emitter_next_event`), counting the connections there; None: BSDF
+    sampling only.
     """
     settings = scene.settings
     beams, camera_energy = _camera_beams(scene.camera, jnp.asarray(pixel_xy), radius_scale)
     beams = jax.tree_util.tree_map(np.asarray, beams)
     n = beams.x_up.shape[0]
     pixel_index = np.arange(n) if pixel_index is None else np.asarray(pixel_index)
+    sample_index = np.broadcast_to(np.asarray(sample_index, np.uint32), (n,))
     max_depth = settings.max_depth if scene.objects else 0
     # spectral mode: each path carries camera-frame hero wavelengths (geodesic._spectral_paths)
     spectral = scene.spectral if settings.color == "spectral" else None
@@ -222,7 +211,11 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                    wavelengths=wavelengths,
                    depth=np.zeros(n, np.int64), crossings=np.zeros(n, np.int64),
                    beam=np.ones(n, bool), mis=np.zeros(n, bool), bsdf_pdf=np.zeros(n),
-                   vertex_world=np.zeros((n, 3)), vertex_side=np.zeros((n, 3)))
+                   vertex_world=np.zeros((n, 3)), vertex_side=np.zeros((n, 3)),
+                   mis_emitter=np.zeros(n, bool), vertex_x=np.zeros((n, 4)),
+                   vertex_tetrad=np.zeros((n, 4, 4)), vertex_normal=np.zeros((n, 3)),
+                   vertex_frame_side=np.zeros((n, 3)), vertex_level=np.zeros(n),
+                   vertex_omega=np.zeros(n), vertex_wi=np.zeros((n, 3)))
     first_emission = np.ones(n, bool)
 
     def add(rows, light):
@@ -236,7 +229,8 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
 
     first_segment = True  # the camera's beams: their first stop is the status channel
     while paths is not None:
-        hits = _trace_paths(scene, paths, stops, trace_settings, backend, nee is not None)
+        hits = _trace_paths(scene, paths, stops, trace_settings, backend,
+                            nee is not None and scene.disk is not None)
         status = hits["status"]
         if first_segment:
             channels["status"][paths.path] = np.where(status >= SHAPE_STATUS_BASE,
@@ -260,7 +254,7 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
             lower_sky = scene.sky if scene.sky_lower is None else scene.sky_lower
             for rows, sky_there in ((~lower, scene.sky), (lower, lower_sky)):
                 if np.any(rows):
-                    light[rows] = _bucketed(lambda f, *fp, s=sky_there: _sky_light(s, fp, f),
+                    light[rows] = padded_call(lambda f, *fp, s=sky_there: _sky_light(s, fp, f),
                                             filtered[rows], *(a[rows] for a in footprint))
             if spectral is not None:  # the sky's spectrum, shifted from infinity
                 light = np.asarray(_spectral_paths.sky_light(
@@ -279,7 +273,7 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
 
         disk = np.flatnonzero(status == int(Status.DISK))
         if disk.size and scene.disk is not None:
-            rgb, alpha, g = _bucketed(lambda *a: _disk_light(scene.disk, *a),
+            rgb, alpha, g = padded_call(lambda *a: _disk_light(scene.disk, *a),
                                       hits["x_up"][disk], hits["p_down"][disk],
                                       paths.camera_energy[disk])
             mis = disk[paths.mis[disk]]  # first crossings after an NEE vertex
@@ -308,6 +302,9 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
             through.dx_up = np.where(camera_rows, through.dx_up, 0.0)
             through.dp_down = np.where(camera_rows, through.dp_down, 0.0)
             through.mis = np.zeros(disk.size, bool)
+            # past a crossing of the plane off the disk the ray is still the vertex's
+            # BSDF sample (the emitter class's trace crosses there too), not past the disk
+            through.mis_emitter = through.mis_emitter & ~on
             keep = ((through.throughput.max(axis=1) > 1e-4)
                     & (through.crossings <= settings.max_crossings))
             going_on.append(through.take(np.flatnonzero(keep)))
@@ -317,7 +314,7 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
             going_on.append(_scatter_paths(scene, paths, hits, shape, max_depth, add,
                                            channels, first_emission, pixel_index,
                                            sample_index, nee, add_next, stops,
-                                           trace_settings, backend))
+                                           trace_settings, backend, emitters))
         paths = _Paths.concat(going_on)
         first_segment = False
     if spectral is not None:  # the film: camera-frame spectra to Rec.709
@@ -339,7 +336,7 @@ def _first_emission(channels, first_emission, path, g, r, phi, obj):
 
 def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emission,
                    pixel_index, sample_index, nee=None, add_next=None, stops=None,
-                   trace_settings=None, backend=None):
+                   trace_settings=None, backend=None, emitters=None):
     """The vertex of the rows ``rows`` that stopped on a shape: add their emission (and, with
     ``nee``, the disk light found by next-event estimation through ``add_next``), and the
     scattered paths that go on (a :class:`_Paths`)."""
@@ -349,15 +346,28 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     dx_vertex = np.where(paths.beam[rows][:, None, None], hits["dx_up"][rows], 0.0)
     spectral = scene.spectral if settings.color == "spectral" else None
     extra = () if spectral is None else (paths.wavelengths[rows],)  # camera-frame nm
-    out = _bucketed(
+    out = padded_call(
         lambda *a: scatter(scene.spacetime, scene.objects, np.uint32(settings.seed), *a[:10],
                            max_depth=max_depth, rr_depth=settings.rr_depth, spectral=spectral,
                            wavelengths=a[10] if extra else None),
         hits["x_up"][rows], hits["p_down"][rows], object_index.astype(np.int32),
         paths.throughput[rows], paths.camera_energy[rows], paths.depth[rows],
         pixel_index[paths.path[rows]].astype(np.uint32),
-        np.full(rows.size, sample_index, np.uint32), dx_vertex,
+        sample_index[paths.path[rows]].astype(np.uint32), dx_vertex,
         paths.pixel_radius[rows] * TEXTURE_FOOTPRINT_SCALE, *extra)
+    if emitters is not None:  # MIS of BSDF samples that met an emitter in NEE's class
+        met = np.flatnonzero(paths.mis_emitter[rows]
+                             & (emitters.select[object_index] > 0))
+        if met.size:
+            at = rows[met]
+            vertex = {"x_up": paths.vertex_x[at], "tetrad": paths.vertex_tetrad[at],
+                      "normal": paths.vertex_normal[at], "side": paths.vertex_frame_side[at],
+                      "level": paths.vertex_level[at], "omega": paths.vertex_omega[at]}
+            weight = emitter_hit_weight(scene, emitters, stops, trace_settings, backend,
+                                        vertex, paths.vertex_wi[at], paths.bsdf_pdf[at],
+                                        object_index[met], out["world"][met],
+                                        out["world_normal"][met])
+            out["emitted"][met] *= weight[:, None]
     add(rows, out["emitted"])
     _first_emission(channels, first_emission, paths.path[rows], out["redshift"],
                     hits["x_up"][rows, 1], hits["x_up"][rows, 3], object_index)
@@ -376,9 +386,13 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
                           * TEXTURE_FOOTPRINT_SCALE,
                           throughput=paths.throughput[rows[at]], depth=paths.depth[rows[at]],
                           pixel_index=pixel_index[paths.path[rows[at]]],
-                          sample_index=np.full(at.size, sample_index))
-            add_next(rows[at], disk_next_event(scene, stops, trace_settings, backend, vertex,
-                                               nee))
+                          sample_index=sample_index[paths.path[rows[at]]])
+            if scene.disk is not None:
+                add_next(rows[at], disk_next_event(scene, stops, trace_settings, backend,
+                                                   vertex, nee))
+            if emitters is not None:
+                add_next(rows[at], emitter_next_event(scene, emitters, stops, trace_settings,
+                                                      backend, vertex, nee))
     alive = np.flatnonzero(out["alive"])
     scattered = paths.take(rows[alive])
     scattered.x_up = out["x_up"][alive]
@@ -391,7 +405,13 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     scattered.dp_down = np.zeros_like(scattered.dp_down)
     # a BSDF sample from a next-event vertex (not from a delta lobe): MIS at its disk hit,
     # with the deviation vectors of its launch (the same launch as the scatter's)
-    scattered.mis = eligible[alive] & ~out["delta"][alive]
+    sampled = eligible[alive] & ~out["delta"][alive]
+    scattered.mis = sampled & (scene.disk is not None)
+    scattered.mis_emitter = sampled & (emitters is not None)
+    scattered.vertex_x = hits["x_up"][rows[alive]]
+    for name in ("tetrad", "normal", "level", "omega", "wi"):
+        setattr(scattered, "vertex_" + name, out[name][alive])
+    scattered.vertex_frame_side = frame_side(out["normal"][alive], out["wo"][alive])
     scattered.bsdf_pdf = out["pdf"][alive]
     scattered.vertex_world = out["world"][alive]
     scattered.vertex_side = side_normal(out["world_normal"][alive], out["normal"][alive],
@@ -399,7 +419,7 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     mis = np.flatnonzero(scattered.mis)
     if mis.size:
         at = alive[mis]
-        x_new, p_new, dp, _, _ = padded(
+        x_new, p_new, dp, _, _ = padded_call(
             lambda *a: launch_beams(scene.spacetime, *a), hits["x_up"][rows[at]],
             out["tetrad"][at], out["normal"][at], out["level"][at], out["omega"][at],
             out["wi"][at])
@@ -435,8 +455,12 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     order = _tile_order(width, height, settings.tile_size)
     centres = np.stack([order % width + 0.5, order // width + 0.5], axis=-1).astype(np.float64)
     film = SampleAccumulator(width * height, settings.max_depth if scene.objects else 0)
+    emitters = EmitterLights.build(scene.objects) if scene.objects else None
+    if emitters is not None and not emitters.emissive:
+        emitters = None
     nee = (NeeStats() if getattr(settings, "light_sampling", "bsdf") == "nee"
-           and disk is not None and scene.objects else None)
+           and (disk is not None or emitters is not None) and scene.objects else None)
+    emitters = emitters if nee is not None else None
     maps: dict[str, np.ndarray] = {}
     started, compiled_before = time.perf_counter(), _compile_clock.seconds()
     progress.start(width * height * (1 if spp == 1 else spp + 1), "beams")
@@ -446,20 +470,32 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
             pixels = order[first:first + BATCH_BEAMS]
             radiance, by_bounce, channels = _shade_batch(
                 scene, centres[first:first + BATCH_BEAMS], 1.0, footprint_scale, stops,
-                trace_settings, backend, pixel_index=pixels, sample_index=0, nee=nee)
+                trace_settings, backend, pixel_index=pixels, sample_index=0, nee=nee,
+                emitters=emitters)
             for name, values in channels.items():
                 maps.setdefault(name, np.zeros(width * height))[pixels] = values
             progress.update(pixels.size)
             if spp == 1:
                 film.add(pixels, radiance, by_bounce, unique=True)
                 continue
-            for sample in range(spp):
-                xy = jittered_positions(pixels, sample, settings.seed, width, spp)
+            # several samples of a small frame's pixels per traced batch, up to the trace's
+            # working batch (``slots``): fewer calls, each of the same compiled shapes (a
+            # larger batch would go to the worker processes: their start and compiles cost
+            # more than the calls they save on a small frame)
+            group = max(1, min(BATCH_BEAMS, trace_settings.slots) // pixels.size)
+            for first_sample in range(0, spp, group):
+                samples = np.arange(first_sample, min(spp, first_sample + group))
+                rows_pixel = np.tile(pixels, samples.size)
+                rows_sample = np.repeat(samples, pixels.size)
+                xy = jittered_positions(rows_pixel, rows_sample, settings.seed, width, spp)
                 radiance, by_bounce, _ = _shade_batch(
                     scene, xy, 1.0 / math.sqrt(spp), footprint_scale, stops, trace_settings,
-                    backend, pixel_index=pixels, sample_index=sample, nee=nee)
-                film.add(pixels, radiance, by_bounce, unique=True)
-                progress.update(pixels.size)
+                    backend, pixel_index=rows_pixel, sample_index=rows_sample, nee=nee,
+                    emitters=emitters)
+                for k in range(samples.size):  # sample by sample: the film's sum order
+                    part = slice(k * pixels.size, (k + 1) * pixels.size)
+                    film.add(pixels, radiance[part], by_bounce[part], unique=True)
+                progress.update(rows_pixel.size)
     except KeyboardInterrupt:
         complete = False
     finally:
@@ -477,6 +513,8 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     if nee is not None:
         meta.update(nee_connections=nee.connections, nee_failures=nee.failures,
                     nee_unconverged=nee.unconverged, nee_occluded=nee.occluded,
-                    nee_newton_traces=nee.iterations)
+                    nee_newton_traces=nee.iterations,
+                    nee_emitter_connections=nee.emitter_connections,
+                    nee_emitter_found=nee.emitter_found)
     return assemble_image(rgb, maps, width, height, meta)
 

@@ -87,7 +87,7 @@ RENDER_PARAMS = {
     "backend": _meta("choice", "integrator backend of curved renders (flat scenes: no effect)",
                      choices=("jax", "torch")),
     "light_sampling": _meta("choice", "curved scenes: bsdf (BSDF sampling only) or nee (also "
-                            "next-event estimation toward the disk, MIS-combined); flat "
+                            "next-event estimation toward the disk and emitting shapes, MIS-combined); flat "
                             "scenes always use NEE + MIS", choices=("bsdf", "nee")),
     "color": _meta("choice", "colour transport: rgb (three channels, the default, faster) or "
                    "spectral (hero wavelengths; flat scenes)", choices=("rgb", "spectral")),

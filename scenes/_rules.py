@@ -48,8 +48,9 @@ _CURVED_ONLY = "curved spacetimes only (black holes, wormholes); flat space trac
 _WORMHOLES_ONLY = "wormhole spacetimes only"
 _DISK_ONLY = "disk crossings around a black hole only"
 _NO_BOUNCES = "path-traced scenes only: the wormhole renderer writes no bounce.k channels"
-_CURVED_NEE_ONLY = ("black holes with a disk only (next-event estimation toward the disk); "
-                    "the flat path tracer always combines NEE with BSDF sampling")
+_CURVED_NEE_ONLY = ("black holes only (next-event estimation toward the disk and the "
+                    "emitting shapes); the flat path tracer always combines NEE with BSDF "
+                    "sampling")
 _IGNORED_RENDER_KEYS = {
     "flat": (("beams", _CURVED_ONLY), ("beam_radius_pixels", _CURVED_ONLY),
              ("escape_radius", _CURVED_ONLY), ("max_crossings", _DISK_ONLY),
@@ -277,11 +278,20 @@ def _check_wormhole_shapes(scene, ctx):
 
 def _check_render(scene, ctx, kind):
     defaults = RenderSettings()
-    if kind == "black_hole" and scene.settings.light_sampling == "nee" and scene.disk is None:
-        raise ctx.error(("render", "light_sampling"), found="nee",
-                        expected='"bsdf" in a scene without a [disk]',
-                        reason="next-event estimation samples the accretion disk: add a [disk] "
-                        'or set render.light_sampling = "bsdf"')
+    if kind == "black_hole" and scene.settings.light_sampling == "nee":
+        emitters = any(obj.emitter is not None for obj in scene.objects)
+        if scene.disk is None and not emitters:
+            raise ctx.error(("render", "light_sampling"), found="nee",
+                            expected='"bsdf" in a scene without a [disk] or an emitting shape',
+                            reason="next-event estimation samples the accretion disk and the "
+                            "shapes' emitters: add one, or set "
+                            'render.light_sampling = "bsdf"')
+        if scene.settings.color == "spectral":
+            raise ctx.error(("render", "light_sampling"), found="nee",
+                            expected='"bsdf" with render.color = "spectral"',
+                            reason="next-event estimation in curved space is RGB only for "
+                            'now: set render.light_sampling = "bsdf", or render.color = '
+                            '"rgb"')
     for key, applies in _IGNORED_RENDER_KEYS.get(kind, ()):
         if kind == "wormhole" and scene.objects and key == "bounce_channels":
             continue  # with shapes a wormhole scene is path traced: it has bounces

@@ -153,34 +153,47 @@ def test_cornell_black_hole_preset_is_the_same_placement():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "fails as of 2026-12-21 (24x24x256: 18.75 % of pixels beyond 3 sigma, max |z| 31): the "
-    "curved image is BSDF-only (no NEE to area emitters in curved space), so its pixels are "
-    "dominated by rare hits of the small light and their sample variances are unreliable at "
-    "256 spp; whether there is also a bias (+3.6 % image mean at 32 spp) is open: issue 13"))
 def test_cornell_box_around_a_tiny_hole_is_the_flat_cornell_box():
     """The flat limit of the one estimator: with the hole's mass 1e-9 of the box's size, the
-    Cornell box traced along Schwarzschild geodesics (BSDF sampling only) matches the flat
-    path tracer's (NEE + MIS, another seed): per-pixel z-scores from both images' variance
-    channels, at most 0.5 % of pixels beyond 3 sigma (a normal gives 0.27 %), and the sum of
-    z^2 consistent with chi-square (N dof) at the 1e-3 level (the means of 256 samples are
-    close to normal; their variance estimates are noisy, which the loose level allows)."""
+    Cornell box traced along Schwarzschild geodesics matches the flat path tracer's, both
+    with NEE + MIS (curved: ``light_sampling = "nee"``, the emitter connections of
+    geodesic._emitter_next_event; flat: straight shadow rays), another seed, max_depth 3 on
+    both (the estimator is the same at every depth; 3 keeps the curved render near 20 min).
+    Per-pixel z-scores from both images' variance channels: at most 0.5 % of pixels beyond
+    3 sigma (a normal gives 0.27 %), the sum of z^2 consistent with chi-square (N dof) at
+    the 1e-3 level, and the image's summed difference within 4 sigma of its own noise.
+
+    (A BSDF-only curved side cannot pass a per-pixel test at any affordable spp: most of its
+    pixels' direct light comes from rare hits of the small light, many pixels have no hit
+    and a sample variance of 0 while the flat side's NEE pixel is lit; the first complete run
+    of that version, 24 x 24 x 256, had 18.75 % of pixels beyond 3 sigma.)"""
     from scipy import stats
 
-    width, spp = 24, 256
+    width, spp, depth = 24, 64, 3
     flat = geodesic.render(scenes.load("cornell_box", overrides=[
-        f"camera.width={width}", f"camera.height={width}", f"render.spp={spp}"]))
-    curved = geodesic.render(_cornell_in_schwarzschild(1e9, width, spp, seed=1))
+        f"camera.width={width}", f"camera.height={width}", f"render.spp={spp}",
+        f"render.max_depth={depth}"]))
+    tree = _cornell_in_schwarzschild(1e9, width, spp, seed=1).source
+    tree["render"] = {**tree["render"], "light_sampling": "nee", "max_depth": depth}
+    curved = geodesic.render(scenes.load(tree))
     assert np.all(curved.channels["status"] != int(Status.HORIZON))
+    meta = curved.metadata
+    assert meta["nee_emitter_found"] > 0.5 * meta["nee_emitter_connections"], meta
     a, b = flat.rgb, curved.rgb
     var = np.stack([flat.channels[f"variance.{c}"] + curved.channels[f"variance.{c}"]
                     for c in "RGB"], axis=-1)
     lit = var > 0
     z = (a - b)[lit] / np.sqrt(var[lit])
+    print(f"\nflat limit: {np.mean(np.abs(z) > 3):.4f} beyond 3 sigma, max |z| "
+          f"{np.abs(z).max():.2f}, chi2 / N {np.mean(z * z):.3f}, means flat "
+          f"{a.mean(axis=(0, 1))} curved {b.mean(axis=(0, 1))}, "
+          f"{meta['render_seconds']:.0f} s curved, NEE {meta['nee_emitter_found']} / "
+          f"{meta['nee_emitter_connections']}")
     assert np.mean(np.abs(z) > 3) <= 0.005, np.sort(np.abs(z))[-10:]
     p_value = stats.chi2.sf(np.sum(z * z), z.size)
     assert p_value > 1e-3, (np.sum(z * z), z.size)
-    np.testing.assert_allclose(b.mean(axis=(0, 1)), a.mean(axis=(0, 1)), rtol=0.03)
+    total_z = (a - b).sum(axis=(0, 1)) / np.sqrt(var.sum(axis=(0, 1)))
+    assert np.abs(total_z).max() < 4.0, total_z
 
 
 def test_furnace_beside_the_ellis_throat():

@@ -17,7 +17,8 @@ from scipy import integrate
 
 import metrics
 from geodesic._connect import (angular_diameter_distance, connect, connection_stops, trace_launch,
-                               launch_beams, padded, straight_line_guess)
+                               launch_beams, straight_line_guess)
+from geodesic._padding import padded_call
 from geodesic._light_sampling import disk_density, in_support, power_heuristic, sample_disk
 from geodesic._stops import Stops, world_position
 from geodesic._surfaces import observer_tetrad
@@ -50,7 +51,7 @@ def _solve(metric, vertices, r_y, phi_y):
 
 
 def _launch(metric, vertices, w):
-    return padded(lambda *a: launch_beams(metric, *a)[:2], *vertices, w)
+    return padded_call(lambda *a: launch_beams(metric, *a)[:2], *vertices, w)
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +76,7 @@ def test_flat_limit_connection_is_the_straight_line(flat_limit):
     # the launch direction is read in the frame at the launch point (leave_surface), 1e-7 M
     # off the surface: the static legs there are turned by ~1e-8 rad from those at x
     tetrad_new = np.asarray(observer_tetrad(metric, jnp.asarray(x_new), jnp.zeros(6)))
-    line = padded(lambda *a: straight_line_guess(metric, *a), x_new, tetrad_new, r_y, phi_y)
+    line = padded_call(lambda *a: straight_line_guess(metric, *a), x_new, tetrad_new, r_y, phi_y)
     angle = np.linalg.norm(np.cross(line, found.w), axis=1)
     assert angle.max() < 1e-8, angle
     np.testing.assert_allclose(found.x_up[:, 1], r_y, rtol=0, atol=1e-9 * 21)
@@ -137,7 +138,7 @@ def test_schwarzschild_connection_ends_on_y_and_sweeps_the_orbit_equations_angle
     expected = [_swept_angle(b[i], 1.0 / x_new[i, 1], 1.0 / r_y[i]) for i in range(8)]
     np.testing.assert_allclose(swept, expected, rtol=0, atol=1e-8)
     # and the bending is real: the connections are not the straight lines
-    line = padded(lambda *a: straight_line_guess(metric, *a), x_new, vertices[1], r_y, phi_y)
+    line = padded_call(lambda *a: straight_line_guess(metric, *a), x_new, vertices[1], r_y, phi_y)
     assert np.linalg.norm(np.cross(line, found.w), axis=1).min() > 1e-3
 
 
@@ -195,7 +196,7 @@ def test_jacobian_of_the_hit_is_the_finite_difference_of_traced_hits():
     r_y, phi_y = rng.uniform(6.0, 20.0, 6), rng.uniform(-1.0, 2.0, 6)
     found = _solve(metric, vertices, r_y, phi_y)
     assert found.converged.all()
-    _, _, _, t_1, t_2 = padded(lambda *a: launch_beams(metric, *a), *vertices, found.w)
+    _, _, _, t_1, t_2 = padded_call(lambda *a: launch_beams(metric, *a), *vertices, found.w)
     eps = 1e-5
     stops = connection_stops(Stops(r_escape=1e4))
     for k, tangent in enumerate((t_1, t_2)):
