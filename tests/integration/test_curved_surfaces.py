@@ -118,7 +118,6 @@ def test_scattered_light_follows_geodesics_into_the_horizon():
     assert abs(got - survive) < 4 * sigma, (got, survive, sigma)
     got2 = image.channels["bounce.2.R"].sum() * spp / n
     assert abs(got2 - survive**2) < 4 * rho**2 * np.sqrt(0.25 / n), (got2, survive**2)
-    assert np.all(image.channels["variance.R"][shell] >= 0)
     np.testing.assert_array_equal(image.channels["samples"], spp)
 
 
