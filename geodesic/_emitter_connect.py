@@ -129,8 +129,8 @@ def connect_to_emitter(metric, x_up, tetrad, normal, side, level, omega, y_world
                      iterations=np.zeros(n, np.int64))
     if outward.size == 0:
         return out
-    pick = (x_up, tetrad, normal, level, omega, w)
-    found = newton(metric, *(np.asarray(a)[outward] for a in pick[:5]), w[outward], stops,
+    vertex = (x_up, tetrad, normal, level, omega)
+    found = newton(metric, *(np.asarray(a)[outward] for a in vertex), w[outward], stops,
                    settings, backend, evaluate)
     for name in ("converged", "w", "x_up", "p_down", "jacobian", "det", "iterations"):
         getattr(out, name)[outward] = getattr(found, name)

@@ -31,9 +31,9 @@ import numpy as np
 from ._emitter_connect import CLASS_TOLERANCE, connect_to_emitter
 from ._estimator import LightTable
 from ._light_sampling import power_heuristic, vertex_bsdf_toward
-from ._next_event import _uniforms
+from ._next_event import _uniforms, side_normal
 from ._padding import padded_call
-from ._scatter import DIMS_PER_BOUNCE, FIRST_BOUNCE_DIM, vertex_setup
+from ._scatter import DIMS_PER_BOUNCE, FIRST_BOUNCE_DIM, vertex_redshift, vertex_setup
 from ._stops import SHAPE_STATUS_BASE
 from ._vec import dot
 from ._vertex import emitted, select_rows
@@ -59,6 +59,12 @@ class EmitterLights:
             area[index] = float(objects[index].shape.area())
         return EmitterLights(table.emissive, select, area)
 
+    def density(self, object_index, det):
+        """p_nee per steradian (n,) of connections to objects ``object_index`` (n,) whose
+        Jacobians have |det J| = ``det`` (world area per steradian): p_select / area
+        |det J|."""
+        return self.select[object_index] / self.area[object_index] * det
+
 
 @functools.partial(jax.jit, static_argnames=("emissive",))
 def _sample_points(objects, u, cdf, *, emissive):
@@ -79,15 +85,9 @@ def _emitter_radiance(metric, objects, x_up, p_down, object_index, camera_energy
     n = x_up.shape[0]
     v = vertex_setup(metric, objects, x_up, p_down, object_index, jnp.zeros((n, 2, 4)),
                      jnp.zeros(n))
-    energy = v["energy"]
-    redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
-    light = emitted(objects, object_index, dot(v["normal"], v["wo"]), redshift)
+    light = emitted(objects, object_index, dot(v["normal"], v["wo"]),
+                    vertex_redshift(v, camera_energy))
     return jnp.where(jnp.isfinite(light), light, 0.0)
-
-
-def frame_side(normal, wo):
-    """The tetrad-frame ``normal`` (n, 3) turned to the side ``wo`` (n, 3) leaves from."""
-    return normal * np.where(np.sum(normal * wo, axis=-1) >= 0, 1.0, -1.0)[:, None]
 
 
 def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, backend, vertex,
@@ -107,7 +107,7 @@ def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, back
     chosen, y_world, y_normal = padded_call(
         lambda u_rows: _sample_points(objects, u_rows, jnp.asarray(cdf),
                                       emissive=lights.emissive), u)
-    side = frame_side(vertex["normal"], vertex["wo"])
+    side = side_normal(vertex["normal"], vertex["normal"], vertex["wo"])
     found = connect_to_emitter(metric, vertex["x_up"], vertex["tetrad"], vertex["normal"], side,
                                vertex["level"], vertex["omega"], y_world, y_normal,
                                SHAPE_STATUS_BASE + chosen, stops, trace_settings, backend)
@@ -125,7 +125,7 @@ def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, back
         lambda *a: vertex_bsdf_toward(metric, objects, *a),
         v["x_up"], v["p_down"], v["object_index"].astype(np.int32), v["dx_up"],
         v["footprint_radius"], found.w[ok])
-    p_nee = lights.select[chosen[ok]] / lights.area[chosen[ok]] * found.det[ok]
+    p_nee = lights.density(chosen[ok], found.det[ok])
     weight = power_heuristic(p_nee, p_bsdf) / np.where(p_nee > 0, p_nee, np.inf)
     contribution = v["throughput"] * f_cos * radiance * weight[:, None]
     light[ok] = np.where(np.isfinite(contribution), contribution, 0.0)
@@ -145,6 +145,5 @@ def emitter_hit_weight(scene, lights: EmitterLights, stops, trace_settings, back
                                vertex["omega"], y_world, y_normal,
                                SHAPE_STATUS_BASE + object_index, stops, trace_settings, backend)
     in_class = found.converged & (np.linalg.norm(found.w - wi, axis=1) <= CLASS_TOLERANCE)
-    p_nee = np.where(in_class, lights.select[object_index] / lights.area[object_index]
-                     * found.det, 0.0)
+    p_nee = np.where(in_class, lights.density(object_index, found.det), 0.0)
     return np.where(in_class, power_heuristic(bsdf_pdf, p_nee), 1.0)

@@ -58,7 +58,8 @@ def _uniforms(seed, pixel_index, sample_index, dims):
 
 def side_normal(world_normal, normal, wo):
     """The world normal (n, 3) turned to the side of the surface that ``wo`` leaves from
-    (tetrad-frame ``normal``, ``wo``)."""
+    (tetrad-frame ``normal``, ``wo``); ``side_normal(normal, normal, wo)`` turns the
+    tetrad-frame normal itself."""
     sign = np.where(np.sum(normal * wo, axis=-1) >= 0, 1.0, -1.0)
     return world_normal * sign[:, None]
 

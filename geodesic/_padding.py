@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 
@@ -27,9 +29,6 @@ def padded_call(fn, *arrays):
     most ``MAX_ROWS`` rows, each padded by repeats of its row 0 to a power of two
     >= ``MIN_ROWS``; the outputs (numpy) are cut back to n rows. ``fn`` must treat rows
     independently."""
-    import jax
-    import jax.numpy as jnp
-
     n = int(np.shape(arrays[0])[0])
     pieces = []
     for start in range(0, max(n, 1), MAX_ROWS):

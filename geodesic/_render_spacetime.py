@@ -49,8 +49,7 @@ from ._backend import trace as trace_on
 from ._connect import BEAM_RADIUS, launch_beams, plane_stops
 from ._light_sampling import nee_capable, on_disk
 from ._next_event import NeeStats, bsdf_hit_weight, disk_next_event, side_normal
-from ._emitter_next_event import (EmitterLights, emitter_hit_weight, emitter_next_event,
-                                  frame_side)
+from ._emitter_next_event import EmitterLights, emitter_hit_weight, emitter_next_event
 from ._beams import Beams
 from ._progress import NoProgress
 from ._render import Image, _tile_order, assemble_image, jittered_positions, version
@@ -411,7 +410,8 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     scattered.vertex_x = hits["x_up"][rows[alive]]
     for name in ("tetrad", "normal", "level", "omega", "wi"):
         setattr(scattered, "vertex_" + name, out[name][alive])
-    scattered.vertex_frame_side = frame_side(out["normal"][alive], out["wo"][alive])
+    scattered.vertex_frame_side = side_normal(out["normal"][alive], out["normal"][alive],
+                                              out["wo"][alive])
     scattered.bsdf_pdf = out["pdf"][alive]
     scattered.vertex_world = out["world"][alive]
     scattered.vertex_side = side_normal(out["world_normal"][alive], out["normal"][alive],
@@ -455,12 +455,11 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     order = _tile_order(width, height, settings.tile_size)
     centres = np.stack([order % width + 0.5, order // width + 0.5], axis=-1).astype(np.float64)
     film = SampleAccumulator(width * height, settings.max_depth if scene.objects else 0)
-    emitters = EmitterLights.build(scene.objects) if scene.objects else None
-    if emitters is not None and not emitters.emissive:
-        emitters = None
+    lights = EmitterLights.build(scene.objects) if scene.objects else None
+    emissive = lights is not None and bool(lights.emissive)
     nee = (NeeStats() if getattr(settings, "light_sampling", "bsdf") == "nee"
-           and (disk is not None or emitters is not None) and scene.objects else None)
-    emitters = emitters if nee is not None else None
+           and (disk is not None or emissive) and scene.objects else None)
+    emitters = lights if nee is not None and emissive else None
     maps: dict[str, np.ndarray] = {}
     started, compiled_before = time.perf_counter(), _compile_clock.seconds()
     progress.start(width * height * (1 if spp == 1 else spp + 1), "beams")

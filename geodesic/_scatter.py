@@ -74,6 +74,15 @@ def vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_r
             "world": world, "world_normal": world_normal}
 
 
+def vertex_redshift(v, camera_energy):
+    """g = nu_camera / nu_surface (n,) of the light leaving the surfaces of
+    :func:`vertex_setup`'s ``v`` back along the arriving rays, whose frequency the camera
+    measures as ``camera_energy`` (n,) per unit; 0 where the photon's energy in the
+    surface's frame is not positive (no light reaches the camera from there)."""
+    energy = v["energy"]
+    return camera_energy / jnp.where(energy > 0, energy, jnp.inf)
+
+
 @functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
 def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camera_energy,
             depth, pixel_index, sample_index, dx_up, footprint_radius, *, max_depth: int,
@@ -103,7 +112,7 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
     tetrad, normal, wo_frame, energy = v["tetrad"], v["normal"], v["wo"], v["energy"]
     bsdfs, material, level, omega = v["bsdfs"], v["material"], v["level"], v["omega"]
     uv, world = v["uv"], v["world"]
-    redshift = camera_energy / jnp.where(energy > 0, energy, jnp.inf)
+    redshift = vertex_redshift(v, camera_energy)
 
     if spectral is None:
         light = throughput * emitted(objects, object_index, dot(normal, wo_frame), redshift)

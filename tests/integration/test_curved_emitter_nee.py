@@ -104,8 +104,6 @@ def test_emitter_nee_agrees_with_bsdf_sampling_at_high_spp():
 def test_nee_with_only_an_emitting_shape_loads_and_spectral_nee_is_refused():
     """A black hole scene without a [disk] takes light_sampling = "nee" when a shape emits;
     with color = "spectral" it is refused (exit 2, the key path): curved NEE is RGB only."""
-    from scenes._errors import SceneError
-
     tree = {
         "spacetime": {"type": "schwarzschild"},
         "camera": {"type": "pinhole", "position": [30.0, "80 deg", "90 deg"],
@@ -114,6 +112,6 @@ def test_nee_with_only_an_emitting_shape_loads_and_spectral_nee_is_refused():
         "shapes": [SUN]}
     assert scenes.load(tree).settings.light_sampling == "nee"
     tree["render"]["color"] = "spectral"
-    with pytest.raises(SceneError, match=r"render\.light_sampling") as info:
+    with pytest.raises(scenes.SceneError, match=r"render\.light_sampling") as info:
         scenes.load(tree)
     assert "spectral" in str(info.value)

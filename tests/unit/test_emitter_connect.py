@@ -11,12 +11,11 @@ import dataclasses
 
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
 import scenes
 from geodesic._connect import launch_beams, straight_line_to, trace_launch
 from geodesic._emitter_connect import connect_to_emitter, tangent_plane_jacobian
-from geodesic._emitter_next_event import frame_side
+from geodesic._next_event import side_normal
 from geodesic._integrate import IntegratorSettings
 from geodesic._padding import padded_call
 from geodesic._stops import SHAPE_STATUS_BASE, Stops, world_position
@@ -62,7 +61,8 @@ def _vertices(scene, scale, n, seed):
     wo = normal.copy()
     shape = scene.objects[0].shape
     y, y_normal, _ = (np.asarray(a) for a in shape.sample_area(rng.uniform(0, 1, (n, 2))))
-    return metric, (x_up, tetrad, normal, frame_side(normal, wo), np.zeros(n), np.zeros(n)), \
+    return metric, (x_up, tetrad, normal, side_normal(normal, normal, wo), np.zeros(n),
+                    np.zeros(n)), \
         world, y, y_normal
 
 
@@ -154,10 +154,10 @@ def test_schwarzschild_connection_hits_y_and_its_jacobian_is_the_traced_maps():
     np.testing.assert_allclose(found.det[ok], det_fd, rtol=1e-5)
 
 
-@pytest.mark.parametrize("scale", [1.0])
-def test_an_occluded_point_is_out_of_the_class(scale):
+def test_an_occluded_point_is_out_of_the_class():
     """A second, opaque rectangle between the vertices and the emitter blocks every
     connection: P converges for none (occlusion is part of the class)."""
+    scale = 1.0
     scene = _scene(scale)
     tree = scene.source
     tree["shapes"].append({"type": "rectangle", "to_world": [
