@@ -11,7 +11,7 @@ Why they differ: the jax backend steps every ray with its own step size in one c
 loop, and refills finished slots with waiting rays, so a ray costs its own number of steps;
 torchdiffeq steps the batch with one shared step size (the hardest active ray's), and every
 step is dispatched from Python op by op, so the frame costs (steps of its hardest ray) x
-(batch evaluation + Python overhead). See ``geodesic/_backend_torch.py``.
+(batch evaluation + Python overhead). See ``geodesic/rays/_backend_torch.py``.
 
 Threads: torch runs with ``--torch-threads 1`` by default. Its elementwise ops on a few
 thousand rays gain little from intra-op threads, and on a machine whose cores are shared its
@@ -46,10 +46,10 @@ import jax.numpy as jnp  # noqa: E402
 import torch  # noqa: E402
 
 import metrics  # noqa: E402
-from geodesic._backend import to_numpy, trace  # noqa: E402
-from geodesic._beams import observer_beams  # noqa: E402
-from geodesic._stops import Stops  # noqa: E402
-from geodesic._trace import TraceSettings  # noqa: E402
+from geodesic.rays._backend import to_numpy, trace  # noqa: E402
+from geodesic.rays._beams import observer_beams  # noqa: E402
+from geodesic.rays._stops import Stops  # noqa: E402
+from geodesic.rays._trace import TraceSettings  # noqa: E402
 
 
 def frame_beams(metric, size, r_camera=15.0, fov=math.radians(50.0)):

@@ -20,7 +20,7 @@ mismatches, and the largest relative error of the beam's semi-axes; and the peak
 CPU time (this process's threads plus its tracing workers') is printed beside wall time
 because the machine may be shared; compare settings within one run. ``--parallel threads`` or
 ``processes`` (default: the render settings') chooses how the ``--threads`` parts run
-(:mod:`geodesic._parallel`); the peak memory line then adds each worker's peak (VmHWM).
+(:mod:`geodesic.runtime._parallel`); the peak memory line then adds each worker's peak (VmHWM).
 """
 
 from __future__ import annotations
@@ -35,11 +35,11 @@ import numpy as np
 jax.config.update("jax_enable_x64", True)
 
 import metrics  # noqa: E402
-from geodesic._beams import observer_beams  # noqa: E402
-from geodesic._integrate import IntegratorSettings  # noqa: E402
-from geodesic._stops import Stops  # noqa: E402
-from geodesic._trace import RENDER_TRACE_SETTINGS, TraceSettings, trace  # noqa: E402
-from geodesic._workers import shutdown_workers, worker_pids  # noqa: E402
+from geodesic.rays._beams import observer_beams  # noqa: E402
+from geodesic.ode._integrate import IntegratorSettings  # noqa: E402
+from geodesic.rays._stops import Stops  # noqa: E402
+from geodesic.rays._trace import RENDER_TRACE_SETTINGS, TraceSettings, trace  # noqa: E402
+from geodesic.runtime._workers import shutdown_workers, worker_pids  # noqa: E402
 
 from _proc import proc_field  # noqa: E402  (benchmarks/ is the script's folder)
 

@@ -49,8 +49,8 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic._base import AbstractBeamCamera, SceneObject
-from geodesic._scene import RenderSettings, Scene
+from geodesic.render._base import AbstractBeamCamera, SceneObject
+from geodesic.render._scene import RenderSettings, Scene
 from metrics import AbstractSphericalWormhole, Minkowski
 
 from . import _plugins
@@ -1045,7 +1045,7 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
 def _spectral_scene(scene, ctx):
     """The scene's colours as spectra (scenes/_spectral_scene.py), or a SceneError at the key
     that spectral mode cannot render."""
-    from geodesic._spectral import HERO_WAVELENGTHS
+    from geodesic.render._spectral import HERO_WAVELENGTHS
 
     from ._spectral_scene import SpectralSceneError, build_spectral_scene
 
@@ -1115,7 +1115,7 @@ def _read_wormhole_skies(table, ctx):
     phi -> -phi: for panoramas authored for an observer inside the lower universe, whose
     (theta, phi) is left-handed seen from ours (refs wormhole.md 3; default false).
     """
-    from geodesic._render_wormhole import MirroredSky
+    from geodesic.render._render_wormhole import MirroredSky
 
     path = ("sky",)
     table = copy.deepcopy(DEFAULT_SKY) if table is None else table

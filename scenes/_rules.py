@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from geodesic._scene import RenderSettings
+from geodesic.render._scene import RenderSettings
 from metrics import photon_orbit_radius
 
 from ._toml_lines import dump_value
@@ -258,7 +258,7 @@ def _check_shape_frames(scene, ctx):
 
 def _check_wormhole_shapes(scene, ctx):
     """A wormhole's shapes live in its upper universe (l > 0), placed at areal radius r(l)
-    (geodesic._stops.world_position): each surface must stay outside the throat, r > r(0)."""
+    (geodesic.rays._stops.world_position): each surface must stay outside the throat, r > r(0)."""
     throat = float(np.asarray(scene.spacetime.radius(np.zeros((1, 4)))).reshape(-1)[0])
     for index, obj in enumerate(scene.objects):
         center, radius, type_name = _bounding_sphere(obj, index, ctx)

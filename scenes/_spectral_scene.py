@@ -35,8 +35,8 @@ from collections.abc import Mapping
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic._base import AbstractBSDF, AbstractEmitter, AbstractSky, BSDFSample
-from geodesic._spectral import AbstractSpectralScene
+from geodesic.render._base import AbstractBSDF, AbstractEmitter, AbstractSky, BSDFSample
+from geodesic.render._spectral import AbstractSpectralScene
 from metrics import pytree_dataclass
 from metrics._pytree import static_field
 

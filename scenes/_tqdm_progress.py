@@ -6,7 +6,7 @@ import sys
 
 from tqdm import tqdm
 
-from geodesic._progress import AbstractProgressMeter
+from geodesic.render._progress import AbstractProgressMeter
 
 
 class TqdmProgress(AbstractProgressMeter):

@@ -103,10 +103,10 @@ def _exr_channels(image):
 
 
 def _command_render(args) -> int:
-    from geodesic._backend import require_backend
-    from geodesic._film import write_exr
-    from geodesic._preview import write_png
-    from geodesic._render import render
+    from geodesic.rays._backend import require_backend
+    from geodesic.render._film import write_exr
+    from geodesic.render._preview import write_png
+    from geodesic.render._render import render
 
     from ._errors import SceneError
     from ._loader import dump_scene, load
@@ -191,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.version:
-        from geodesic._render import version
+        from geodesic.render._render import version
 
         print(f"beamtracer {version()}")
         return EXIT_OK
@@ -201,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = {"render": _command_render, "presets": _command_presets,
                 "validate": _command_validate}
     if args.command in ("render", "validate"):
-        from geodesic._compile_cache import enable_compile_cache
+        from geodesic.runtime._compile_cache import enable_compile_cache
 
         enable_compile_cache()  # compiled programs kept on disk for the next run
     try:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 import metrics
-from geodesic._beams import observer_beams
+from geodesic.rays._beams import observer_beams
 
 
 def equatorial_beams(psi_from_deg, psi_to_deg, n=40, r_camera=10.0, pixel_radius=1e-3):

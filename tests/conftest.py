@@ -20,7 +20,7 @@ import pytest
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_rank_promotion", "raise")
 
-from geodesic._compile_cache import enable_compile_cache  # noqa: E402
+from geodesic.runtime._compile_cache import enable_compile_cache  # noqa: E402
 
 enable_compile_cache()
 

@@ -121,9 +121,9 @@ def _view(psi, chi):
 def trace_directions(psi, chi):
     import jax.numpy as jnp
     import metrics
-    from geodesic._beams import observer_beams
-    from geodesic._stops import Stops
-    from geodesic._trace import TraceSettings, trace
+    from geodesic.rays._beams import observer_beams
+    from geodesic.rays._stops import Stops
+    from geodesic.rays._trace import TraceSettings, trace
 
     metric = metrics.Kerr(spin=SPIN)
     x = np.tile([0.0, R_CAMERA, np.pi / 2, 0.0], (len(psi), 1))

@@ -5,7 +5,7 @@ Nakajima & Asada (2012, PRD 85 107501): alpha(b) = 2 K(1/b) - pi for b > rho (so
 camera at infinity), and the through-throat sweep 2 b K(b) for b < rho (from l = +inf to
 l = -inf). Ours: a whole ray is the sum of its two halves seen from a static camera at
 l_c = 10 on the ray (angle psi inward, pi - psi outward, b = r_c sin psi), each traced by the
-engine's plane-reduced fast path (``geodesic._spherical_table.trace_plane``, dop853 at rtol
+engine's plane-reduced fast path (``geodesic.rays._spherical_table.trace_plane``, dop853 at rtol
 1e-12, escape at |l| = 2e4 with the asymptotic direction from the momentum).
 """
 
@@ -35,7 +35,7 @@ def closed_form(b, kind):
 
 def traced(b):
     """Deflection (b > 1) or through sweep (b < 1) from two half rays at l_c = 10."""
-    from geodesic._spherical_table import trace_plane
+    from geodesic.rays._spherical_table import trace_plane
     from metrics._wormhole import EllisWormhole
 
     metric = EllisWormhole.create(1.0)

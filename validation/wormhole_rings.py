@@ -7,7 +7,7 @@ G = c = 1, lengths in the throat radius rho = 1, angles in degrees from the thro
   (the upper-sphere point behind the wormhole).
 * far-ring: the ring inside the disc where the through-ray Delta phi = pi.
 
-Ours: plane-reduced rays of a static camera (``geodesic._spherical_table.trace_plane``, the
+Ours: plane-reduced rays of a static camera (``geodesic.rays._spherical_table.trace_plane``, the
 engine's fast path for spherically symmetric spacetimes; the full 3-D A.7 rays agree with it
 to 1e-7 rad, tests/unit/test_spherical_table.py), multisection on the side flag (edge) and on
 the sign of Delta phi - pi (rings). References: validation/data/wormhole_rings.csv.
@@ -52,7 +52,7 @@ def _metric(t):
 
 def measure(t):
     """(edge, E-ring, far-ring) in degrees for one table row."""
-    from geodesic._spherical_table import trace_plane
+    from geodesic.rays._spherical_table import trace_plane
 
     metric = _metric(t)
     l_c = t["l_minus_a"] + t["half_length"]

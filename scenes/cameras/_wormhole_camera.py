@@ -8,7 +8,7 @@ its own Doppler factor.
 Frames. The static observer at (l, theta, phi) has the orthonormal legs (e_l, e_theta, e_phi)-hat
 ("legs" below; e_l points to growing l). JVFT15 (A.9) label the same legs as Cartesian camera
 axes e_x = e_l, e_y = e_phi, e_z = -e_theta (right-handed, e_z north): :meth:`static_axes`
-returns directions on those axes, the input of ``geodesic._spherical_table`` (for l > 0 the
+returns directions on those axes, the input of ``geodesic.rays._spherical_table`` (for l > 0 the
 wormhole's centre is at N = -e_x). A moving camera has speed ``speed`` (beta, c = 1) along the
 unit vector ``direction`` (static-leg components); its own legs are the static legs boosted
 along it, and a look direction N (camera legs, pointing to the sky point seen) maps to the
@@ -46,9 +46,9 @@ import math
 import jax
 import jax.numpy as jnp
 
-from geodesic._base import AbstractBeamCamera
-from geodesic._beams import Beams
-from geodesic._vec import dot, normalize
+from geodesic.render._base import AbstractBeamCamera
+from geodesic.rays._beams import Beams
+from geodesic.render._vec import dot, normalize
 from metrics import pytree_dataclass, static_field
 
 from .._registry import param

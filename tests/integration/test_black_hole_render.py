@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 import metrics
-from geodesic._film import read_exr
-from geodesic._render import render
-from geodesic._status import Status
+from geodesic.render._film import read_exr
+from geodesic.render._render import render
+from geodesic.ode._status import Status
 from scenes._loader import load
 from scenes.cli import main
 from scenes.skies._constant import ConstantSky
@@ -326,7 +326,7 @@ def test_rays_exactly_through_the_axis_end_where_their_neighbours_do():
     # stay in the equatorial plane, far from the axis. Pixel j of the column (film Y) and
     # pixel j of the row (film X) look at the same angle from the hole; the turn is +-90 deg
     # (the film's handedness), one sign for all rows. 1e-6 rad: the renderer's tolerances
-    # keep sky directions within 3e-7 rad of a tight reference (geodesic/_trace.py)
+    # keep sky directions within 3e-7 rad of a tight reference (geodesic/rays/_trace.py)
     n = status.shape[1]
     fov = 2.0 * math.atan(1.0)
     row = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=n,
@@ -350,7 +350,7 @@ def test_beams_exactly_through_the_axis_match_their_neighbours():
     """The middle column's beam (ellipse, magnification) equals its neighbours' to first
     order: they are mirror images, and the map is smooth across the meridian plane. (The
     deviation vectors of a ray exactly through the axis are singular in Boyer-Lindquist;
-    such beams are traced as offset rays, geodesic._axis_beams; before that this column had
+    such beams are traced as offset rays, geodesic.rays._axis_beams; before that this column had
     beam.major up to 7e2 rad and magnification 1e-5.)"""
     channels, _ = _axis_strip()
     sky = channels["status"][1] == int(Status.SKY)

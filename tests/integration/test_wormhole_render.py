@@ -17,8 +17,8 @@ import pytest
 
 import geodesic
 import scenes
-from geodesic._film import read_exr
-from geodesic._render_wormhole import MirroredSky
+from geodesic.render._film import read_exr
+from geodesic.render._render_wormhole import MirroredSky
 from scenes.cli import main
 
 RED, BLUE = [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]

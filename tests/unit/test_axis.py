@@ -23,10 +23,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import metrics
-from geodesic._beams import Beams, observer_beams
-from geodesic._status import Status
-from geodesic._stops import Stops
-from geodesic._trace import TraceSettings, trace
+from geodesic.rays._beams import Beams, observer_beams
+from geodesic.ode._status import Status
+from geodesic.rays._stops import Stops
+from geodesic.rays._trace import TraceSettings, trace
 from metrics._kerr_mino import AFFINE, PHI, T, THETA, U, mino_rhs, mino_state_from_ray
 
 #: 1e-7 rad: the lensing map's contract (DESIGN.md "sky.theta, sky.phi"); the tight default

@@ -1,4 +1,4 @@
-"""Beams exactly through and near the polar axis (geodesic._axis_beams): by spherical symmetry
+"""Beams exactly through and near the polar axis (geodesic.rays._axis_beams): by spherical symmetry
 a Schwarzschild beam in a meridian plane is an equatorial beam turned by 90 deg about the
 camera's radial direction, so its ellipse must be the same."""
 
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import metrics
-from geodesic._axis_beams import near_axis
-from geodesic._beams import observer_beams
-from geodesic._stops import Stops
-from geodesic._trace import RENDER_TRACE_SETTINGS, TraceSettings, trace
+from geodesic.rays._axis_beams import near_axis
+from geodesic.rays._beams import observer_beams
+from geodesic.rays._stops import Stops
+from geodesic.rays._trace import RENDER_TRACE_SETTINGS, TraceSettings, trace
 
 PSI = np.radians(np.linspace(32.0, 70.0, 12))  # sky rays (Synge: shadow edge 27.69 deg at r = 10)
 
@@ -35,7 +35,7 @@ def _pair(offset=0.0):
 def test_beams_over_the_pole_match_the_turned_equatorial_beams(settings, offset):
     # offset 0: L = 0 exactly (the rays cross the pole); 2e-3 rad: the rays pass the pole at
     # ~2e-3 rad, inside the margin, so they are also traced as offset rays. Before
-    # geodesic._axis_beams the first case FAILED (status 9) with the deviations in the error
+    # geodesic.rays._axis_beams the first case FAILED (status 9) with the deviations in the error
     # norm and gave beams of ~700 rad with the render settings.
     metric, over_pole, equator = _pair(offset)
     assert np.all(near_axis(over_pole.p_down, over_pole.dp_down, over_pole.pixel_radius))

@@ -26,13 +26,13 @@ torch_module = __import__("torch")
 torch_module.set_num_threads(1)
 
 import metrics  # noqa: E402
-from geodesic._backend import JaxBackend, to_numpy, trace  # noqa: E402
-from geodesic._backend_torch import TorchBackend, observer_beams_torch  # noqa: E402
-from geodesic._beams import observer_beams  # noqa: E402
-from geodesic._integrate import IntegratorSettings  # noqa: E402
-from geodesic._status import Status  # noqa: E402
-from geodesic._stops import Stops  # noqa: E402
-from geodesic._trace import TraceSettings  # noqa: E402
+from geodesic.rays._backend import JaxBackend, to_numpy, trace  # noqa: E402
+from geodesic.rays._backend_torch import TorchBackend, observer_beams_torch  # noqa: E402
+from geodesic.rays._beams import observer_beams  # noqa: E402
+from geodesic.ode._integrate import IntegratorSettings  # noqa: E402
+from geodesic.ode._status import Status  # noqa: E402
+from geodesic.rays._stops import Stops  # noqa: E402
+from geodesic.rays._trace import TraceSettings  # noqa: E402
 
 SETTINGS = TraceSettings(beams=False,
                          integrator=IntegratorSettings(method="dop853", rtol=1e-12, atol=1e-14))
@@ -263,8 +263,8 @@ def test_restart_from_a_disk_stop_does_not_stop_again(backend):
     # the renderer continues the light a semi-transparent disk transmits from the crossing:
     # the stop must be reported on the far side of the plane, or the restarted ray meets
     # the same crossing in its first step (|affine| ~ 1e-12 instead of a path's length)
-    from geodesic._beams import Beams
-    from geodesic._stops import DiskStop
+    from geodesic.rays._beams import Beams
+    from geodesic.rays._stops import DiskStop
 
     metric = metrics.Schwarzschild()
     psi = np.radians([10.0, 15.0, 20.0, 25.0])  # crossing the plane at r ~ 15 to 22
@@ -355,12 +355,12 @@ def test_spin_fit_example_converges():
 
 def test_beams_over_the_pole_agree_on_both_backends():
     # Both backends send beams near the polar axis through the one splitter
-    # (geodesic._trace.trace_with_axis_beams): 3 Schwarzschild beams straight over the pole
+    # (geodesic.rays._trace.trace_with_axis_beams): 3 Schwarzschild beams straight over the pole
     # (L = 0, traced as five offset rays) and 2 equatorial beams, mixed. Sky points agree to
     # 1e-8 relative (two integrators at rtol 1e-10); the over-pole ellipses are central
     # differences of such sky directions over 2 eps = 2e-3 rad, which multiplies their
     # disagreement by ~1e3: 1e-5 relative (1.4e-6 seen).
-    from geodesic._axis_beams import near_axis
+    from geodesic.rays._axis_beams import near_axis
 
     metric = metrics.Schwarzschild()
     psi = np.radians([35.0, 50.0, 65.0, 40.0, 60.0])

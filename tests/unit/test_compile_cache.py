@@ -1,9 +1,9 @@
-"""The on-disk program cache of the command line (geodesic._compile_cache)."""
+"""The on-disk program cache of the command line (geodesic.runtime._compile_cache)."""
 
 import subprocess
 import sys
 
-from geodesic import _compile_cache
+from geodesic.runtime import _compile_cache
 
 
 def test_the_environment_chooses_the_place_or_turns_it_off(monkeypatch, tmp_path):
@@ -25,7 +25,7 @@ def test_a_second_process_loads_what_the_first_compiled(tmp_path):
     code = f"""
 import jax
 from jax._src import monitoring
-from geodesic._compile_cache import enable_compile_cache, worker_environment
+from geodesic.runtime._compile_cache import enable_compile_cache, worker_environment
 hits = []
 monitoring.register_event_listener(lambda name, **kw: hits.append(name))
 enable_compile_cache({str(tmp_path)!r})

@@ -1,5 +1,5 @@
-"""The two-point solver x -> y on the disk plane (geodesic/_connect.py) and the disk sampler's
-density (geodesic/_light_sampling.py).
+"""The two-point solver x -> y on the disk plane (geodesic/render/_connect.py) and the disk sampler's
+density (geodesic/render/_light_sampling.py).
 
 Conventions: G = c = M = 1; Schwarzschild in its (t, r, theta, phi) chart; the disk plane
 theta = pi/2; world points r (sin theta cos phi, sin theta sin phi, cos theta).
@@ -16,14 +16,14 @@ import pytest
 from scipy import integrate
 
 import metrics
-from geodesic._connect import (angular_diameter_distance, connect, connection_stops, trace_launch,
+from geodesic.render._connect import (angular_diameter_distance, connect, connection_stops, trace_launch,
                                launch_beams, straight_line_guess)
-from geodesic._padding import padded_call
-from geodesic._light_sampling import disk_density, in_support, power_heuristic, sample_disk
-from geodesic._stops import Stops, world_position
-from geodesic._surfaces import observer_tetrad
-from geodesic._integrate import IntegratorSettings
-from geodesic._trace import RENDER_TRACE_SETTINGS
+from geodesic.runtime._padding import padded_call
+from geodesic.render._light_sampling import disk_density, in_support, power_heuristic, sample_disk
+from geodesic.rays._stops import Stops, world_position
+from geodesic.render._surfaces import observer_tetrad
+from geodesic.ode._integrate import IntegratorSettings
+from geodesic.rays._trace import RENDER_TRACE_SETTINGS
 
 #: the renderer's trace settings (its Mino-time flow, deviations outside the step control),
 #: in this process, at tolerances 2000x tighter than its rtol 2e-8: the straight-line limit

@@ -7,12 +7,12 @@ import scipy.optimize
 import scipy.special
 
 import metrics
-from geodesic._beams import Beams
-from geodesic._integrate import IntegratorSettings
-from geodesic._sky_map import sky_angles
-from geodesic._status import Status
-from geodesic._stops import Stops
-from geodesic._trace import TraceSettings, trace
+from geodesic.rays._beams import Beams
+from geodesic.ode._integrate import IntegratorSettings
+from geodesic.rays._sky_map import sky_angles
+from geodesic.ode._status import Status
+from geodesic.rays._stops import Stops
+from geodesic.rays._trace import TraceSettings, trace
 
 B_CRIT = 3 * np.sqrt(3)
 

@@ -1,8 +1,8 @@
-"""The two-point problem toward an area emitter (geodesic._emitter_connect): the flat limit
+"""The two-point problem toward an area emitter (geodesic.render._emitter_connect): the flat limit
 against the straight segment and Kajiya's geometry term, and Schwarzschild (M = 1) against
 independent traces of the converged direction and finite differences of the traced map.
 
-Conventions: G = c = M = 1; shapes in the world frame of geodesic._stops.world_position.
+Conventions: G = c = M = 1; shapes in the world frame of geodesic.rays._stops.world_position.
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ import jax.numpy as jnp
 import numpy as np
 
 import scenes
-from geodesic._connect import launch_beams, straight_line_to, trace_launch
-from geodesic._emitter_connect import connect_to_emitter, tangent_plane_jacobian
-from geodesic._next_event import side_normal
-from geodesic._integrate import IntegratorSettings
-from geodesic._padding import padded_call
-from geodesic._stops import SHAPE_STATUS_BASE, Stops, world_position
-from geodesic._surfaces import observer_tetrad
-from geodesic._trace import RENDER_TRACE_SETTINGS
+from geodesic.render._connect import launch_beams, straight_line_to, trace_launch
+from geodesic.render._emitter_connect import connect_to_emitter, tangent_plane_jacobian
+from geodesic.render._next_event import side_normal
+from geodesic.ode._integrate import IntegratorSettings
+from geodesic.runtime._padding import padded_call
+from geodesic.rays._stops import SHAPE_STATUS_BASE, Stops, world_position
+from geodesic.render._surfaces import observer_tetrad
+from geodesic.rays._trace import RENDER_TRACE_SETTINGS
 
 #: tight tolerances (in this process): the flat limit is asked for to 1e-8
 SETTINGS = dataclasses.replace(RENDER_TRACE_SETTINGS, threads=1, parallel="threads",

@@ -9,11 +9,11 @@ import jax.numpy as jnp
 import pytest
 
 import metrics
-from geodesic._beams import observer_beams, Beams
-from geodesic._status import Status
-from geodesic._stops import Stops
-from geodesic._integrate import IntegratorSettings
-from geodesic._trace import TraceSettings, trace
+from geodesic.rays._beams import observer_beams, Beams
+from geodesic.ode._status import Status
+from geodesic.rays._stops import Stops
+from geodesic.ode._integrate import IntegratorSettings
+from geodesic.rays._trace import TraceSettings, trace
 
 RAYS = TraceSettings(beams=False)
 

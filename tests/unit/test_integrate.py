@@ -18,10 +18,10 @@ import pytest
 import scipy.integrate
 import scipy.special
 
-from geodesic._events import Event
-from geodesic._integrate import RUNNING, IntegratorSettings, integrate, trace_batched
-from geodesic._rk_tableaus import DOP853, DOPRI5
-from geodesic._status import Status
+from geodesic.ode._events import Event
+from geodesic.ode._integrate import RUNNING, IntegratorSettings, integrate, trace_batched
+from geodesic.ode._rk_tableaus import DOP853, DOPRI5
+from geodesic.ode._status import Status
 
 # --- test problems (batched, autonomous) ---------------------------------------------------
 
@@ -245,9 +245,9 @@ def test_ray_result_independent_of_batch_slots_and_chunks():
 
 def test_tail_shrinking_keeps_every_result_bitwise(monkeypatch):
     # 300 rays on 256 slots: once no ray waits and at most 64 run, the batch moves to 64
-    # slots (geodesic._integrate.TAIL_SHRINK). Which rays are in that tail, and when, depends
+    # slots (geodesic.ode._integrate.TAIL_SHRINK). Which rays are in that tail, and when, depends
     # on the others; every result must still be bitwise what 16 slots (never shrunk) give.
-    import geodesic._integrate as integrate_module
+    import geodesic.ode._integrate as integrate_module
 
     shrinks = []
     original = integrate_module._shrunk

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import metrics
-from geodesic._beams import observer_beams
-from geodesic._integrate import IntegratorSettings
-from geodesic._stops import Stops
-from geodesic._trace import TraceSettings, trace
+from geodesic.rays._beams import observer_beams
+from geodesic.ode._integrate import IntegratorSettings
+from geodesic.rays._stops import Stops
+from geodesic.rays._trace import TraceSettings, trace
 from metrics._kerr_mino import (AFFINE, DTHETA, DU, MINO_SIZE, mino_hamiltonian, mino_rhs,
                                 mino_rhs_with_tangents, mino_state_from_ray,
                                 ray_from_mino_state)
@@ -151,7 +151,7 @@ def test_render_settings_keep_sky_points_and_beams(kerr_beams):
     # settings were chosen for; bench_kerr measures ~3e-7 over a frame), beam axes within
     # 1e-4 relative (measured 4e-5), and the end points of sky rays beyond r_escape but
     # within the step cap (r grows by less than a factor 2 per Mino step there)
-    from geodesic._trace import RENDER_TRACE_SETTINGS
+    from geodesic.rays._trace import RENDER_TRACE_SETTINGS
 
     metric, beams = kerr_beams
     stops = Stops(r_escape=1e3)

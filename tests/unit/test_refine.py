@@ -1,5 +1,5 @@
 """The second pass for wide beams (TraceSettings.refine_footprint,
-geodesic._trace.refine_wide_beams).
+geodesic.rays._trace.refine_wide_beams).
 
 40 equatorial Schwarzschild beams from a static camera at r = 10, psi 27-29 deg from the hole:
 the shadow's edge is at 27.69 deg (Synge), so 14 fall in and the rest skim the photon orbit
@@ -15,12 +15,12 @@ import jax
 import numpy as np
 import pytest
 
-from geodesic._backend import JaxBackend
-from geodesic._backend import trace as trace_on
-from geodesic._integrate import IntegratorSettings
-from geodesic._status import Status
-from geodesic._stops import Stops
-from geodesic._trace import TraceSettings, trace
+from geodesic.rays._backend import JaxBackend
+from geodesic.rays._backend import trace as trace_on
+from geodesic.ode._integrate import IntegratorSettings
+from geodesic.ode._status import Status
+from geodesic.rays._stops import Stops
+from geodesic.rays._trace import TraceSettings, trace
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
 from _equatorial import equatorial_beams  # noqa: E402
@@ -120,7 +120,7 @@ def test_the_torch_backend_refines_the_same_beams(traced):
     # the second pass is backend-independent code; torch's steps differ from jax's (its own
     # controller), so compare what the pass decides and what it buys, not bits
     pytest.importorskip("torchdiffeq")
-    from geodesic._backend_torch import TorchBackend
+    from geodesic.rays._backend_torch import TorchBackend
 
     metric, beams, loose, refined, ref = traced
     torch_loose = trace_on(metric, beams, STOPS, LOOSE, backend=TorchBackend())

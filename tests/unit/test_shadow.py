@@ -6,10 +6,10 @@ import jax.numpy as jnp
 import scipy.optimize
 
 import metrics
-from geodesic._beams import Beams, observer_beams
-from geodesic._status import Status
-from geodesic._stops import Stops
-from geodesic._trace import TraceSettings, trace
+from geodesic.rays._beams import Beams, observer_beams
+from geodesic.ode._status import Status
+from geodesic.rays._stops import Stops
+from geodesic.rays._trace import TraceSettings, trace
 
 RAYS = TraceSettings(beams=False)
 

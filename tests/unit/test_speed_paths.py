@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic._integrate import IntegratorSettings, _stepped, integrate, trace_batched
+from geodesic.ode._integrate import IntegratorSettings, _stepped, integrate, trace_batched
 
 
 def oscillator_with_quadrature(y, args):
@@ -63,9 +63,9 @@ def test_threads_give_bitwise_the_results_of_one_thread():
     # every field bitwise equal (parts share the compiled program; a ray's result does not
     # depend on its neighbours), and the progress callback reaches the total
     import metrics
-    from geodesic._beams import observer_beams
-    from geodesic._stops import Stops
-    from geodesic._trace import TraceSettings, trace
+    from geodesic.rays._beams import observer_beams
+    from geodesic.rays._stops import Stops
+    from geodesic.rays._trace import TraceSettings, trace
 
     metric = metrics.Schwarzschild()
     psi = np.radians(np.linspace(20.0, 40.0, 40))
@@ -86,10 +86,10 @@ def test_threads_give_bitwise_the_results_of_one_thread():
 
 def test_long_inputs_are_queued_in_parts_with_the_same_results(monkeypatch):
     # 40 rays with at most 16 queued at a time (3 parts): bitwise the one-queue results
-    import geodesic._trace as trace_module
+    import geodesic.rays._trace as trace_module
     import metrics
-    from geodesic._beams import observer_beams
-    from geodesic._stops import Stops
+    from geodesic.rays._beams import observer_beams
+    from geodesic.rays._stops import Stops
 
     metric = metrics.Schwarzschild()
     psi = np.radians(np.linspace(20.0, 40.0, 40))
@@ -116,9 +116,9 @@ def test_constants_carried_not_integrated_give_bitwise_the_same_beams():
     # outside the stage arithmetic must change nothing, bitwise, for 48 Kerr beams of the
     # renderer's settings (sky, horizon and the capture boundary between them)
     import metrics
-    from geodesic._beams import observer_beams
-    from geodesic._null_rhs import flow_for
-    from geodesic._stops import Stops, build_events, trace_args
+    from geodesic.rays._beams import observer_beams
+    from geodesic.rays._null_rhs import flow_for
+    from geodesic.rays._stops import Stops, build_events, trace_args
 
     metric = metrics.Kerr(spin=0.9)
     theta, phi = np.meshgrid(np.linspace(-0.25, 0.25, 8), np.linspace(-0.25, 0.25, 6))

@@ -1,4 +1,4 @@
-"""The spherical fast path (geodesic._spherical_table) against closed forms and the full 3-D
+"""The spherical fast path (geodesic.rays._spherical_table) against closed forms and the full 3-D
 A.7 integration. rho = 1, angles in radians unless named _deg.
 
 Independent numbers: the Ellis elliptic-integral forms (Nakajima & Asada 2012; refs
@@ -18,8 +18,8 @@ import pytest
 import scipy.optimize
 from scipy.special import ellipk, ellipkinc
 
-from geodesic._integrate import IntegratorSettings, integrate
-from geodesic._spherical_table import build_spherical_table, disc_side, trace_plane
+from geodesic.ode._integrate import IntegratorSettings, integrate
+from geodesic.rays._spherical_table import build_spherical_table, disc_side, trace_plane
 from metrics._wormhole import DnegWormhole, EllisWormhole
 from tests.unit.test_wormhole_metrics import _ESCAPE, _rhs, camera_rays
 

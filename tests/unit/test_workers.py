@@ -1,4 +1,4 @@
-"""Tracing in worker processes (geodesic._workers, geodesic._parallel.run_in_processes).
+"""Tracing in worker processes (geodesic.runtime._workers, geodesic.runtime._parallel.run_in_processes).
 
 The reference everywhere is the same trace in one thread of this process: a ray's result does
 not depend on the other rays or its position in the queue (tests/unit/test_integrate.py), so
@@ -17,9 +17,9 @@ import jax
 import numpy as np
 import pytest
 
-from geodesic import _compile_clock, _parallel, _workers
-from geodesic._stops import LevelSet, Stops
-from geodesic._trace import TraceSettings, trace, trace_part
+from geodesic.runtime import _compile_clock, _parallel, _workers
+from geodesic.rays._stops import LevelSet, Stops
+from geodesic.rays._trace import TraceSettings, trace, trace_part
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
 from _equatorial import equatorial_beams  # noqa: E402
@@ -165,7 +165,7 @@ def test_dead_workers_and_interrupts_leave_right_results_and_no_orphans(rays, mo
         hits = trace(metric, beams, STOPS, PROCESSES)
     assert_same(hits, one)
     # 2. worker 1 dies in the middle of its job (worker 0 is replaced first)
-    import geodesic._trace as trace_module
+    import geodesic.rays._trace as trace_module
     monkeypatch.setattr(trace_module, "trace_part",
                         functools.partial(trace_part_or_die, pool.workers[1].pid))
     with pytest.warns(RuntimeWarning, match="traced a part here"):
@@ -205,7 +205,7 @@ def raise_in_worker(*args):
 
 
 def test_an_exception_in_a_worker_is_raised_here_with_its_traceback(rays, monkeypatch):
-    import geodesic._trace as trace_module
+    import geodesic.rays._trace as trace_module
     metric, beams, one = rays
     monkeypatch.setattr(trace_module, "trace_part", raise_in_worker)
     with pytest.raises(_workers.WorkerError, match="boom in the worker") as info:
