@@ -39,5 +39,6 @@ nav:
       - Beams: theory/beams.md
       - Redshift and I_nu / nu^3: theory/redshift.md
       - The flat-space limit: theory/flat-limit.md
+      - Wormholes: theory/wormholes.md
   - Validation: validation.md
   - Python API: api.md

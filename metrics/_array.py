@@ -1,7 +1,7 @@
 """Array-namespace helpers shared by the metric formulas (backend-neutral: array-API calls only).
 
 Every metric formula is written against ``xp = namespace(x_up)`` so that the same code runs on
-jax arrays and, later, torch tensors (DESIGN.md "Backends").
+jax arrays and torch tensors (docs/backends.md, "One physics source").
 """
 
 from __future__ import annotations

@@ -164,7 +164,7 @@ class AbstractSphericalWormhole(AbstractMetric):
 
     def apparent_disc_radius(self, l_camera):
         """Angular radius psi_edge = arcsin(rho / r(l_c)) of the wormhole's disc seen by a static
-        camera at l_c (an array; refs wormhole.md sect. 2: b^2 / r^2 peaks at r = rho), in
+        camera at l_c (an array; docs/theory/wormholes.md: b^2 / r^2 peaks at r = rho), in
         radians. Exact, for any of these shapes (r >= rho everywhere)."""
         r_c, _ = self.radius_and_slope(l_camera)
         xp = namespace(r_c)
@@ -214,7 +214,7 @@ class DnegWormhole(AbstractSphericalWormhole):
     @classmethod
     def thin_shell(cls, throat_radius=1.0, half_length=0.0):
         """The M -> 0 limit: r = rho + max(|l| - a, 0) (a = 0: two flat spaces glued on a
-        sphere; refs wormhole.md 4.3). Not the Ellis wormhole."""
+        sphere; docs/theory/wormholes.md). Not the Ellis wormhole."""
         return cls.create(throat_radius, half_length, 0.0)
 
     def validate(self):
@@ -255,7 +255,7 @@ class DnegWormhole(AbstractSphericalWormhole):
 @pytree_dataclass
 class EllisWormhole(AbstractSphericalWormhole):
     """The Ellis(-Bronnikov) wormhole r^2 = rho^2 + l^2, optionally with a flat cylinder of
-    half-length a in the middle: r^2 = rho^2 + max(|l| - a, 0)^2 (refs wormhole.md sect. 1).
+    half-length a in the middle: r^2 = rho^2 + max(|l| - a, 0)^2 (docs/theory/wormholes.md).
 
     Dneg does not reduce to Ellis; Ellis is the one-parameter closed-form benchmark (exact
     deflection 2 K(rho/b) - pi, Nakajima & Asada 2012, PRD 85, 107501).

@@ -1,5 +1,5 @@
 """``--set key.path=value`` overrides of a scene tree (Gyoto's ``-E Path::Name=value``, mitsuba's
-``-D``; STYLE.md L10).
+``-D``).
 
 * The key path is dotted: ``camera.fov``, ``render.spp``; an element of an array of tables is
   picked by index (``shapes.2.radius``, also written ``shapes[2].radius``) or by its ``name``

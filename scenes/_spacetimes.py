@@ -42,7 +42,7 @@ register("spacetime", "minkowski")(metrics.Minkowski)
 register("spacetime", "schwarzschild")(metrics.Schwarzschild)
 register("spacetime", "kerr")(metrics.Kerr)
 
-#: Interstellar's final wormhole (refs wormhole.md 1: a = 0.005 rho, W = 0.05 rho)
+#: Interstellar's final wormhole, a = 0.005 rho, W = 0.05 rho (docs/theory/wormholes.md)
 _FILM_LENGTH, _FILM_WIDTH = 0.005, 0.05
 
 

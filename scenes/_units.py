@@ -1,8 +1,8 @@
-"""Physical quantities in scene files, converted once at load time (DESIGN.md data flow step 1).
+"""Physical quantities in scene files, converted once at load time (docs/architecture.md).
 
 A quantity is written as a plain number (in the parameter's documented unit), a string
 ``"40 deg"``, ``"0.5 rad"``, ``"30 arcmin"``, ``"10 arcsec"``, ``"150 uas"``, ``"4500 K"``, or a
-table ``{value = 150, unit = "uas"}`` (Gyoto's ``unit="..."`` attributes, L9 of STYLE.md).
+table ``{value = 150, unit = "uas"}`` (as Gyoto's ``unit="..."`` attributes).
 
 Canonical units (what :func:`parse_quantity` returns):
 

@@ -214,7 +214,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
                                           equatorial_critical_point(-1))
     refs = "kerr-dngr.md 4.5 (refs' DNGR reimplementation, 3 decimals)"
     half_unit = "half a unit of the refs' third decimal, plus 1e-4 for our cusp sampling"
-    # the sky map's contract: 1e-7 rad (DESIGN.md, sky.theta / sky.phi) on each end
+    # the sky map's contract: 1e-7 rad (docs/architecture.md, "EXR channels") on each end
     map_deg = float(np.degrees(1e-7))
     quad = "Mino-time quadrature of the equatorial ray (this script, module docstring)"
     theta_tol = 0.06 if quick else 6e-4

@@ -1,4 +1,4 @@
-"""Per-ray status codes (the EXR ``status`` channel; DESIGN.md "Contracts").
+"""Per-ray status codes (the EXR ``status`` channel; docs/architecture.md, "EXR channels").
 
 A ray that fails gets a status, never an exception and never a NaN in the image.
 """

@@ -4,7 +4,7 @@ Conventions as :mod:`geodesic.rays._trace` (G = c = M = 1, signature -+++, the m
 backward tracing in the affine parameter). Both backends take the same metric, beams, stops
 and :class:`geodesic.rays._trace.TraceSettings` and return :class:`geodesic.rays._trace.GeodesicHits`
 (jax arrays, or torch tensors for torch), held to the same answers by
-``tests/unit/test_backends.py`` (DESIGN.md "Backends", STYLE.md L4). The sky map and beam
+``tests/unit/test_backends.py`` (docs/backends.md). The sky map and beam
 ellipse are one source for both (:mod:`geodesic.rays._sky_map`, on the array namespace), and beams
 near the polar axis of a spherical-type chart are traced as five offset rays on both
 (:mod:`geodesic.rays._axis_beams`). The

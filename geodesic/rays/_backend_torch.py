@@ -8,7 +8,7 @@ derivatives where a metric has no closed form).
 
 **Per-ray stops on a shared-step solver.** torchdiffeq steps the whole batch with one step
 size, and its ``odeint_event`` bisects one event time for the whole state, whereas every ray
-needs its own stop (STYLE.md L4). The design here, in three passes:
+needs its own stop (docs/backends.md). The design here, in three passes:
 
 1. *Advance with freezing masks* (no autograd). All rays run on one Sundman clock tau with
    d lambda / d tau = -s(x), s = sqrt(r^2 + 1) (1 - r_h / r) (Sundman 1912; so one tau-step

@@ -3,7 +3,7 @@
 Conventions: G = c = M = 1, signature (-, +, +, +); angles in radians, the polar angles
 (theta in [0, pi], phi in [0, 2 pi)) of the metric's own chart (Boyer-Lindquist theta, phi for
 Kerr; angles about +z for Cartesian-type charts; for a wormhole the chart angles of the
-celestial sphere the ray ends on, upper or lower), DESIGN.md "Contracts" (``sky.theta``,
+celestial sphere the ray ends on, upper or lower), docs/architecture.md (``sky.theta``,
 ``sky.phi``, ``beam.*``, ``magnification``).
 
 One physics source for both backends: every function is written against the array namespace

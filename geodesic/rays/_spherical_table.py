@@ -6,8 +6,8 @@ theta_c, phi_c); a camera-frame direction N points from the camera *toward* the 
 (the photon moves along -N).
 
 Why it is exact: with ds^2 = -dt^2 + dl^2 + r(l)^2 dOmega^2, every ray stays in the plane through
-the camera's radial direction e_r and N, and with energy 1 its path in that plane obeys (refs
-wormhole.md sect. 2 "Speed-ups"; JVFT15 A.7 reduced to the equator)
+the camera's radial direction e_r and N, and with energy 1 its path in that plane obeys
+(docs/theory/wormholes.md, "Rays in one plane"; JVFT15 A.7 reduced to the equator)
 
     dl/ds = p_l,   dchi/ds = b / r^2,   dp_l/ds = b^2 r'(l) / r^3,
 
@@ -18,7 +18,7 @@ the sky point is e_r rotated by Delta chi toward t = (N_y e_phi - N_z e_theta) /
 
 The beam footprint follows from the same 1-D function: a pixel cone of angular radius delta
 maps to an ellipse on the celestial sphere with semi-axes |dDelta chi/dpsi| delta along the ray
-plane (radial) and |sin Delta chi / sin psi| delta across it (refs 4.5); the point-source
+plane (radial) and |sin Delta chi / sin psi| delta across it (same page); the point-source
 magnification is mu = sin psi / |sin Delta chi dDelta chi/dpsi|. dDelta chi/dpsi comes from the
 variational (tangent-linear) equations integrated with the ray, not from differences.
 
@@ -75,7 +75,7 @@ class SphericalTableSettings:
     """Settings of :func:`trace_plane` and :func:`build_spherical_table` (static, hashable).
 
     * ``escape_distance``: |l| at which a ray counts as escaped (2e4 rho matches the exact map
-      to 1e-8 rad, refs 2); the camera must sit well inside, |l_c| < escape_distance / 10.
+      to 1e-8 rad); the camera must sit well inside, |l_c| < escape_distance / 10.
     * ``tolerance``: allowed interpolation error of Delta chi, rad (plus the noise floor).
     * ``slope_rtol``: allowed relative interpolation error of dDelta chi/ds (beam footprints).
     * ``edge_gap_min``: closest approach of the table to the disc edge, rad.
@@ -271,7 +271,7 @@ def trace_plane(metric, l_camera, psi, settings: SphericalTableSettings = Spheri
 
 
 def disc_side(metric, l_camera, psi):
-    """The exact "which side" predicate (refs wormhole.md sect. 2), numpy: the universe (+1/-1)
+    """The exact "which side" predicate (docs/theory/wormholes.md), numpy: the universe (+1/-1)
     a ray seen at angle psi from the throat direction ends in. The ray reaches the other
     universe iff psi < pi/2 and b = r(l_c) sin psi < rho (inside a cylinder: iff psi < pi/2)."""
     psi = np.asarray(psi, np.float64)
@@ -365,7 +365,7 @@ class SkyLookup(NamedTuple):
       ``major``, ``minor``: the larger and smaller; ``angle``: the major axis' direction on the
       sky, rad from e_theta toward e_phi, in (-pi/2, pi/2].
     * ``magnification``: mu = 1 / (radial_scale tangential_scale) = sin psi /
-      |sin Delta chi dDelta chi/dpsi| (refs 4.5), capped at 1e300 on caustics.
+      |sin Delta chi dDelta chi/dpsi| (docs/theory/wormholes.md), capped at 1e300 on caustics.
     """
 
     side: object

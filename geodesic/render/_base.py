@@ -1,5 +1,5 @@
-"""The abstract interfaces that scene content implements (DESIGN.md: geodesic defines them,
-scenes implements them). All arrays are jax arrays with a leading batch shape ``*b``.
+"""The abstract interfaces that scene content implements (geodesic defines them, scenes
+implements them; docs/architecture.md). All arrays are jax arrays with a leading batch shape ``*b``.
 
 Frames and units
 ----------------

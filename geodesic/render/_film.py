@@ -2,9 +2,9 @@
 
 Channels are written as 32-bit float (``FLOAT``) scanline images with lossless ZIP
 compression (16 scanlines per block), so a round trip is bit-exact. Channel names are kept
-exactly as given (``R``, ``G``, ``B``, ``status``, ``bounce.0``, ``sky.theta`` ...; DESIGN.md
-"Contracts"). The image is declared linear Rec.709 (ITU-R BT.709 primaries, D65 white) through
-the standard ``chromaticities`` attribute.
+exactly as given (``R``, ``G``, ``B``, ``status``, ``bounce.0``, ``sky.theta`` ...; see
+docs/architecture.md, "EXR channels"). The image is declared linear Rec.709 (ITU-R BT.709
+primaries, D65 white) through the standard ``chromaticities`` attribute.
 
 Header values
 -------------

@@ -1,6 +1,6 @@
 """The display-referred preview: exposure, a filmic tone curve, the sRGB transfer function, PNG.
 
-This is the only lossy, display-referred output (STYLE.md L11); the EXR stays linear.
+This is the only lossy, display-referred output (docs/architecture.md); the EXR stays linear.
 The pipeline, per channel of linear Rec.709 radiance ``x``:
 
 1. exposure: ``x * 2**exposure_stops``;

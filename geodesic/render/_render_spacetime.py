@@ -14,7 +14,7 @@ along the ray, I_nu / nu^3 invariant):
   ``sky.incoming`` when ``settings.beams`` is false;
 * the horizon adds nothing.
 
-The lensing-map channels of DESIGN.md ("Contracts") come from the ray through each pixel's
+The lensing-map channels (docs/architecture.md) come from the ray through each pixel's
 exact centre: ``status`` (first stop), ``sky.theta``, ``sky.phi`` (where the ray finally meets
 the sky), ``beam.major``, ``beam.minor``, ``beam.angle`` (the footprint's ellipse, radians,
 for a beam of the pixel's own size), ``magnification``, ``redshift`` (g at the first disk hit,

@@ -5,7 +5,7 @@ theta, phi), signature (-, +, +, +)). Two celestial spheres: the **upper** one (
 ``scene.sky``) and the **lower** one (l -> -inf, ``scene.sky_lower``, or ``scene.sky`` when
 that is None). Each is looked up at the chart angles (theta, phi) of the sky point.
 
-**Status codes** (DESIGN.md ``status``; here as JVFT15's picture of a camera looking through the
+**Status codes** (``geodesic.Status``; here as JVFT15's picture of a camera looking through the
 wormhole): ``0`` (``Status.SKY``) = the sky on the camera's own side of the wormhole (the upper
 sphere for a camera at l >= 0), ``1`` (``Status.FAR_SKY``) = the far-side sky, seen through the
 throat (the lower sphere for l >= 0); ``8`` / ``9`` (general path only) max steps / failed.
@@ -94,7 +94,7 @@ class MirroredSky(AbstractSky):
     """``sky`` seen in a mirror phi -> -phi (the ``mirror_lower`` scene option).
 
     Seen from inside the lower universe, (theta, phi) with the outward normal -e_l form a
-    left-handed chart (refs wormhole.md 3, "Handedness"); a panorama authored for an observer
+    left-handed chart (docs/theory/wormholes.md, "Two skies"); a panorama authored for an observer
     living there appears mirrored unless its phi is reversed. The footprint's parity (the sign
     of ``minor``) and its angle from e_theta toward e_phi flip with it.
     """

@@ -1,7 +1,7 @@
 """Light transport between scattering events: ``transport.trace(rays) -> hits``.
 
 The estimator talks to this interface only, so flat and curved rendering are one code path.
-``StraightLines`` is the exact geodesic flow of Minkowski space (DESIGN.md step 4); the
+``StraightLines`` is the exact geodesic flow of Minkowski space (docs/theory/flat-limit.md); the
 numerical geodesic transport of curved spacetimes implements the same two methods.
 """
 

@@ -1,7 +1,7 @@
 """An equirectangular (latitude-longitude) environment map.
 
 Direction convention (world frame for flat scenes, the spacetime chart's own angles where
-curved; DESIGN.md ``sky.theta``, ``sky.phi``): for a direction d,
+curved; the ``sky.theta``, ``sky.phi`` channels of docs/architecture.md): for a direction d,
 
 * theta = the polar angle from +z, in [0, pi]; phi = atan2(d_y, d_x), in [0, 2 pi);
 * u = phi / (2 pi), measured from the image's left edge; v = theta / pi, from its top edge.

@@ -28,7 +28,7 @@ from scenes.cli import main
 from scenes.skies._constant import ConstantSky
 from scenes.skies._stars import StarSky, build_star_index
 
-#: the lensing-map channels of DESIGN.md ("Contracts"), beside R, G, B
+#: the lensing-map channels (docs/architecture.md, "EXR channels"), beside R, G, B
 LENSING_CHANNELS = ("status", "sky.theta", "sky.phi", "beam.major", "beam.minor", "beam.angle",
                     "magnification", "redshift", "hit.r", "hit.phi", "steps", "constraint")
 PRESETS = ("gargantua", "gargantua_physical", "dngr_fig4", "dngr_fig13", "schwarzschild_disk")

@@ -1,7 +1,7 @@
 """Wormhole scenes end to end: presets -> loader -> camera -> renderer -> EXR channels.
 
 rho = 1, angles in radians unless named _deg. Independent numbers: the disc radius
-arcsin(rho / r(l_c)) with r_c from JVFT15 Eq. (5) written out here (refs wormhole.md 4.2:
+arcsin(rho / r(l_c)) with r_c from JVFT15 Eq. (5) written out here (docs/theory/wormholes.md:
 r_c = 7.04944107, 8.155214 deg for the film wormhole at l_c = 6.25 + a), special-relativistic
 aberration and Doppler in closed form, the 3-D integration of every pixel's beam through the
 metric's own Hamiltonian (the general path) against the 1-D table, and the mirror symmetry of

@@ -4,7 +4,7 @@ G = c = M = 1, signature (-, +, +, +). A ray with p_phi = 0 exactly (a view dire
 camera's meridian plane, ZAMO frame) crosses theta = 0 and theta = pi, where the closed forms
 of g^phiphi ~ 1 / sin^2 theta meet 0 * (1 / sin^2 theta). Hamilton's equations (the generic
 flow, flow="hamiltonian", rays only) must carry such rays over both poles and end them on the
-sky where three independent references do, to 1e-7 rad (DESIGN.md's lensing-map accuracy):
+sky where three independent references do, to 1e-7 rad (docs/architecture.md, "EXR channels"):
 
 * the Carter/Mino flow of the engine (other equations: theta'' = cos(L^2/sin^3 - a^2 sin));
 * scipy's DOP853 on the same Mino equations, integrated to u = 1/r = 0 exactly (another
@@ -29,7 +29,7 @@ from geodesic.rays._stops import Stops
 from geodesic.rays._trace import TraceSettings, trace
 from metrics._kerr_mino import AFFINE, PHI, T, THETA, U, mino_rhs, mino_state_from_ray
 
-#: 1e-7 rad: the lensing map's contract (DESIGN.md "sky.theta, sky.phi"); the tight default
+#: 1e-7 rad: the lensing map's contract (docs/architecture.md, "EXR channels"); the tight default
 #: tolerances (rtol 1e-10) leave ~1e-9 rad, the escape-sphere correction at r = 1e4 ~1e-12
 TOLERANCE_RAD = 1e-7
 R_CAMERA = 10.0

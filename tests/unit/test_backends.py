@@ -1,6 +1,6 @@
 """Backend parity (jax vs torch + torchdiffeq) and gradients with respect to the spin.
 
-One test body runs on a ``backend`` fixture (STYLE.md L13.5); references are independent
+One test body runs on a ``backend`` fixture (docs/backends.md); references are independent
 numbers: straight lines in Minkowski, conserved E, L_z, Carter's Q (Kerr) and B^2 (wormhole),
 the other backend's answer, and central finite differences for the gradients.
 

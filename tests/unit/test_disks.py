@@ -436,7 +436,7 @@ def test_docstring_snippets_load_with_a_plain_number_inner_radius(cls, tmp_path)
 
 def test_loader_refuses_bad_inner_radius_with_the_key_path(tmp_path):
     # A TOML number is read as M; true, an array, a negative number or a stray word are
-    # refused at load time with the file, line and key path (DESIGN.md: bad input fails here)
+    # refused at load time with the file, line and key path (docs/scene-reference.md)
     from scenes._errors import SceneError
     from scenes._loader import load
 

@@ -1,7 +1,7 @@
 """Dneg / Ellis / thin-shell wormhole metrics (metrics._wormhole): shape functions against
 JVFT15 (5a-c, 7) and closed forms, closed-form g^-1 and Hamilton's equations against the
 AbstractMetric autodiff defaults, conserved quantities along integrated A.7 rays, and the exact
-hemisphere split for a camera inside the cylinder (refs wormhole.md sect. 2). rho = 1.
+hemisphere split for a camera inside the cylinder (docs/theory/wormholes.md). rho = 1.
 """
 
 from __future__ import annotations
