@@ -223,12 +223,6 @@ class Kerr(AbstractMetric):
     def chart_maps(self):
         return {"kerr_schild": self.to_kerr_schild}
 
-    def kerr_schild(self, ingoing=True):
-        """The same spacetime in the Cartesian Kerr-Schild chart."""
-        from ._kerr_schild import KerrSchild
-
-        return KerrSchild(mass=self.mass, spin=self.spin, ingoing=ingoing)
-
     def to_kerr_schild(self, x_up, p_down, ingoing=True):
         """(x, p) in the Cartesian Kerr-Schild chart: x_KS = map(x_BL), p_KS = J^{-T} p_BL."""
         jac = kerr_schild_from_boyer_lindquist_jacobian(x_up, self.mass, self.spin, ingoing)

@@ -30,11 +30,12 @@ from __future__ import annotations
 
 import functools
 import math
-import re
 from collections.abc import Mapping, Sequence
 
 import jax.numpy as jnp
 import numpy as np
+
+from ._units import UnitError, parse_quantity
 
 #: Rec.709 luminance weights (ITU-R BT.709-6, item 3.2): Y = 0.2126 R + 0.7152 G + 0.0722 B
 LUMINANCE_WEIGHTS = (0.2126, 0.7152, 0.0722)
@@ -195,32 +196,18 @@ def blackbody_rgb_fast(temperature_k, *, white_balance=None, clip_negative: bool
     return _finish(rgb, gains, clip_negative, jnp)
 
 
-_TEMPERATURE_STRING = re.compile(r"^\s*([-+0-9.eE]+)\s*(k|kelvin)?\s*$", re.IGNORECASE)
-
-
 def parse_temperature(value, *, what: str = "temperature") -> float:
-    """A temperature in kelvin from a number or a string such as "4500 K"; must be > 0.
+    """A temperature in kelvin, read by :func:`scenes._units.parse_quantity` (the scene
+    files' one rule set): a number of kelvin, a string such as "4500 K" or a table {value,
+    unit}; finite and above 0 K.
 
-    Raises ``ValueError`` saying what was expected and what was found.
+    Raises ``ValueError`` naming ``what`` (the key path), what was expected and what was found.
     """
-    expected = f"{what}: expected a positive number of kelvin (4500) or a string such as \"4500 K\""
-    if isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{expected}; got the boolean {value!r}")
-    if isinstance(value, str):
-        match = _TEMPERATURE_STRING.match(value)
-        if match is None:
-            raise ValueError(f"{expected}; got the string {value!r}")
-        try:
-            number = float(match.group(1))
-        except ValueError:
-            raise ValueError(f"{expected}; got the string {value!r}") from None
-    elif isinstance(value, (int, float, np.integer, np.floating)):
-        number = float(value)
-    else:
-        raise ValueError(f"{expected}; got {type(value).__name__} {value!r}")
-    if not (math.isfinite(number) and number > 0):
-        raise ValueError(f"{expected}; got {value!r}")
-    return number
+    try:
+        return parse_quantity(value, "temperature")
+    except UnitError as error:
+        raise ValueError(f'{what}: expected a positive number of kelvin (4500) or a string such '
+                         f'as "4500 K"; got {value!r} ({error.reason})') from None
 
 
 _RADIANCE_EXPECTED = ('expected three non-negative numbers [r, g, b], one non-negative number '

@@ -7,7 +7,7 @@ table ``{value = 150, unit = "uas"}`` (as Gyoto's ``unit="..."`` attributes).
 Canonical units (what :func:`parse_quantity` returns):
 
 * ``angle``: radians.
-* ``temperature``: kelvin.
+* ``temperature``: kelvin, an absolute scale: a temperature must be finite and above 0 K.
 * ``length``: M, the mass of the central body (geometric units G = c = M = 1; in flat scenes
   lengths are plain scene units and are given as plain numbers).
 """
@@ -15,6 +15,7 @@ Canonical units (what :func:`parse_quantity` returns):
 from __future__ import annotations
 
 import math
+import numbers
 import re
 
 #: conversion factor to the canonical unit, per dimension and unit symbol
@@ -36,11 +37,15 @@ ALIASES = {
     "radian": "rad", "radians": "rad",
     "degree": "deg", "degrees": "deg", "\u00b0": "deg",
     "\u00b5as": "uas", "\u03bcas": "uas",  # micro sign and Greek mu
-    "kelvin": "K",
+    "kelvin": "K", "Kelvin": "K", "k": "K",
 }
 
 #: how a dimension is named in messages ("an angle unit")
 _ARTICLE_NAMES = {"angle": "an angle", "temperature": "a temperature", "length": "a length"}
+
+#: dimensions whose canonical values must be finite and above a bound (kelvin is absolute),
+#: with the reason given otherwise
+_ABOVE = {"temperature": (0.0, "not a finite temperature above absolute zero (0 K)")}
 
 _NUMBER_AND_UNIT = re.compile(
     r"^\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[+-]?inf|nan)\s*(\S.*?)?\s*$")
@@ -106,19 +111,21 @@ def parse_quantity(value, dimension: str, *, default_unit: str | None = None) ->
 
     **Returns:** a Python float in the canonical unit.
 
-    Raises :class:`UnitError` (a ``ValueError``) with a short ``reason``.
+    Raises :class:`UnitError` (a ``ValueError``) with a short ``reason``, also for a
+    temperature that is not finite or not above absolute zero (0 K).
     """
     default_unit = default_unit or next(iter(UNITS[dimension]))
     if isinstance(value, bool):
         raise UnitError("a boolean is not a quantity")
-    if isinstance(value, (int, float)):
-        return float(value) * unit_factor(default_unit, dimension)
+    if isinstance(value, numbers.Real):  # numpy scalars too
+        return _bounded(float(value) * unit_factor(default_unit, dimension), dimension)
     if isinstance(value, str):
         match = _NUMBER_AND_UNIT.match(value)
         if match is None:
             raise UnitError('not a number followed by a unit, like "40 deg"')
         number, unit = match.groups()
-        return float(number) * unit_factor(unit if unit else default_unit, dimension)
+        return _bounded(float(number) * unit_factor(unit if unit else default_unit, dimension),
+                        dimension)
     if isinstance(value, dict):
         extra = sorted(set(value) - {"value", "unit"})
         if extra:
@@ -130,8 +137,17 @@ def parse_quantity(value, dimension: str, *, default_unit: str | None = None) ->
             raise UnitError("the value of a quantity table must be a number")
         if not isinstance(unit, str):
             raise UnitError("the unit of a quantity table must be a string")
-        return float(number) * unit_factor(unit, dimension)
+        return _bounded(float(number) * unit_factor(unit, dimension), dimension)
     raise UnitError(f"a {type(value).__name__} is not a quantity")
+
+
+def _bounded(x: float, dimension: str) -> float:
+    """``x``, or UnitError where ``dimension`` has a bound in :data:`_ABOVE` and ``x`` is not
+    finite and above it."""
+    low, reason = _ABOVE.get(dimension, (None, None))
+    if low is not None and not (math.isfinite(x) and x > low):
+        raise UnitError(reason)
+    return x
 
 
 class Coordinates(tuple):

@@ -31,7 +31,6 @@ from metrics._kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, min
 from metrics._sincos import sincos
 
 RAY_SIZE = 8
-BEAM_SIZE = 24
 
 
 def _flow(metric, x_up, p_down):
@@ -200,21 +199,8 @@ def _mino_ray_rhs(y, args):
     return mino_rhs(y, mass, a)
 
 
-def _linearised(ray_rhs_fn, size):
-    """The beam right-hand side of a ray right-hand side: the ray and the linearised flow of
-    the two deviation vectors (one vmapped ``jax.linearize``)."""
-
-    def rhs(y, args):
-        f, linear = jax.linearize(lambda s: ray_rhs_fn(s, args), y[:, :size])
-        deviations = jnp.reshape(y[:, size:], (-1, 2, size))
-        tangent = jax.vmap(linear, in_axes=1, out_axes=1)(deviations)
-        return jnp.concatenate([f, jnp.reshape(tangent, (-1, 2 * size))], axis=-1)
-
-    return rhs
-
-
 def _mino_beam_rhs(y, args):
-    # the written-out Jacobian of metrics._kerr_mino (1.5x cheaper than _linearised's jvp)
+    # the written-out Jacobian of metrics._kerr_mino (1.5x cheaper than a jax.linearize jvp)
     mass, a = _kerr_parameters(args.metric)
     size = MINO_SIZE
     f, tangents = mino_rhs_with_tangents(

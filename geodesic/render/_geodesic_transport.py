@@ -62,10 +62,6 @@ def _hamilton(y, metric):
     return jnp.concatenate([dx, dp], axis=-1)
 
 
-def _constraint(y, metric):
-    return metric.hamiltonian(y[:, :4], y[:, 4:])
-
-
 def _horizon_level(y, metric):
     return metric.radius(y[:, :4]) - metric.horizon_radius() * (1.0 + 1e-3)
 

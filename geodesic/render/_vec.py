@@ -41,19 +41,3 @@ def to_local(v_world, s, t, n):
 def to_world(v_local, s, t, n):
     """Local shading-frame vector (z along n) -> world."""
     return v_local[..., 0:1] * s + v_local[..., 1:2] * t + v_local[..., 2:3] * n
-
-
-def transform_points(world_from_object, p):
-    """Apply a 4x4 affine matrix to points of shape (*b, 3)."""
-    rotated = jnp.einsum("ij,...j->...i", world_from_object[:3, :3], p)
-    return rotated + jnp.broadcast_to(world_from_object[:3, 3], rotated.shape)
-
-
-def transform_vectors(world_from_object, v):
-    """Apply the linear part of a 4x4 affine matrix to vectors of shape (*b, 3)."""
-    return jnp.einsum("ij,...j->...i", world_from_object[:3, :3], v)
-
-
-def transform_normals(object_from_world, n):
-    """Normals transform with the inverse transpose: n_world = (object_from_world)^T n_object."""
-    return normalize(jnp.einsum("ji,...j->...i", object_from_world[:3, :3], n))

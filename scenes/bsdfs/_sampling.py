@@ -39,27 +39,6 @@ def square_to_cosine_hemisphere(u):
     return jnp.concatenate([d, z[..., None]], axis=-1)
 
 
-def cosine_hemisphere_pdf(w):
-    """Density of :func:`square_to_cosine_hemisphere`: max(cos theta, 0) / pi (1/sr)."""
-    return jnp.maximum(w[..., 2], 0.0) * INV_PI
-
-
-def square_to_uniform_hemisphere(u):
-    """Uniform direction on the upper hemisphere (z >= 0); density 1/(2 pi)."""
-    z = u[..., 0]
-    r = jnp.sqrt(jnp.maximum(0.0, 1.0 - z * z))
-    phi = 2.0 * jnp.pi * u[..., 1]
-    return jnp.stack([r * jnp.cos(phi), r * jnp.sin(phi), z], axis=-1)
-
-
-def square_to_uniform_sphere(u):
-    """Uniform direction on the unit sphere; density 1/(4 pi)."""
-    z = 1.0 - 2.0 * u[..., 0]
-    r = jnp.sqrt(jnp.maximum(0.0, 1.0 - z * z))
-    phi = 2.0 * jnp.pi * u[..., 1]
-    return jnp.stack([r * jnp.cos(phi), r * jnp.sin(phi), z], axis=-1)
-
-
 def square_to_cosine_power(u, exponent):
     """Direction about +z with density (n+1)/(2 pi) cos^n(theta) on the upper hemisphere, n =
     ``exponent`` >= 0 (the Phong lobe sampler of Lafortune & Willems 1994, sec. 3):

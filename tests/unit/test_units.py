@@ -69,3 +69,23 @@ def test_wrong_dimension_names_both():
 def test_malformed_quantities_are_unit_errors(bad):
     with pytest.raises(UnitError):
         parse_quantity(bad, "angle")
+
+
+def test_one_temperature_rule_set():
+    """scenes._color.parse_temperature is parse_quantity's temperature (once a second parser):
+    the cases where the two rule sets differed (spellings of kelvin, numpy scalars, tables,
+    zero, negative and non-finite values) now read alike in both, and a refusal keeps the key
+    path."""
+    import numpy as np
+
+    from scenes._color import parse_temperature
+
+    for value in (4500, "4500 K", "4500K", "4.5e3 kelvin", "4500 k", "4500 Kelvin",
+                  np.int64(4500), np.float32(4500.0), {"value": 4500, "unit": "K"}):
+        assert parse_quantity(value, "temperature") == parse_temperature(value) == 4500.0
+    for bad in (0, 0.0, "0 K", -10, "-10 K", {"value": -1, "unit": "K"}, float("inf"), "nan K",
+                "4500 C", "4500 deg", "hot", True, [4500]):
+        with pytest.raises(UnitError):
+            parse_quantity(bad, "temperature")
+        with pytest.raises(ValueError, match=r"^disk\.temperature: expected a positive number"):
+            parse_temperature(bad, what="disk.temperature")
