@@ -4,9 +4,11 @@ estimator and the film. Imports ``metrics``, never ``scenes``.
 Conventions: G = c = M = 1 in curved scenes, signature (-, +, +, +), covariant momenta.
 """
 
-import jax as _jax
+import metrics as _metrics
 
-_jax.config.update("jax_enable_x64", True)
+# the engine works in float64: turned on here, before any array is made (docs/architecture.md,
+# "Precision"); metrics used alone asks for it with metrics.enable_float64()
+_metrics.enable_float64()
 
 from .render._base import AbstractBSDF as AbstractBSDF
 from .render._base import AbstractCamera as AbstractCamera

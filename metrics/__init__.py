@@ -2,6 +2,11 @@
 
 Conventions: G = c = M = 1, signature (-, +, +, +), coordinates ``x_up = (t, x1, x2, x3)``,
 covariant momenta ``p_down``. This package imports nothing else of ours.
+
+Precision: the engine works in float64, but jax computes in float32 unless its float64 is on.
+``import geodesic`` turns it on; using ``metrics`` alone, call :func:`enable_float64` first
+(:func:`float64_enabled` tells), else the first metric evaluated on jax arrays emits a
+:class:`PrecisionWarning`. numpy and torch inputs keep their own dtypes.
 """
 
 from ._base import AbstractMetric as AbstractMetric
@@ -31,6 +36,9 @@ from ._kerr_orbits import spherical_photon_orbit as spherical_photon_orbit
 from ._kerr_schild import KerrSchild as KerrSchild
 from ._minkowski import Minkowski as Minkowski
 from ._minkowski import MinkowskiSpherical as MinkowskiSpherical
+from ._precision import PrecisionWarning as PrecisionWarning
+from ._precision import enable_float64 as enable_float64
+from ._precision import float64_enabled as float64_enabled
 from ._pytree import pytree_dataclass as pytree_dataclass
 from ._pytree import static_field as static_field
 from ._schwarzschild import Schwarzschild as Schwarzschild

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import array_api_compat
 
+from ._precision import warn_if_float32
+
 #: floor on |sin theta| in Boyer-Lindquist-type formulas: the chart is singular on the axis; this
 #: keeps the formulas finite there (1/s^4 stays below 1e240) without changing any value for
 #: |theta| > 1e-60 rad
@@ -18,8 +20,11 @@ DENOMINATOR_FLOOR = 1e-100
 
 
 def namespace(*arrays):
-    """The array-API namespace of the inputs (jax.numpy for jax arrays and tracers)."""
-    return array_api_compat.array_namespace(*arrays)
+    """The array-API namespace of the inputs (jax.numpy for jax arrays and tracers); the first
+    jax one while jax's float64 is off emits a ``metrics.PrecisionWarning``."""
+    xp = array_api_compat.array_namespace(*arrays)
+    warn_if_float32(xp)
+    return xp
 
 
 def away_from_zero(xp, value, floor):

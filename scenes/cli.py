@@ -55,7 +55,8 @@ def _build_parser() -> argparse.ArgumentParser:
     sub.add_parser("presets", help="list the shipped preset scenes")
 
     validate = sub.add_parser("validate", help="compare against published and closed-form "
-                              "values (validation/; needs a source checkout)")
+                              "values (the validation package; needs "
+                              "pip install 'beamtracer[validate]')")
     validate.add_argument("names", nargs="*", metavar="NAME",
                           help="checks to run (default: all; --list names them)")
     validate.add_argument("--quick", action="store_true",
@@ -160,20 +161,22 @@ def _command_presets(args) -> int:
     return EXIT_OK
 
 
-def _command_validate(args) -> int:
-    """Run validation/<name>.py scripts (not a package: they are loaded from the source tree
-    beside ``scenes/``, so this needs a source checkout or an editable install)."""
-    import importlib.util
+#: what ``beamtracer validate`` needs beyond beamtracer's own dependencies
+VALIDATE_EXTRA_HINT = "pip install 'beamtracer[validate]'"
 
-    folder = Path(__file__).resolve().parent.parent / "validation"
-    if not (folder / "_common.py").is_file():
-        print(f"beamtracer: validate needs a source checkout: no validation scripts at "
-              f"{folder} (clone the repository and pip install -e .)", file=sys.stderr)
+
+def _command_validate(args) -> int:
+    """Run the checks, the modules ``validation.<name>`` of the package installed with
+    beamtracer. They need scipy (the ``validate`` extra): without it, exit 2 with the pip line
+    (``--list`` works without it)."""
+    import importlib
+
+    try:
+        common = importlib.import_module("validation._common")
+    except ImportError as error:
+        print(f"beamtracer: validate cannot import the checks (validation._common: {error}); "
+              f"reinstall beamtracer", file=sys.stderr)
         return EXIT_BAD_INPUT
-    spec = importlib.util.spec_from_file_location("_beamtracer_validation_common",
-                                                  folder / "_common.py")
-    common = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(common)
     known = common.check_names()
     if args.list:
         for name in known:
@@ -183,6 +186,12 @@ def _command_validate(args) -> int:
     if unknown:
         print(f"beamtracer: unknown check {', '.join(map(repr, unknown))}; known checks: "
               f"{', '.join(known)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        import scipy  # noqa: F401  (the checks' closed forms, quadratures and root finders)
+    except ImportError:
+        print(f"beamtracer: validate needs scipy, which is not installed: "
+              f"{VALIDATE_EXTRA_HINT}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return common.run_checks(args.names, quick=args.quick, out=Path(args.out))
 

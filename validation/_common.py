@@ -1,12 +1,13 @@
 """Shared helpers of the validation scripts: the PASS/FAIL rows, the JSON summary, the figure.
 
-The scripts in ``validation/`` are scripts, not a package (``validation`` is a PyPI name; see
-shared/STYLE.md L1). Each one is runnable alone::
+The checks in ``validation/`` are the modules of the package ``validation``, installed
+with beamtracer (their data files too, read from the package folder). Each one runs alone::
 
-    python validation/<name>.py [--quick] [--out DIR]
+    python -m validation.<name> [--quick] [--out DIR]
 
-and exposes ``run(quick: bool, out: Path) -> dict`` for ``beamtracer validate``, which loads
-the file with importlib from the source tree. ``run`` returns :func:`summary` of its rows and
+(or ``python validation/<name>.py`` in a source checkout) and exposes ``run(quick: bool, out:
+Path) -> dict`` for ``beamtracer validate``, which imports it as
+``validation.<name>``. ``run`` returns :func:`summary` of its rows and
 writes ``<out>/<name>.json`` and, when matplotlib is installed, ``<out>/<name>.png``.
 
 A row compares one quantity: the published or closed-form value, ours, and a hand-set
@@ -144,7 +145,7 @@ def header_line():
     return (f"  {'quantity':<56} {'reference':>14} {'ours':>14} {'tolerance':>11}  status")
 
 
-def print_result(result, stream=sys.stdout):
+def print_result(result, stream=None):  # None: sys.stdout when called (print's default)
     print(f"{result['name']}: {result['title']}  [{result['status']}, "
           f"{result['seconds']:.1f} s{', quick' if result['quick'] else ''}]", file=stream)
     print(header_line(), file=stream)
@@ -247,17 +248,13 @@ def check_names():
 
 
 def load_check(name):
-    """Import ``validation/<name>.py`` as a module (the scripts are not a package)."""
-    import importlib.util
+    """The check ``name`` as the module ``validation.<name>`` of the installed package."""
+    import importlib
 
-    path = validation_dir() / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"_beamtracer_validation_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return importlib.import_module(f"validation.{name}")
 
 
-def run_checks(names, *, quick, out, stream=sys.stdout):
+def run_checks(names, *, quick, out, stream=None):  # None: sys.stdout when called
     """Run the named checks (all if empty), print each table to ``stream``, write every
     check's JSON and ``<out>/report.json`` (all results without their ``data`` arrays, for
     the docs' validation page; its ``complete`` is true when ``names`` is empty, i.e. every

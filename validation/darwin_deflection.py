@@ -20,8 +20,11 @@ import numpy as np
 import scipy.optimize
 import scipy.special
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "darwin_deflection"
 TITLE = "Schwarzschild deflection angle vs Darwin's exact formula"

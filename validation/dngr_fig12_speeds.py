@@ -13,8 +13,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "dngr_fig12_speeds"
 TITLE = "DNGR Fig. 12 camera speeds (a = 0.999, r_c = 2.60) and Fig. 4's orbit speed"

@@ -29,8 +29,11 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "dngr_fig15_doppler"
 TITLE = "DNGR Fig. 15: Doppler + gravitational frequency factors of the a = 0.6 disk"

@@ -43,8 +43,11 @@ import numpy as np
 import scipy.integrate
 import scipy.optimize
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "dngr_fig5_caustic"
 TITLE = "DNGR Fig. 5: primary caustic of a = 0.999 at r_c = 6.03 (astroid 0.45 deg)"

@@ -18,8 +18,11 @@ from pathlib import Path
 import numpy as np
 from scipy.special import ellipk
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "ellis_deflection"
 TITLE = "Ellis wormhole deflection and through-throat sweep (Nakajima & Asada 2012)"

@@ -37,8 +37,11 @@ from pathlib import Path
 import numpy as np
 from scipy.special import ellipj, ellipk, ellipkinc
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "luminet_disk"
 TITLE = "Schwarzschild disk isoradials, primary and secondary images (Luminet 1979)"

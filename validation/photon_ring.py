@@ -38,8 +38,11 @@ from pathlib import Path
 import numpy as np
 from scipy.special import ellipk
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "photon_ring"
 TITLE = "Photon-ring Lyapunov exponents gamma (Schwarzschild pi; Kerr, Johnson et al. 2020)"

@@ -15,8 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
+    from . import _common
+else:  # run as a file: python validation/<name>.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import _common  # noqa: E402
 
 NAME = "synge_shadow"
 TITLE = "Schwarzschild shadow radius seen by a static camera (Synge 1966)"
