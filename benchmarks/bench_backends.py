@@ -46,10 +46,10 @@ import jax.numpy as jnp  # noqa: E402
 import torch  # noqa: E402
 
 import metrics  # noqa: E402
-from geodesic.rays._backend import to_numpy, trace  # noqa: E402
-from geodesic.rays._beams import observer_beams  # noqa: E402
-from geodesic.rays._stops import Stops  # noqa: E402
-from geodesic.rays._trace import TraceSettings  # noqa: E402
+from geodesic import to_numpy, trace  # noqa: E402
+from geodesic import observer_beams  # noqa: E402
+from geodesic import Stops  # noqa: E402
+from geodesic import TraceSettings  # noqa: E402
 
 
 def frame_beams(metric, size, r_camera=15.0, fov=math.radians(50.0)):

@@ -19,7 +19,7 @@ import numpy as np
 
 import scenes
 from geodesic import render
-from geodesic.render._render import make_transport
+from geodesic.rendering import make_transport
 
 
 def _primary_ray_baseline(scene, n: int = 1 << 16, repeats: int = 5) -> float:

@@ -29,11 +29,11 @@ import numpy as np
 
 jax.config.update("jax_enable_x64", True)
 
-from geodesic.render._render import render  # noqa: E402
-from scenes._loader import load  # noqa: E402
+from geodesic import render  # noqa: E402
+from scenes import load  # noqa: E402
 
 try:
-    from geodesic.runtime._workers import worker_pids  # noqa: E402
+    from geodesic.runtime import worker_pids  # noqa: E402
 except ImportError:  # an engine without worker processes (a same-run baseline)
     def worker_pids():
         return []

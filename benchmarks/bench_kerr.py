@@ -35,11 +35,11 @@ import numpy as np
 jax.config.update("jax_enable_x64", True)
 
 import metrics  # noqa: E402
-from geodesic.rays._beams import observer_beams  # noqa: E402
-from geodesic.ode._integrate import IntegratorSettings  # noqa: E402
-from geodesic.rays._stops import Stops  # noqa: E402
-from geodesic.rays._trace import RENDER_TRACE_SETTINGS, TraceSettings, trace  # noqa: E402
-from geodesic.runtime._workers import shutdown_workers, worker_pids  # noqa: E402
+from geodesic import observer_beams  # noqa: E402
+from geodesic import IntegratorSettings  # noqa: E402
+from geodesic import Stops  # noqa: E402
+from geodesic import RENDER_TRACE_SETTINGS, TraceSettings, trace  # noqa: E402
+from geodesic.runtime import shutdown_workers, worker_pids  # noqa: E402
 
 from _proc import proc_field  # noqa: E402  (benchmarks/ is the script's folder)
 

@@ -25,8 +25,8 @@ jax.config.update("jax_enable_x64", True)
 
 import geodesic  # noqa: E402
 import scenes  # noqa: E402
-from geodesic.render._film import write_exr  # noqa: E402
-from geodesic.render._render_wormhole import spherical_table_for  # noqa: E402
+from geodesic import write_exr  # noqa: E402
+from geodesic.rendering import spherical_table_for  # noqa: E402
 
 
 def texture(width, height, hue):

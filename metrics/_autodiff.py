@@ -3,9 +3,9 @@
 Each ray is independent, so batched derivatives are taken with forward-mode jvps along the
 coordinate basis (no reshaping, any batch shape) or as the gradient of a sum over the batch.
 The three functions here are jax's; an input that is a torch tensor is handed to the same
-function of :mod:`metrics._autodiff_torch` (torch.func), so the metric defaults
+function of :mod:`metrics.autodiff_torch` (torch.func), so the metric defaults
 (``dg_dd``, ``hamiltonian_rhs``, ``radial_velocity``) and the sky map's jvps
-(``geodesic._sky_map``) are one source for both backends. torch is never imported here:
+(``geodesic.rays._sky_map``) are one source for both backends. torch is never imported here:
 ``array_api_compat.is_torch_array`` looks only at already-imported modules.
 """
 
@@ -17,11 +17,11 @@ import jax.numpy as jnp
 
 
 def _torch_twin(x):
-    """:mod:`metrics._autodiff_torch` when ``x`` is a torch tensor, else None."""
+    """:mod:`metrics.autodiff_torch` when ``x`` is a torch tensor, else None."""
     if array_api_compat.is_torch_array(x):
-        from . import _autodiff_torch
+        from . import autodiff_torch
 
-        return _autodiff_torch
+        return autodiff_torch
     return None
 
 

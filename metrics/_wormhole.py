@@ -23,7 +23,7 @@ observer. The shape function r(l) of each metric, with r' = dr/dl:
 Smoothness: r and r' are continuous everywhere for Dneg with M > 0 and for Ellis, r'' jumps at
 the seams |l| = a (it is 0 inside the cylinder); with M = 0 r' itself jumps there. The seams
 are exposed by :meth:`AbstractSphericalWormhole.seams` so that integrators can land steps on
-them (``geodesic._spherical_table`` does; the adaptive controller alone also converges across
+them (``geodesic.rays._spherical_table`` does; the adaptive controller alone also converges across
 a C^1 seam, at reduced local order there, which the tests check).
 
 Null rays (JVFT15 A.7a-e, Hamilton's equations of the super-Hamiltonian below):

@@ -1,9 +1,9 @@
 """Load-time rules across sections: nothing in a scene is silently dropped.
 
-The readers of :mod:`scenes._loader` check each table on its own; :func:`check_scene` checks
-the built :class:`geodesic.Scene` as a whole, after everything is read, and raises a
-:class:`scenes._errors.SceneError` naming the key path for a combination that the renderer
-would crash on, render meaninglessly, or ignore:
+The readers (:mod:`scenes._loader`, :mod:`scenes._build`) check each table on its own;
+:func:`check_scene` checks the built :class:`geodesic.Scene` as a whole, after everything is
+read, and raises a :class:`scenes._errors.SceneError` naming the key path for a combination
+that the renderer would crash on, render meaninglessly, or ignore:
 
 * a black hole's ``mass`` is 1 (the camera and the renderer measure lengths in M);
 * the black-hole camera is outside the horizon (r > r_+ in ``camera.position``), a "static"
@@ -14,7 +14,8 @@ would crash on, render meaninglessly, or ignore:
   horizon and out of Kerr's ergoregion: the shape's ``bounding_sphere()`` lies outside
   r = 2 M, or (a shell around the hole) its ``distance_bound`` at the hole exceeds 2 M; they
   are traced on jax only; a wormhole's shapes stay outside its throat (upper universe);
-* a [render] key that the spacetime's renderer never reads is left at its default.
+* a [render] key that the spacetime's renderer never reads is left at its default;
+* ``render.color = "spectral"`` is for flat scenes and black holes without a [disk].
 
 The camera's own rules (which frames, keys and units each spacetime's camera takes; no thin
 lens in curved space) are checked where the ``[camera]`` table is built for the spacetime
@@ -30,7 +31,7 @@ import math
 
 import numpy as np
 
-from geodesic.render._scene import RenderSettings
+from geodesic import RenderSettings
 from metrics import photon_orbit_radius
 
 from ._toml_lines import dump_value
@@ -305,6 +306,21 @@ def _check_render(scene, ctx, kind):
                             f"ignored; remove render.{key}")
 
 
+def _check_spectral(scene, ctx, kind):
+    """Spectral transport (scenes/_spectral_scene.py) is built for flat scenes and black holes:
+    a wormhole's two skies and the disk have no spectra."""
+    if scene.settings.color == "spectral":
+        if kind == "wormhole":
+            raise ctx.error(("render", "color"), found="spectral",
+                            expected='"rgb" in a wormhole spacetime',
+                            reason="spectral transport is built for flat scenes and black holes "
+                            "(two skies are not upsampled)")
+        if scene.disk is not None:
+            raise ctx.error(("render", "color"), found="spectral",
+                            expected='"rgb" in a scene with a [disk]',
+                            reason="the accretion disk has no spectral shading yet")
+
+
 def check_scene(scene, ctx) -> None:
     """Raise a :class:`SceneError` (through ``ctx.error``) for the first rule ``scene``
     breaks (module docstring); return None when it keeps them all."""
@@ -315,3 +331,4 @@ def check_scene(scene, ctx) -> None:
     _check_disk(scene, ctx, kind)
     _check_shapes(scene, ctx, kind)
     _check_render(scene, ctx, kind)
+    _check_spectral(scene, ctx, kind)

@@ -35,10 +35,10 @@ from collections.abc import Mapping
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic.render._base import AbstractBSDF, AbstractEmitter, AbstractSky, BSDFSample
-from geodesic.render._spectral import AbstractSpectralScene
+from geodesic import AbstractBSDF, AbstractEmitter, AbstractSky, BSDFSample
+from geodesic.rendering import AbstractSpectralScene
 from metrics import pytree_dataclass
-from metrics._pytree import static_field
+from metrics import static_field
 
 from . import _spectrum
 from ._color import radiance_from_spec

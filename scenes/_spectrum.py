@@ -1,7 +1,7 @@
 """Spectra of the scene's colours: RGB reflectances and emitters upsampled, blackbodies by Planck.
 
 Wavelengths are in nm, spectral radiance in the scene's relative units per nm (the film,
-``geodesic/render/_spectral.py``, integrates it against the CIE 1931 colour-matching functions with
+``geodesic/rendering/_spectral.py``, integrates it against the CIE 1931 colour-matching functions with
 no further constant, so an emitter's spectrum here is what makes its RGB come back).
 
 * **Reflectances** (an RGB in [0, 1]^3, linear Rec.709) become smooth spectra in the
@@ -43,7 +43,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic.render._spectral import LAMBDA_MAX, LAMBDA_MIN, cmf_table, xyz_to_rgb_matrix
+from geodesic.rendering import LAMBDA_MAX, LAMBDA_MIN, cmf_table, xyz_to_rgb_matrix
 
 from ._color import luminance
 

@@ -6,7 +6,7 @@ import sys
 
 from tqdm import tqdm
 
-from geodesic.render._progress import AbstractProgressMeter
+from geodesic import AbstractProgressMeter
 
 
 class TqdmProgress(AbstractProgressMeter):

@@ -104,10 +104,10 @@ def _exr_channels(image):
 
 
 def _command_render(args) -> int:
-    from geodesic.rays._backend import require_backend
-    from geodesic.render._film import write_exr
-    from geodesic.render._preview import write_png
-    from geodesic.render._render import render
+    from geodesic import require_backend
+    from geodesic import write_exr
+    from geodesic import write_png
+    from geodesic import render
 
     from ._errors import SceneError
     from ._loader import dump_scene, load
@@ -152,7 +152,7 @@ def _command_render(args) -> int:
 
 
 def _command_presets(args) -> int:
-    from ._loader import list_presets
+    from ._presets import list_presets
 
     presets = list_presets()
     width = max((len(name) for name, _ in presets), default=0)
@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.version:
-        from geodesic.render._render import version
+        from geodesic.rendering import version
 
         print(f"beamtracer {version()}")
         return EXIT_OK
@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = {"render": _command_render, "presets": _command_presets,
                 "validate": _command_validate}
     if args.command in ("render", "validate"):
-        from geodesic.runtime._compile_cache import enable_compile_cache
+        from geodesic.runtime import enable_compile_cache
 
         enable_compile_cache()  # compiled programs kept on disk for the next run
     try:

@@ -84,10 +84,10 @@ def _captured(alpha, beta, spin, theta_o):
     """HORIZON (True) or SKY (False) for image points (alpha, beta) of (spin, theta_o) arrays."""
     import jax.numpy as jnp
     import metrics
-    from geodesic.rays._beams import Beams
-    from geodesic.ode._status import Status
-    from geodesic.rays._stops import Stops
-    from geodesic.rays._trace import TraceSettings, trace
+    from geodesic import Beams
+    from geodesic import Status
+    from geodesic import Stops
+    from geodesic import TraceSettings, trace
 
     out = np.zeros(len(alpha), bool)
     for a in np.unique(spin):

@@ -47,11 +47,11 @@ def impact_parameter(periastron):
 def traced_deflection(b):
     import jax.numpy as jnp
     import metrics
-    from geodesic.rays._beams import Beams
-    from geodesic.ode._integrate import IntegratorSettings
-    from geodesic.rays._sky_map import sky_angles
-    from geodesic.rays._stops import Stops
-    from geodesic.rays._trace import TraceSettings, trace
+    from geodesic import Beams
+    from geodesic import IntegratorSettings
+    from geodesic.rays import sky_angles
+    from geodesic import Stops
+    from geodesic import TraceSettings, trace
 
     b = np.asarray(b, float)
     r_far = 1e7

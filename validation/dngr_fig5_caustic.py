@@ -73,7 +73,7 @@ def _equatorial_ray(lam):
     """(Mino time tau, phi swept) of the equatorial ray with p_phi = lam (E = 1) from the
     camera inward through its periastron to infinity, by quadrature in u = 1/r: U(u) =
     u^4 R(1/u) = (1 + B u^2)^2 - K u^2 (1 - 2u + a^2 u^2), B = a (a - lam), K = (lam - a)^2
-    (metrics/_kerr_mino.py), dphi/dtau = lam - a + a (1 + (a^2 - a lam) u^2) / (1 - 2u +
+    (metrics/kerr_mino.py), dphi/dtau = lam - a + a (1 + (a^2 - a lam) u^2) / (1 - 2u +
     a^2 u^2); u = u_max - s^2 near the turning point u_max, with U / (u - u_max) divided out
     so that the integrand is regular."""
     a = SPIN
@@ -124,9 +124,9 @@ def _view(psi, chi):
 def trace_directions(psi, chi):
     import jax.numpy as jnp
     import metrics
-    from geodesic.rays._beams import observer_beams
-    from geodesic.rays._stops import Stops
-    from geodesic.rays._trace import TraceSettings, trace
+    from geodesic import observer_beams
+    from geodesic import Stops
+    from geodesic import TraceSettings, trace
 
     metric = metrics.Kerr(spin=SPIN)
     x = np.tile([0.0, R_CAMERA, np.pi / 2, 0.0], (len(psi), 1))

@@ -38,8 +38,8 @@ def closed_form(b, kind):
 
 def traced(b):
     """Deflection (b > 1) or through sweep (b < 1) from two half rays at l_c = 10."""
-    from geodesic.rays._spherical_table import trace_plane
-    from metrics._wormhole import EllisWormhole
+    from geodesic.rays import trace_plane
+    from metrics import EllisWormhole
 
     metric = EllisWormhole.create(1.0)
     r_c = math.hypot(1.0, L_CAMERA)

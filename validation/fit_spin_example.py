@@ -36,7 +36,7 @@ import torch
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 import metrics  # noqa: E402
-from geodesic.rays._backend_torch import observer_beams_torch  # noqa: E402
+from geodesic.rays import observer_beams_torch  # noqa: E402
 
 R_CAMERA = 15.0
 SIZE = 24
@@ -95,10 +95,10 @@ def traced_shadow(spin):
     """The hard shadow (size^2,) bool from the tracer (jax backend, statuses)."""
     import jax.numpy as jnp
 
-    from geodesic.rays._backend import to_numpy, trace
-    from geodesic.rays._beams import observer_beams
-    from geodesic.ode._status import Status
-    from geodesic.rays._stops import Stops
+    from geodesic import to_numpy, trace
+    from geodesic import observer_beams
+    from geodesic import Status
+    from geodesic import Stops
 
     metric = metrics.Kerr(spin=spin)
     x = jnp.asarray(camera_event(SIZE * SIZE))

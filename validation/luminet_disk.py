@@ -95,10 +95,10 @@ def traced_radii(b, alpha, theta_0):
     """(first crossing r, second crossing r or NaN) of the backward rays of plate points."""
     import jax.numpy as jnp
     import metrics
-    from geodesic.rays._beams import Beams
-    from geodesic.ode._status import Status
-    from geodesic.rays._stops import DiskStop, LevelSet, Stops
-    from geodesic.rays._trace import TraceSettings, trace
+    from geodesic import Beams
+    from geodesic import Status
+    from geodesic import DiskStop, LevelSet, Stops
+    from geodesic import TraceSettings, trace
 
     b, alpha = np.asarray(b, float), np.asarray(alpha, float)
     n = len(b)

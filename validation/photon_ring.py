@@ -75,7 +75,7 @@ def critical_point(a, r):
 
 
 def _tight():
-    from geodesic.ode._integrate import IntegratorSettings
+    from geodesic import IntegratorSettings
 
     # the integration error must stay far below the smallest offset delta = 1e-8 (docstring)
     return IntegratorSettings(method="dop853", rtol=1e-13, atol=1e-15)
@@ -84,9 +84,9 @@ def _tight():
 def crossing_counts(spin, alpha, beta):
     import jax.numpy as jnp
     import metrics
-    from geodesic.rays._beams import Beams
-    from geodesic.rays._stops import DiskStop, Stops
-    from geodesic.rays._trace import TraceSettings, trace
+    from geodesic import Beams
+    from geodesic import DiskStop, Stops
+    from geodesic import TraceSettings, trace
 
     counts = np.zeros(len(alpha), int)
     for a in np.unique(spin):

@@ -34,10 +34,10 @@ def synge_psi_deg(r_c):
 
 def run(quick=False, out=_common.DEFAULT_OUT):
     import metrics
-    from geodesic.rays._beams import observer_beams
-    from geodesic.ode._status import Status
-    from geodesic.rays._stops import Stops
-    from geodesic.rays._trace import TraceSettings, trace
+    from geodesic import observer_beams
+    from geodesic import Status
+    from geodesic import Stops
+    from geodesic import TraceSettings, trace
 
     timer = _common.Timer()
     table = _common.reference_table(NAME)

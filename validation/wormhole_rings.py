@@ -46,7 +46,7 @@ def lensing_mass(t):
 
 
 def _metric(t):
-    from metrics._wormhole import DnegWormhole, EllisWormhole
+    from metrics import DnegWormhole, EllisWormhole
 
     if t["metric"] == "ellis":
         return EllisWormhole.create(1.0)
@@ -55,7 +55,7 @@ def _metric(t):
 
 def measure(t):
     """(edge, E-ring, far-ring) in degrees for one table row."""
-    from geodesic.rays._spherical_table import trace_plane
+    from geodesic.rays import trace_plane
 
     metric = _metric(t)
     l_c = t["l_minus_a"] + t["half_length"]

@@ -98,7 +98,7 @@ def _snippet(kind, name, cls):
     if "```toml" in doc:
         body = doc.split("```toml", 1)[1].split("```", 1)[0]
         return _join_inline_tables([line.strip() for line in body.strip().splitlines()])
-    from scenes._registry import parameters
+    from scenes import parameters
 
     table = {"spacetime": "[spacetime]", "camera": "[camera]", "sky": "[sky]",
              "disk": "[disk]", "shape": "[[shapes]]", "bsdf": "[bsdfs.my_material]",
@@ -117,7 +117,7 @@ def _escape(text):
 
 def scene_reference(root):
     import scenes
-    from scenes._registry import KINDS, lookup, names, parameters
+    from scenes import KINDS, lookup, names, parameters
 
     scenes.load_plugins()
     out = []

@@ -1,4 +1,4 @@
-"""Stop surfaces and crossing events for the batched integrator (:mod:`geodesic.ode._integrate`).
+"""Stop surfaces and crossing events for the batched integrator (:mod:`geodesic.ode`).
 
 An event is a scalar level-set function g(y, args) -> (n,) of the state (a ray's chart position
 and momentum, say), a crossing direction, and what a crossing means:

@@ -1,4 +1,4 @@
-"""Butcher tableaus of the explicit embedded Runge-Kutta pairs used by :mod:`geodesic.ode._integrate`.
+"""Butcher tableaus of the explicit embedded Runge-Kutta pairs used by :mod:`geodesic.ode`.
 
 Two methods, both FSAL ("first same as last": the last stage is evaluated at the accepted
 state, so its derivative is the first stage of the next step):

@@ -35,7 +35,7 @@ from ._trace import GeodesicHits, TraceSettings
 @dataclasses.dataclass(frozen=True)
 class JaxBackend:
     """The jax backend. ``differentiable=True``: one compiled loop that forward-mode autodiff
-    goes through (slower for large batches: no refill); False: :func:`geodesic.rays._trace.trace`."""
+    goes through (slower for large batches: no refill); False: :func:`geodesic.rays._trace.trace_jax`."""
 
     differentiable: bool = False
 
@@ -83,7 +83,7 @@ def resolve_backend(backend):
 
 def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = TraceSettings(), *,
           backend="jax", progress=None) -> GeodesicHits:
-    """:func:`geodesic.rays._trace.trace` on the chosen backend (``"jax"``, ``"torch"``, a
+    """:func:`geodesic.rays._trace.trace_jax` on the chosen backend (``"jax"``, ``"torch"``, a
     :class:`JaxBackend` or a :class:`geodesic.rays._backend_torch.TorchBackend`).
 
     ``progress`` is honoured by the jax refill driver only."""
@@ -117,7 +117,7 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
             raise ValueError("TraceSettings.refine_footprint: the differentiable jax trace "
                              "has no second pass (its hits would lose their gradients)")
         return _trace_jax_differentiable(metric, beams, stops, settings)
-    from ._trace import trace as trace_jax
+    from ._trace import trace_jax
 
     return trace_jax(metric, beams, stops, settings, progress=progress)
 
@@ -127,11 +127,11 @@ def _max_step_jax(y, args):
 
 
 def _trace_jax_differentiable(metric, beams, stops, settings):
-    """The jax trace of Hamilton's equations through :func:`geodesic.ode._integrate.integrate`
-    (one compiled loop, traceable end to end), finished as :func:`geodesic.rays._trace.trace`."""
-    from metrics._base import SPHERICAL_CHARTS
+    """The jax trace of Hamilton's equations through :func:`geodesic.ode._solve.integrate`
+    (one compiled loop, traceable end to end), finished as :func:`geodesic.rays._trace.trace_jax`."""
+    from metrics import SPHERICAL_CHARTS
 
-    from ..ode._integrate import integrate
+    from ..ode import integrate
     from ._null_rhs import beam_rhs, hamiltonian_diagnostic, pack, ray_rhs
     from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
                            sky_angles, sky_jacobian)

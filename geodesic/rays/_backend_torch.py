@@ -3,7 +3,7 @@
 Conventions as :mod:`geodesic.rays._trace`: G = c = M = 1, signature (-, +, +, +), the metric's
 chart, future-directed ``p_down`` traced backward in the affine parameter lambda (``affine``
 < 0 at the end); float64 tensors. The metric formulas are the same code as for jax (they run on
-the array namespace; :func:`metrics._autodiff_torch.hamiltonian_rhs` supplies torch.func
+the array namespace; :func:`metrics.autodiff_torch.hamiltonian_rhs` supplies torch.func
 derivatives where a metric has no closed form).
 
 **Per-ray stops on a shared-step solver.** torchdiffeq steps the whole batch with one step
@@ -61,8 +61,8 @@ import numpy as np
 import torch
 import torchdiffeq
 
-from metrics._autodiff_torch import hamiltonian_rhs, to_torch
-from metrics._base import CARTESIAN_CHARTS, SPHERICAL_CHARTS
+from metrics.autodiff_torch import hamiltonian_rhs, to_torch
+from metrics import CARTESIAN_CHARTS, SPHERICAL_CHARTS
 
 from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
                        sky_angles, sky_jacobian)

@@ -26,9 +26,9 @@ import jax
 import jax.numpy as jnp
 
 import metrics
-from metrics._kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, mino_position, \
+from metrics.kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, mino_position, \
     mino_rhs, mino_rhs_with_tangents, mino_state_from_ray, ray_from_mino_state
-from metrics._sincos import sincos
+from metrics import sincos
 
 RAY_SIZE = 8
 
@@ -200,7 +200,7 @@ def _mino_ray_rhs(y, args):
 
 
 def _mino_beam_rhs(y, args):
-    # the written-out Jacobian of metrics._kerr_mino (1.5x cheaper than a jax.linearize jvp)
+    # the written-out Jacobian of metrics.kerr_mino (1.5x cheaper than a jax.linearize jvp)
     mass, a = _kerr_parameters(args.metric)
     size = MINO_SIZE
     f, tangents = mino_rhs_with_tangents(
@@ -237,7 +237,7 @@ def _mino_max_step(y, args):
 
 
 #: Carter's separated equations in Mino time and u = 1/r (Kerr and Schwarzschild in their
-#: BL-type chart; :mod:`metrics._kerr_mino`). t and lambda are quadratures nothing feeds back
+#: BL-type chart; :mod:`metrics.kerr_mino`). t and lambda are quadratures nothing feeds back
 #: from, and E, L, K have no error: only u, theta, phi, u', theta' enter the error norm.
 MINO_FLOW = Flow(
     name="mino", size=MINO_SIZE, ray_rhs=_mino_ray_rhs,

@@ -45,9 +45,8 @@ from __future__ import annotations
 
 import math
 
-from metrics import _autodiff
-from metrics._array import SIN_FLOOR, away_from_zero, namespace, vector
-from metrics._base import CARTESIAN_CHARTS
+from metrics import CARTESIAN_CHARTS, SIN_FLOOR, away_from_zero, directional_derivative, vector
+from metrics import array_namespace as namespace
 
 _TINY = 1e-300
 
@@ -124,7 +123,7 @@ def sky_jacobian(metric, x_up, p_down, dx_up, dp_down):
     columns = []
     for k in range(2):
         tangent = xp.concat([dx_up[:, k], dp_down[:, k]], axis=-1)
-        d_angles = _autodiff.directional_derivative(angles, state, tangent)
+        d_angles = directional_derivative(angles, state, tangent)
         columns.append(vector(xp, [d_angles[:, 0], xp.sin(theta) * d_angles[:, 1]]))
     return xp.stack(columns, axis=-1)
 

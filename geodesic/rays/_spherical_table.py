@@ -25,7 +25,7 @@ variational (tangent-linear) equations integrated with the ray, not from differe
 Numerics:
 
 * The rays are integrated forward along N (the time reverse of the photon, the same curve) by
-  :func:`geodesic.ode._integrate.trace_batched` with terminal events on the metric's seams (l = +-a,
+  :func:`geodesic.ode._scheduler.trace_batched` with terminal events on the metric's seams (l = +-a,
   where r'' or, for M = 0, r' jumps). Between seams the right-hand side uses the smooth piece of
   r the ray is in, continued past its end, so no step ever sees the jump (its dense output and
   the event location stay high order); at a seam the ray is restarted in the next piece, and where r' jumps the variational state gets the saltation jump
@@ -63,7 +63,7 @@ import numpy as np
 from metrics import pytree_dataclass
 
 from ..ode._events import Event
-from ..ode._integrate import IntegratorSettings, trace_batched
+from ..ode import IntegratorSettings, trace_batched
 from ..runtime._padding import pad_with_first_row
 
 #: event labels of the plane integration (statuses of the integrator's terminal events)

@@ -13,7 +13,7 @@ traced backward), and a level set's crossing direction is counted in that steppi
   r_inner <= r <= r_outer at the crossing; terminal (``Status.DISK``) or not (first crossing
   recorded, crossings counted: a semi-transparent disk).
 * **extra**: user :class:`LevelSet` functions of (x_up, p_down, metric).
-* **shapes**: the scene's surfaces (:class:`geodesic.render._base.AbstractShape` with ``level``,
+* **shapes**: the scene's surfaces (:class:`geodesic.rendering._base.AbstractShape` with ``level``,
   ``level_where`` and ``distance_bound``), placed in the chart by
   :func:`world_position`; a ray stops on the first one it meets with status
   ``SHAPE_STATUS_BASE + index``. Their parameters travel in the traced ``args`` (so the
@@ -32,9 +32,7 @@ from typing import Callable
 
 import jax.numpy as jnp
 
-from metrics import pytree_dataclass
-from metrics._base import CARTESIAN_CHARTS
-from metrics._sincos import sincos
+from metrics import CARTESIAN_CHARTS, pytree_dataclass, sincos
 
 from ..ode._events import Event
 from ..ode._status import Status

@@ -4,7 +4,7 @@ Conventions: G = c = M = 1, signature (-, +, +, +), the metric's chart; ``p_down
 directed, integrated backward in the affine parameter lambda (from 0 to negative values, so
 ``affine`` at the end is negative); angles in radians.
 
-Pipeline: pack (x, p[, deviations]) -> :func:`geodesic.ode._integrate.trace_batched` (adaptive
+Pipeline: pack (x, p[, deviations]) -> :func:`geodesic.ode._scheduler.trace_batched` (adaptive
 Dormand-Prince with per-ray steps and refill) with the stops of :mod:`geodesic.rays._stops` and the
 Hamiltonian as diagnostic -> fold theta over the poles -> sky map and beam ellipse
 (:mod:`geodesic.rays._sky_map`) for rays that reached the sky.
@@ -13,7 +13,7 @@ Example: the Schwarzschild shadow seen from r = 10 (Synge: psi = 27.6946 deg):
 
 >>> import jax.numpy as jnp, numpy as np, metrics
 >>> from geodesic.rays._beams import observer_beams
->>> from geodesic.rays._trace import trace
+>>> from geodesic import trace
 >>> psi = np.radians([27.0, 28.5])          # angles from the hole's direction
 >>> view = np.stack([-np.cos(psi), np.sin(psi), 0 * psi], axis=-1)
 >>> x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (2, 1))
@@ -34,12 +34,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from metrics import pytree_dataclass
-from metrics._base import SPHERICAL_CHARTS
+from metrics import SPHERICAL_CHARTS, pytree_dataclass
 
 from ._axis_beams import beams_from_offsets, near_axis, offset_rays
 from ._beams import Beams
-from ..ode._integrate import IntegratorSettings, trace_batched
+from ..ode import IntegratorSettings, trace_batched
 from ._null_rhs import Flow, flow_for
 from ..runtime._padding import pad_with_first_row
 from ..runtime._parallel import PARALLEL_MODES, default_threads, run_in_processes, run_in_threads
@@ -70,7 +69,7 @@ class TraceSettings:
       no cap.
     * ``flow``: the equations integrated (:func:`geodesic.rays._null_rhs.flow_for`): "hamiltonian"
       (Hamilton's equations in lambda, any metric), "mino" (Carter's separated equations in
-      Mino time, Kerr and Schwarzschild: about 5x cheaper per step, :mod:`metrics._kerr_mino`)
+      Mino time, Kerr and Schwarzschild: about 5x cheaper per step, :mod:`metrics.kerr_mino`)
       or "auto" (Mino where the metric has it).
     * ``deviation_error_weight``: weight of the deviation vectors' components in the error
       norm relative to the ray's (1: all alike; 0: steps are chosen for the central ray
@@ -255,8 +254,8 @@ def _integrator_settings(settings: TraceSettings, flow: Flow, with_beams: bool):
     return dataclasses.replace(integrator, error_weights=weights)
 
 
-def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = TraceSettings(),
-          *, progress=None) -> GeodesicHits:
+def trace_jax(metric, beams, stops: Stops = Stops(), settings: TraceSettings = TraceSettings(),
+              *, progress=None) -> GeodesicHits:
     """Trace beams backward through ``metric`` until each meets a stop surface.
 
     **Arguments:**
@@ -282,8 +281,8 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
     if settings.refine_footprint is None:
         return hits
     return refine_wide_beams(hits, beams, settings, jax.device_put,
-                             lambda part, part_settings: trace(metric, part, stops,
-                                                               part_settings))
+                             lambda part, part_settings: trace_jax(metric, part, stops,
+                                                                   part_settings))
 
 
 def _host(value):

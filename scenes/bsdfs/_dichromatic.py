@@ -8,8 +8,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic.render._base import AbstractBSDF, BSDFSample
-from geodesic.render._vec import normalize
+from geodesic import AbstractBSDF, BSDFSample
+from geodesic.rendering import normalize
 from metrics import pytree_dataclass
 from scenes._registry import param, register
 

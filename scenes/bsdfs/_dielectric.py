@@ -6,7 +6,7 @@ from typing import ClassVar, final
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractBSDF, BSDFSample
+from geodesic import AbstractBSDF, BSDFSample
 from metrics import pytree_dataclass
 from scenes._registry import param, register
 

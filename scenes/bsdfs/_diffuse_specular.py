@@ -1,6 +1,6 @@
 """A diffuse lobe plus one specular lobe, mixed as Phong and Blinn-Phong both mix them.
 
-Local shading frame (geodesic/render/_base.py): z is the geometric normal, ``wo`` and ``wi`` point
+Local shading frame (geodesic/rendering/_base.py): z is the geometric normal, ``wo`` and ``wi`` point
 away from the surface; the BSDF is two-sided (the side of ``wo`` is the front). With kd, ks
 the BSDF's ``diffuse_reflectance`` and ``specular_reflectance`` (rgb) and a specular lobe
 s(wo, wi) (1/sr, per unit ks):

@@ -20,7 +20,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jax.scipy.special import erf
 
-from geodesic.render._vec import normalize
+from geodesic.rendering import normalize
 
 _TINY = 1e-300
 

@@ -6,8 +6,8 @@ from typing import final
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractBSDF
-from geodesic.render._vec import dot
+from geodesic import AbstractBSDF
+from geodesic.rendering import dot
 from metrics import pytree_dataclass
 from scenes._registry import param, register
 

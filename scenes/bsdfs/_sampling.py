@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from geodesic.render._vec import dot, orthonormal_basis, to_world
+from geodesic.rendering import dot, orthonormal_basis, to_world
 
 INV_PI = 1.0 / jnp.pi
 
@@ -130,7 +130,7 @@ def same_side(wo, wi):
 def finish_sample(bsdf, wo, wi):
     """A :class:`BSDFSample` for a sampled non-delta ``wi``: weight f |cos theta_i| / pdf with
     f and pdf from ``bsdf.eval`` / ``bsdf.pdf`` (so they agree exactly), zero where pdf = 0."""
-    from geodesic.render._base import BSDFSample
+    from geodesic import BSDFSample
 
     pdf = bsdf.pdf(wo, wi)
     f = bsdf.eval(wo, wi)

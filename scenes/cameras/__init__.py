@@ -14,3 +14,4 @@ from ._camera import CameraSpec as CameraSpec
 from ._camera import EquirectangularSpec as EquirectangularSpec
 from ._camera import PinholeSpec as PinholeSpec
 from ._camera import ThinLensSpec as ThinLensSpec
+from ._camera_frames import relative_speed as relative_speed

@@ -21,7 +21,7 @@ import math
 
 import jax.numpy as jnp
 
-from geodesic.render._vec import dot, normalize
+from geodesic.rendering import dot, normalize
 
 #: largest |beta| the frame math accepts; faster inputs (e.g. a "static" camera inside the
 #: ergosphere, where no static observer exists) are clipped here so results stay finite

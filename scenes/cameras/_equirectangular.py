@@ -14,7 +14,7 @@ import math
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractCamera
+from geodesic import AbstractCamera
 from metrics import pytree_dataclass
 
 from ._camera_frames import film_directions, view_basis

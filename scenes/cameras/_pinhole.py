@@ -6,8 +6,8 @@ import math
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractCamera
-from geodesic.render._vec import cross, normalize
+from geodesic import AbstractCamera
+from geodesic.rendering import cross, normalize
 from metrics import pytree_dataclass
 
 from .._registry import param

@@ -16,7 +16,7 @@ the film: times width / (2 tan(fov / 2)) pixels). With ``aperture = 0`` the rays
 pinhole's, bit for bit. The two lens numbers (u1, u2) in [0, 1)^2 are mapped to the disc by
 Shirley & Chiu's concentric map (area-preserving, so uniform numbers give uniform lens points).
 
-The path tracer (``geodesic.render._render._run_batch``) calls :meth:`generate_lens_rays` with two
+The path tracer (``geodesic.rendering._render._run_batch``) calls :meth:`generate_lens_rays` with two
 numbers of the counter RNG at dimensions ``LENS_DIMENSION``, ``LENS_DIMENSION + 1``, far above
 those of the pixel jitter and the bounces, so the other random numbers of a path, and a
 pinhole image, are unchanged.
@@ -34,8 +34,8 @@ import math
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractCamera
-from geodesic.render._vec import dot, normalize
+from geodesic import AbstractCamera
+from geodesic.rendering import dot, normalize
 from metrics import pytree_dataclass
 
 from ..bsdfs._sampling import square_to_concentric_disk

@@ -46,9 +46,9 @@ import math
 import jax
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractBeamCamera
-from geodesic.rays._beams import Beams
-from geodesic.render._vec import dot, normalize
+from geodesic import AbstractBeamCamera
+from geodesic import Beams
+from geodesic.rendering import dot, normalize
 from metrics import pytree_dataclass, static_field
 
 from .._registry import param

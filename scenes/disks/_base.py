@@ -39,7 +39,7 @@ import warnings
 import jax
 import jax.numpy as jnp
 
-import geodesic.render._base as geodesic_base
+import geodesic as geodesic_base
 from metrics import isco_radius
 
 from .._color import blackbody_rgb_fast

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractEmitter
+from geodesic import AbstractEmitter
 from metrics import pytree_dataclass
 
 from .._registry import param, register

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractEmitter
+from geodesic import AbstractEmitter
 from metrics import pytree_dataclass
 
 from .._color import blackbody_rgb_fast, blackbody_rgb_shifted_fast

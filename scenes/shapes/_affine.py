@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from geodesic.render._base import SurfaceHit
-from geodesic.render._vec import normalize
+from geodesic import SurfaceHit
+from geodesic.rendering import normalize
 
 #: the default ``to_world``: the identity, as a hashable nested tuple
 IDENTITY = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))

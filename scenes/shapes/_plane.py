@@ -5,8 +5,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractShape, SurfaceHit
-from geodesic.render._vec import dot, normalize, orthonormal_basis
+from geodesic import AbstractShape, SurfaceHit
+from geodesic.rendering import dot, normalize, orthonormal_basis
 from metrics import pytree_dataclass
 
 from .._registry import param, register
@@ -41,7 +41,7 @@ class Plane(AbstractShape):
 
     Rays hit it from either side; the reported normal is always ``normal`` (or its negative
     with ``flip_normals``). ``uv`` tiles the plane with period 1 scene unit: the fractional
-    parts of the hit's coordinates along the tangents (s, t) of ``geodesic.render._vec.orthonormal_basis``.
+    parts of the hit's coordinates along the tangents (s, t) of ``geodesic.rendering._vec.orthonormal_basis``.
 
     A plane has infinite area, so it **cannot be an emitter**: ``area()`` is +inf and
     ``sample_area`` returns ``point`` with pdf_area = 0 (a zero-weight sample, never NaN).

@@ -5,7 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractShape, SurfaceHit
+from geodesic import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register

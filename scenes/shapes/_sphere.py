@@ -7,8 +7,8 @@ import math
 import jax
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractShape, SurfaceHit
-from geodesic.render._vec import dot
+from geodesic import AbstractShape, SurfaceHit
+from geodesic.rendering import dot
 from metrics import pytree_dataclass
 
 from .._registry import param, register

@@ -25,7 +25,7 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic.render._base import AbstractSky
+from geodesic import AbstractSky
 from metrics import pytree_dataclass
 
 from .._registry import param, register

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from geodesic.render._base import AbstractSky
+from geodesic import AbstractSky
 from metrics import pytree_dataclass
 
 from .._registry import param, register

@@ -41,7 +41,7 @@ import math
 import jax.numpy as jnp
 from jax.scipy.special import ndtr
 
-from geodesic.render._base import AbstractSky
+from geodesic import AbstractSky
 from metrics import pytree_dataclass
 
 from .._registry import param, register

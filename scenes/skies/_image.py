@@ -24,7 +24,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic.render._base import AbstractSky
+from geodesic import AbstractSky
 from metrics import pytree_dataclass
 
 from .._registry import param, register

@@ -13,8 +13,8 @@ import os
 
 import numpy as np
 
-from geodesic.render._film import read_exr
-from geodesic.render._preview import srgb_to_linear
+from geodesic import read_exr
+from geodesic.rendering import srgb_to_linear
 
 _EXR_MAGIC = b"\x76\x2f\x31\x01"
 

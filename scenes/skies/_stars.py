@@ -54,7 +54,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic.render._base import AbstractSky
+from geodesic import AbstractSky
 from metrics import pytree_dataclass, static_field
 
 from .._color import blackbody_rgb_fast

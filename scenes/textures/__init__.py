@@ -13,7 +13,7 @@ diffuse colours of the others) takes an RGB colour as before, or a texture table
     type = "lambertian"
     reflectance = { type = "checkerboard", color0 = [0.8, 0.8, 0.8], color1 = [0.1, 0.1, 0.1], frequency = 8 }
 
-The loader (``scenes._loader._read_rgb_or_texture``) reads the table's keys by the parameter
+The loader (``scenes._build._read_rgb_or_texture``) reads the table's keys by the parameter
 kinds the texture class declares (``file`` is a ``path``: relative to the scene file's
 folder); the types are the entries of :data:`TEXTURE_TYPES` (not registry plugins: they
 live inside a parameter, as a blackbody ``radiance`` table does).

@@ -35,9 +35,9 @@ torch_module = __import__("torch")
 torch_module.set_num_threads(1)
 
 from geodesic.rays._backend import to_numpy, trace  # noqa: E402
-from geodesic.ode._integrate import IntegratorSettings  # noqa: E402
-from geodesic.render._render_spacetime import _camera_beams, render_spacetime  # noqa: E402
-from geodesic.render._render_wormhole import render_wormhole  # noqa: E402
+from geodesic.ode import IntegratorSettings  # noqa: E402
+from geodesic.rendering._render_spacetime import _camera_beams, render_spacetime  # noqa: E402
+from geodesic.rendering._render_wormhole import render_wormhole  # noqa: E402
 from geodesic.ode._status import Status  # noqa: E402
 from geodesic.rays._stops import DiskStop, Stops  # noqa: E402
 from geodesic.rays._trace import RENDER_TRACE_SETTINGS, TraceSettings  # noqa: E402
@@ -185,7 +185,7 @@ def test_cli_without_torch_exits_2_naming_pip(tmp_path, capsys, monkeypatch):
 
 def test_cli_renders_with_torch(tmp_path):
     # a 4 x 2 frame of the Luminet preset traced on torch (~11 s)
-    from geodesic.render._film import read_exr
+    from geodesic.rendering._film import read_exr
     from scenes.cli import main
 
     out = tmp_path / "hole.exr"

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 import metrics
-from geodesic.render._film import read_exr
-from geodesic.render._render import render
+from geodesic.rendering._film import read_exr
+from geodesic.rendering._render import render
 from geodesic.ode._status import Status
 from scenes._loader import load
 from scenes.cli import main

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from geodesic.render._film import read_exr
+from geodesic.rendering._film import read_exr
 from scenes.cli import main
 
 

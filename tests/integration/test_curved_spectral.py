@@ -29,8 +29,8 @@ import pytest
 import geodesic
 import scenes
 from geodesic import Status
-from geodesic.render._spectral import film_rgb
-from geodesic.render._spectral_paths import path_wavelengths
+from geodesic.rendering._spectral import film_rgb
+from geodesic.rendering._spectral_paths import path_wavelengths
 from scenes._spectrum import (blackbody_luminance, planck, reflectance_coefficients,
                               sigmoid_polynomial)
 

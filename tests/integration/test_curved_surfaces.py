@@ -156,7 +156,7 @@ def test_cornell_box_around_a_tiny_hole_is_the_flat_cornell_box():
     """The flat limit of the one estimator: with the hole's mass 1e-9 of the box's size, the
     Cornell box traced along Schwarzschild geodesics matches the flat path tracer's, both
     with NEE + MIS (curved: ``light_sampling = "nee"``, the emitter connections of
-    geodesic.render._emitter_next_event; flat: straight shadow rays), another seed, max_depth 3 on
+    geodesic.rendering._emitter_next_event; flat: straight shadow rays), another seed, max_depth 3 on
     both (the estimator is the same at every depth; 3 keeps the curved render near 20 min).
     Per-pixel z-scores from both images' variance channels: at most 0.5 % of pixels beyond
     3 sigma (a normal gives 0.27 %), the sum of z^2 consistent with chi-square (N dof) at

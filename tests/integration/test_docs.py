@@ -80,7 +80,9 @@ def test_every_scene_reference_snippet_builds_its_plugin(tmp_path):
     names (the image sky's texture) are made as 2 x 4 EXRs in a scratch folder."""
     import scenes
     from geodesic import write_exr
-    from scenes._loader import SHAPE_ENTRY_KEYS, _Context, build_plugin
+    from scenes._build import build_plugin
+    from scenes._context import _Context
+    from scenes._schema import SHAPE_ENTRY_KEYS
     from scenes._registry import KINDS, lookup, names
 
     scenes.load_plugins()

@@ -14,7 +14,7 @@ import pytest
 import metrics
 import scenes
 from geodesic import render
-from geodesic.render._geodesic_transport import Geodesics
+from geodesic.rendering._geodesic_transport import Geodesics
 
 CHARTS = {
     "cartesian": dict(metric=metrics.Minkowski()),

@@ -17,8 +17,8 @@ import pytest
 
 import geodesic
 import scenes
-from geodesic.render._film import read_exr
-from geodesic.render._render_wormhole import MirroredSky
+from geodesic.rendering._film import read_exr
+from geodesic.rendering._render_wormhole import MirroredSky
 from scenes.cli import main
 
 RED, BLUE = [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
@@ -216,7 +216,7 @@ def test_wormhole_scene_tables_load_override_and_round_trip():
     metric = scene.spacetime
     # W = 1.42953 M (JVFT15 Eq. 7) and a = 0.005: the loader's length / lensing_width
     assert metric.half_length == 0.005 and abs(metric.lensing_mass * 1.42953 - 0.05) < 1e-15
-    again = scenes.load(scenes._loader._parse_toml(scenes.dump_scene(scene), "dump"))
+    again = scenes.load(scenes._presets._parse_toml(scenes.dump_scene(scene), "dump"))
     assert again.spacetime == metric and again.camera.l == scene.camera.l
     assert isinstance(again.sky_lower, MirroredSky) and again.sky.count == 10
     long = scenes.load("long_wormhole").spacetime

@@ -26,8 +26,8 @@ import metrics
 from geodesic.rays._beams import Beams, observer_beams
 from geodesic.ode._status import Status
 from geodesic.rays._stops import Stops
-from geodesic.rays._trace import TraceSettings, trace
-from metrics._kerr_mino import AFFINE, PHI, T, THETA, U, mino_rhs, mino_state_from_ray
+from geodesic import TraceSettings, trace
+from metrics.kerr_mino import AFFINE, PHI, T, THETA, U, mino_rhs, mino_state_from_ray
 
 #: 1e-7 rad: the lensing map's contract (docs/architecture.md, "EXR channels"); the tight default
 #: tolerances (rtol 1e-10) leave ~1e-9 rad, the escape-sphere correction at r = 1e4 ~1e-12
@@ -82,7 +82,7 @@ def _sky(metric, x_up, p_down, flow, with_side=False):
 
 def _scipy_mino_sky(x_up, p_down, mass, a):
     """(sky direction (n, 3), pole crossings (n,)) from scipy's DOP853 on the Mino equations
-    (metrics._kerr_mino) to u = 0; rtol 1e-12. Backward rays: Mino time decreasing."""
+    (metrics.kerr_mino) to u = 0; rtol 1e-12. Backward rays: Mino time decreasing."""
     out, crossings = [], []
     for x, p in zip(np.asarray(x_up), np.asarray(p_down)):
         y0 = np.asarray(mino_state_from_ray(x, p, mass, a))

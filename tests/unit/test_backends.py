@@ -29,7 +29,7 @@ import metrics  # noqa: E402
 from geodesic.rays._backend import JaxBackend, to_numpy, trace  # noqa: E402
 from geodesic.rays._backend_torch import TorchBackend, observer_beams_torch  # noqa: E402
 from geodesic.rays._beams import observer_beams  # noqa: E402
-from geodesic.ode._integrate import IntegratorSettings  # noqa: E402
+from geodesic.ode import IntegratorSettings  # noqa: E402
 from geodesic.ode._status import Status  # noqa: E402
 from geodesic.rays._stops import Stops  # noqa: E402
 from geodesic.rays._trace import TraceSettings  # noqa: E402
@@ -240,7 +240,7 @@ def test_autodiff_defaults_dispatch_torch_tensors():
     # Kerr-Schild has no closed-form derivatives: dg_dd, hamiltonian_rhs and radial_velocity
     # come from metrics._autodiff, which must hand tensors to torch.func (jax cannot take
     # them); two independent autodiff stacks agree to rounding (1e-12 relative)
-    from metrics._autodiff_torch import to_torch
+    from metrics.autodiff_torch import to_torch
 
     metric = metrics.KerrSchild(spin=0.7)
     rng = np.random.default_rng(3)

@@ -10,7 +10,7 @@ from geodesic.rays._beams import Beams, observer_beams
 from geodesic.rays._sky_map import ellipse_from_jacobian
 from geodesic.ode._status import Status
 from geodesic.rays._stops import Stops
-from geodesic.rays._trace import TraceSettings, trace
+from geodesic import TraceSettings, trace
 
 STOPS = Stops(r_escape=1e4)
 
@@ -116,7 +116,7 @@ def test_beam_ellipse_matches_finite_difference_jacobian():
     big_view = np.concatenate(views)
     fd_beams = observer_beams(metric, big_x, big_view,
                               tetrad=metric.zamo_tetrad(jnp.asarray(big_x)))
-    from geodesic.ode._integrate import IntegratorSettings
+    from geodesic.ode import IntegratorSettings
     tight = TraceSettings(beams=False, integrator=IntegratorSettings(rtol=1e-13, atol=1e-15))
     fd = trace(metric, _rays_only(fd_beams), STOPS, tight)
     n = len(th)

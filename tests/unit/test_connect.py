@@ -1,5 +1,5 @@
-"""The two-point solver x -> y on the disk plane (geodesic/render/_connect.py) and the disk sampler's
-density (geodesic/render/_light_sampling.py).
+"""The two-point solver x -> y on the disk plane (geodesic/rendering/_connect.py) and the disk sampler's
+density (geodesic/rendering/_light_sampling.py).
 
 Conventions: G = c = M = 1; Schwarzschild in its (t, r, theta, phi) chart; the disk plane
 theta = pi/2; world points r (sin theta cos phi, sin theta sin phi, cos theta).
@@ -16,13 +16,13 @@ import pytest
 from scipy import integrate
 
 import metrics
-from geodesic.render._connect import (angular_diameter_distance, connect, connection_stops, trace_launch,
+from geodesic.rendering._connect import (angular_diameter_distance, connect, connection_stops, trace_launch,
                                launch_beams, straight_line_guess)
 from geodesic.runtime._padding import padded_call
-from geodesic.render._light_sampling import disk_density, in_support, power_heuristic, sample_disk
+from geodesic.rendering._light_sampling import disk_density, in_support, power_heuristic, sample_disk
 from geodesic.rays._stops import Stops, world_position
-from geodesic.render._surfaces import observer_tetrad
-from geodesic.ode._integrate import IntegratorSettings
+from geodesic.rendering._surfaces import observer_tetrad
+from geodesic.ode import IntegratorSettings
 from geodesic.rays._trace import RENDER_TRACE_SETTINGS
 
 #: the renderer's trace settings (its Mino-time flow, deviations outside the step control),

@@ -8,11 +8,11 @@ import scipy.special
 
 import metrics
 from geodesic.rays._beams import Beams
-from geodesic.ode._integrate import IntegratorSettings
+from geodesic.ode import IntegratorSettings
 from geodesic.rays._sky_map import sky_angles
 from geodesic.ode._status import Status
 from geodesic.rays._stops import Stops
-from geodesic.rays._trace import TraceSettings, trace
+from geodesic import TraceSettings, trace
 
 B_CRIT = 3 * np.sqrt(3)
 

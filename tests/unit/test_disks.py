@@ -403,7 +403,8 @@ def test_loader_builds_disk_tables():
     # Fig. 13's swatch disk and a Page-Thorne disk with a temperature string.
     from pathlib import Path
 
-    from scenes._loader import _Context, build_plugin
+    from scenes._build import build_plugin
+    from scenes._context import _Context
 
     ctx = _Context(file=None, base_dir=Path.cwd(), lines={}, origins={})
     disk, _ = build_plugin("disk", {"type": "texture", "inner_radius": "9.26",
@@ -421,7 +422,8 @@ def test_docstring_snippets_load_with_a_plain_number_inner_radius(cls, tmp_path)
     # plain number, a numeric string and "isco" all reach the disk as they should.
     import tomllib
 
-    from scenes._loader import _Context, build_plugin
+    from scenes._build import build_plugin
+    from scenes._context import _Context
 
     snippet = cls.__doc__.split("```toml", 1)[1].split("```", 1)[0]
     table = tomllib.loads(snippet)["disk"]

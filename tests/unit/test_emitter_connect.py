@@ -1,4 +1,4 @@
-"""The two-point problem toward an area emitter (geodesic.render._emitter_connect): the flat limit
+"""The two-point problem toward an area emitter (geodesic.rendering._emitter_connect): the flat limit
 against the straight segment and Kajiya's geometry term, and Schwarzschild (M = 1) against
 independent traces of the converged direction and finite differences of the traced map.
 
@@ -13,13 +13,13 @@ import jax.numpy as jnp
 import numpy as np
 
 import scenes
-from geodesic.render._connect import launch_beams, straight_line_to, trace_launch
-from geodesic.render._emitter_connect import connect_to_emitter, tangent_plane_jacobian
-from geodesic.render._next_event import side_normal
-from geodesic.ode._integrate import IntegratorSettings
+from geodesic.rendering._connect import launch_beams, straight_line_to, trace_launch
+from geodesic.rendering._emitter_connect import connect_to_emitter, tangent_plane_jacobian
+from geodesic.rendering._next_event import side_normal
+from geodesic.ode import IntegratorSettings
 from geodesic.runtime._padding import padded_call
 from geodesic.rays._stops import SHAPE_STATUS_BASE, Stops, world_position
-from geodesic.render._surfaces import observer_tetrad
+from geodesic.rendering._surfaces import observer_tetrad
 from geodesic.rays._trace import RENDER_TRACE_SETTINGS
 
 #: tight tolerances (in this process): the flat limit is asked for to 1e-8

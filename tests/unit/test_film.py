@@ -9,9 +9,9 @@ import OpenEXR
 import pytest
 from PIL import Image
 
-from geodesic.render import _film
-from geodesic.render._film import read_exr, write_exr
-from geodesic.render._preview import aces_filmic, linear_to_srgb, srgb_to_linear, tonemap, write_png
+from geodesic.rendering import _film
+from geodesic.rendering._film import read_exr, write_exr
+from geodesic.rendering._preview import aces_filmic, linear_to_srgb, srgb_to_linear, tonemap, write_png
 
 
 def _channels(height=3, width=5, seed=0):

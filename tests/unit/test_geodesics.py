@@ -12,8 +12,8 @@ import metrics
 from geodesic.rays._beams import observer_beams, Beams
 from geodesic.ode._status import Status
 from geodesic.rays._stops import Stops
-from geodesic.ode._integrate import IntegratorSettings
-from geodesic.rays._trace import TraceSettings, trace
+from geodesic.ode import IntegratorSettings
+from geodesic import TraceSettings, trace
 
 RAYS = TraceSettings(beams=False)
 

@@ -19,7 +19,8 @@ import scipy.integrate
 import scipy.special
 
 from geodesic.ode._events import Event
-from geodesic.ode._integrate import RUNNING, IntegratorSettings, integrate, trace_batched
+from geodesic.ode import IntegratorSettings, integrate, trace_batched
+from geodesic.ode._settings import RUNNING
 from geodesic.ode._rk_tableaus import DOP853, DOPRI5
 from geodesic.ode._status import Status
 
@@ -245,13 +246,13 @@ def test_ray_result_independent_of_batch_slots_and_chunks():
 
 def test_tail_shrinking_keeps_every_result_bitwise(monkeypatch):
     # 300 rays on 256 slots: once no ray waits and at most 64 run, the batch moves to 64
-    # slots (geodesic.ode._integrate.TAIL_SHRINK). Which rays are in that tail, and when, depends
+    # slots (geodesic.ode._scheduler.TAIL_SHRINK). Which rays are in that tail, and when, depends
     # on the others; every result must still be bitwise what 16 slots (never shrunk) give.
-    import geodesic.ode._integrate as integrate_module
+    import geodesic.ode._scheduler as scheduler_module
 
     shrinks = []
-    original = integrate_module._shrunk
-    monkeypatch.setattr(integrate_module, "_shrunk",
+    original = scheduler_module._shrink_batch
+    monkeypatch.setattr(scheduler_module, "_shrink_batch",
                         lambda *a, **k: shrinks.append(k["n_slots"]) or original(*a, **k))
     rng = np.random.default_rng(3)
     ecc = rng.permutation(np.linspace(0.0, 0.9, 300))

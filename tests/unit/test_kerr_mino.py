@@ -1,4 +1,4 @@
-"""The Carter/Mino-time flow of Kerr (metrics._kerr_mino) against Hamilton's equations.
+"""The Carter/Mino-time flow of Kerr (metrics.kerr_mino) against Hamilton's equations.
 
 Independent references: jax.jvp of the right-hand side (for the written-out Jacobian), the
 metric's own Hamiltonian and Hamilton's equations (metrics.Kerr closed forms, themselves held
@@ -12,10 +12,10 @@ import pytest
 
 import metrics
 from geodesic.rays._beams import observer_beams
-from geodesic.ode._integrate import IntegratorSettings
+from geodesic.ode import IntegratorSettings
 from geodesic.rays._stops import Stops
-from geodesic.rays._trace import TraceSettings, trace
-from metrics._kerr_mino import (AFFINE, DTHETA, DU, MINO_SIZE, mino_hamiltonian, mino_rhs,
+from geodesic import TraceSettings, trace
+from metrics.kerr_mino import (AFFINE, DTHETA, DU, MINO_SIZE, mino_hamiltonian, mino_rhs,
                                 mino_rhs_with_tangents, mino_state_from_ray,
                                 ray_from_mino_state)
 

@@ -14,12 +14,13 @@ import numpy as np
 import pytest
 
 import scenes._loader as loader
-from geodesic.render._base import AbstractBSDF, AbstractCamera, AbstractEmitter, AbstractShape, AbstractSky
+from geodesic.rendering._base import AbstractBSDF, AbstractCamera, AbstractEmitter, AbstractShape, AbstractSky
 from metrics import pytree_dataclass
 from scenes import _plugins
 from scenes._errors import SceneError
 from scenes._loader import dump_scene, list_presets, load
 from scenes._overrides import apply_overrides, format_key_path, parse_value
+from scenes._presets import presets_dir
 from scenes._registry import param, register
 from scenes._toml_lines import dumps, key_lines, line_of
 
@@ -110,7 +111,9 @@ class _Sky(AbstractSky):
 
 @pytest.fixture
 def no_plugin_packages(monkeypatch):
-    """Tests of the loader alone: do not import the real plugin packages."""
+    """Tests of the loader alone: do not import the real plugin packages, only the [spacetime]
+    types (the default spacetime, minkowski, is one)."""
+    _plugins.load_plugins(("scenes._spacetimes",))
     monkeypatch.setattr(_plugins, "load_plugins", lambda packages=None: None)
 
 
@@ -132,9 +135,8 @@ def _scene(**changes):
 
 def test_dict_scene_converts_values_and_fills_defaults(no_plugin_packages):
     scene = load(_scene())
-    # flat space: no spacetime, or the Cartesian Minkowski metric (straight lines either way)
-    assert scene.path is None and (scene.spacetime is None
-                                   or type(scene.spacetime).__name__ == "Minkowski")
+    # flat space: the Cartesian Minkowski metric (straight lines)
+    assert scene.path is None and type(scene.spacetime).__name__ == "Minkowski"
     assert scene.camera.width == 32 and scene.camera.height == 16
     assert scene.camera.fov == pytest.approx(math.pi / 2, rel=REL)
     np.testing.assert_array_equal(scene.camera.position, [0.0, 0.0, 5.0])
@@ -404,10 +406,7 @@ def test_missing_plugin_package_is_an_import_error():
 
 
 def _real_plugins():
-    try:
-        _plugins.load_plugins()
-    except ImportError as error:
-        pytest.skip(f"plugin packages not all present yet: {error}")
+    _plugins.load_plugins()
 
 
 def test_real_presets_load_with_the_real_plugins():
@@ -424,7 +423,7 @@ def test_real_presets_load_with_the_real_plugins():
                                atol=1e-6)
     assert scene.objects[0].emitter is not None and scene.objects[1].emitter is None
     for name in names:
-        text = (loader.presets_dir() / f"{name}.toml").read_text()
+        text = (presets_dir() / f"{name}.toml").read_text()
         # the line scanner reads every preset to its last key (it stops early on what it
         # does not understand, which would leave later errors without a line)
         assert max(key_lines(text).values()) == len(text.rstrip().splitlines())
@@ -485,7 +484,7 @@ def test_bad_input_raises_only_scene_errors():
             [{"bogus": 1}], "white", {"type": "blackbody"}]
     rng = random.Random(0)
     for preset in ("materials", "cornell_box"):
-        tree = tomllib.loads((loader.presets_dir() / f"{preset}.toml").read_text())
+        tree = tomllib.loads((presets_dir() / f"{preset}.toml").read_text())
         paths = list(_leaf_paths(tree))
         for _ in range(120):
             mutated = copy.deepcopy(tree)

@@ -17,10 +17,10 @@ import pytest
 
 from geodesic.rays._backend import JaxBackend
 from geodesic.rays._backend import trace as trace_on
-from geodesic.ode._integrate import IntegratorSettings
+from geodesic.ode import IntegratorSettings
 from geodesic.ode._status import Status
 from geodesic.rays._stops import Stops
-from geodesic.rays._trace import TraceSettings, trace
+from geodesic import TraceSettings, trace
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
 from _equatorial import equatorial_beams  # noqa: E402

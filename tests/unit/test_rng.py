@@ -3,7 +3,7 @@
 import numpy as np
 import scipy.stats
 
-from geodesic.render import _rng
+from geodesic.rendering import _rng
 
 
 def test_same_counters_same_bits():

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import scenes
-from geodesic.render._base import AbstractShape, SurfaceHit
+from geodesic.rendering._base import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 from scenes import SceneError, load
 from scenes._registry import param, register

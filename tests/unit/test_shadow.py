@@ -9,7 +9,7 @@ import metrics
 from geodesic.rays._beams import Beams, observer_beams
 from geodesic.ode._status import Status
 from geodesic.rays._stops import Stops
-from geodesic.rays._trace import TraceSettings, trace
+from geodesic import TraceSettings, trace
 
 RAYS = TraceSettings(beams=False)
 

@@ -1,6 +1,6 @@
 """The shapes' level-set interface, what a numerically integrated (curved) ray needs to stop on
 them: ``level``, ``level_where``, ``distance_bound``, ``surface_at`` and ``bounding_sphere``,
-and the refusing defaults of :class:`geodesic.render._base.AbstractShape`.
+and the refusing defaults of :class:`geodesic.rendering._base.AbstractShape`.
 
 Every shape is placed with a rotation, a non-uniform scale and a translation (the sphere and
 the plane by their own parameters), plus a sheared box. Hits come from ``intersect`` with
@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from geodesic.render._base import AbstractShape
+from geodesic.rendering._base import AbstractShape
 from scenes._transform import build_transform
 from scenes.shapes import Box, Disk, Plane, Rectangle, Sphere
 from scenes.shapes._affine import as_matrix, min_singular_value

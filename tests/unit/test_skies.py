@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from geodesic.render._film import write_exr
+from geodesic.rendering._film import write_exr
 from scenes._registry import lookup
 from scenes.skies import ConstantSky, ImageSky, equirectangular_uv
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import scenes
-from geodesic.render._spectral import hero_wavelengths
+from geodesic.rendering._spectral import hero_wavelengths
 from scenes import _registry
 from scenes._errors import SceneError
 from scenes._spectrum import blackbody_luminance, planck

@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from geodesic.render._spectral import (LAMBDA_MAX, LAMBDA_MIN, cmf, film_rgb, hero_wavelengths,
+from geodesic.rendering._spectral import (LAMBDA_MAX, LAMBDA_MIN, cmf, film_rgb, hero_wavelengths,
                                 wavelength_pdf)
 from scenes._color import blackbody_rgb
 from scenes._spectrum import (blackbody_luminance, blackbody_spectrum, d65, emitter_coefficients,

@@ -3,7 +3,8 @@
 import jax.numpy as jnp
 import numpy as np
 
-from geodesic.ode._integrate import IntegratorSettings, _stepped, integrate, trace_batched
+from geodesic.ode import IntegratorSettings, integrate, trace_batched
+from geodesic.ode._scheduler import _step_chunk
 
 
 def oscillator_with_quadrature(y, args):
@@ -51,10 +52,10 @@ def test_queue_results_progress_and_one_program_per_size():
     np.testing.assert_allclose(res.t, spans, rtol=1e-14)
     assert seen[-1] == (40, 40)
     assert all(a[0] <= b[0] for a, b in zip(seen, seen[1:]))
-    compiled = _stepped._cache_size()
+    compiled = _step_chunk._cache_size()
     more = trace_batched(decay, np.ones((50, 2)), rng.uniform(0.5, 8.0, 50),
                          IntegratorSettings(rtol=1e-9, atol=1e-14), slots=16, chunk=7)
-    assert _stepped._cache_size() == compiled
+    assert _step_chunk._cache_size() == compiled
     assert more.y.shape == (50, 2)
 
 
@@ -65,7 +66,7 @@ def test_threads_give_bitwise_the_results_of_one_thread():
     import metrics
     from geodesic.rays._beams import observer_beams
     from geodesic.rays._stops import Stops
-    from geodesic.rays._trace import TraceSettings, trace
+    from geodesic import TraceSettings, trace
 
     metric = metrics.Schwarzschild()
     psi = np.radians(np.linspace(20.0, 40.0, 40))
@@ -97,9 +98,9 @@ def test_long_inputs_are_queued_in_parts_with_the_same_results(monkeypatch):
     x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (len(psi), 1))
     beams = observer_beams(metric, x, view, pixel_radius=1e-3)
     settings = trace_module.TraceSettings(slots=8)
-    one = trace_module.trace(metric, beams, Stops(r_escape=1e3), settings)
+    one = trace_module.trace_jax(metric, beams, Stops(r_escape=1e3), settings)
     monkeypatch.setattr(trace_module, "QUEUE_RAYS", 16)
-    parts = trace_module.trace(metric, beams, Stops(r_escape=1e3), settings)
+    parts = trace_module.trace_jax(metric, beams, Stops(r_escape=1e3), settings)
     for name in ("status", "x_up", "sky_theta", "beam_major", "steps"):
         np.testing.assert_array_equal(np.asarray(getattr(parts, name)),
                                       np.asarray(getattr(one, name)), err_msg=name)

@@ -18,7 +18,7 @@ import pytest
 import scipy.optimize
 from scipy.special import ellipk, ellipkinc
 
-from geodesic.ode._integrate import IntegratorSettings, integrate
+from geodesic.ode import IntegratorSettings, integrate
 from geodesic.rays._spherical_table import build_spherical_table, disc_side, trace_plane
 from metrics._wormhole import DnegWormhole, EllisWormhole
 from tests.unit.test_wormhole_metrics import _ESCAPE, _rhs, camera_rays

@@ -448,7 +448,7 @@ def test_loader_texture_errors_name_the_key_path(tmp_path, reflectance, key_path
 
 
 def test_every_texture_type_is_documented_in_the_describe_text():
-    from scenes._loader import describe
+    from scenes._params import describe
 
     text = describe({"kind": "rgb_or_texture", "min": 0.0, "max": 1.0})
     assert all(f'type = "{name}"' in text for name in TEXTURE_TYPES)

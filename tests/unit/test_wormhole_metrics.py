@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from geodesic.ode._events import Event
-from geodesic.ode._integrate import IntegratorSettings, integrate
+from geodesic.ode import IntegratorSettings, integrate
 from metrics import AbstractMetric
 from metrics._wormhole import LENSING_WIDTH_PER_MASS, DnegWormhole, EllisWormhole
 

@@ -1,7 +1,7 @@
 """Transport along numerically integrated null geodesics, behind the path tracer's interface.
 
 ``Geodesics(metric, objects)`` implements :class:`AbstractTransport` for any metric, so the
-estimator of ``geodesic.render._estimator`` renders curved scenes with no change: nothing above the
+estimator of ``geodesic.rendering._estimator`` renders curved scenes with no change: nothing above the
 transport knows whether rays are straight. In Minkowski space it must reproduce
 ``StraightLines`` (tested per pixel, in the Cartesian and the spherical chart).
 
@@ -30,12 +30,11 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from metrics import AbstractMetric, pytree_dataclass, static_field
-from metrics._base import SPHERICAL_CHARTS
+from metrics import SPHERICAL_CHARTS, AbstractMetric, pytree_dataclass, static_field
 
 from ._base import SceneObject
 from ..ode._events import Event
-from ..ode._integrate import IntegratorSettings, integrate
+from ..ode import IntegratorSettings, integrate
 from ..ode._status import Status
 from ._transport import AbstractTransport, Hits, nearest_hit
 from ._vec import dot, normalize

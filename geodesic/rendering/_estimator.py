@@ -86,7 +86,7 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
     Returns ``(radiance (n, 3), by_bounce (n, max_depth + 1, 3))``, where ``by_bounce[:, k]`` is
     the light that scattered exactly k times; ``radiance == by_bounce.sum(1)`` up to rounding.
     ``channels``: 3 (RGB) or, in spectral mode, the N hero wavelengths of each path, at which
-    ``objects`` and ``sky`` then give their values (n, N) (``geodesic.render._spectral``).
+    ``objects`` and ``sky`` then give their values (n, N) (``geodesic.rendering._spectral``).
     """
     n = origin.shape[0]
     if not objects:  # nothing to scatter from: every camera ray sees the sky

@@ -56,12 +56,12 @@ import numpy as np
 
 from metrics import pytree_dataclass
 
-from . import _compile_clock
+from ..runtime import _compile_clock
 from ._accumulator import SampleAccumulator
 from ..rays._backend import resolve_backend, to_numpy
 from ..rays._backend import trace as trace_on
 from ._base import AbstractSky
-from ..ode._integrate import IntegratorSettings
+from ..ode import IntegratorSettings
 from ._progress import NoProgress
 from ._render import Image, assemble_image, jittered_positions, version
 from ..rays._spherical_table import build_spherical_table
@@ -269,7 +269,7 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
     ``trace_settings``: the general path's :class:`geodesic.rays._trace.TraceSettings` (None:
     :data:`REFERENCE_TRACE`). With ``render.backend = "torch"`` the general path is used
     whatever ``wormhole_fast_path`` says (the table is jax-only). Metadata as
-    :func:`geodesic.render._render_spacetime.render_spacetime`'s, plus ``fast_path`` and
+    :func:`geodesic.rendering._render_spacetime.render_spacetime`'s, plus ``fast_path`` and
     ``table_seconds`` (time to build the 1-D table; 0 when it was cached or not used).
     """
     progress = progress or NoProgress()

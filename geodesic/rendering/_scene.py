@@ -32,14 +32,14 @@ class RenderSettings:
       times a ray may pass through a semi-transparent disk.
     * ``light_sampling`` (curved scenes): "bsdf" (lights are found by BSDF sampling alone)
       or "nee" (also next-event estimation toward the accretion disk from every non-delta
-      vertex, combined by MIS: ``geodesic.render._light_sampling``); the flat path tracer always
+      vertex, combined by MIS: ``geodesic.rendering._light_sampling``); the flat path tracer always
       combines next-event estimation with BSDF sampling, whatever the setting.
     * ``wormhole_fast_path`` (wormhole scenes): map every pixel through the 1-D table of the
-      spherically symmetric sky map (``geodesic.render._render_wormhole``); false traces every
+      spherically symmetric sky map (``geodesic.rendering._render_wormhole``); false traces every
       beam in 3-D through the metric's Hamiltonian (the reference, much slower).
     * ``color``: "rgb" (the default: three channels, nothing shifts; faster) or "spectral"
       (each path carries 4 hero wavelengths, the scene's colours upsampled to spectra, the
-      film integrating CIE 1931 to linear Rec.709: ``geodesic.render._spectral``; flat scenes).
+      film integrating CIE 1931 to linear Rec.709: ``geodesic.rendering._spectral``; flat scenes).
     """
 
     spp: int = 16
@@ -64,12 +64,12 @@ class Scene:
 
     ``objects`` are the shapes with materials and emitters; ``sky`` lights rays that escape;
     ``spacetime`` is the metric (``None`` or Cartesian Minkowski: straight-line transport);
-    ``disk`` an optional accretion disk (:class:`geodesic.render._base.AbstractDisk`);
+    ``disk`` an optional accretion disk (:class:`geodesic.rendering._base.AbstractDisk`);
     ``sky_lower`` the lower celestial sphere (l -> -inf) of a wormhole spacetime, ``sky``
     then being the upper one (l -> +inf); None: ``sky`` serves both;
     ``source`` is the resolved scene tree (plain TOML-able data) written into the EXR header;
     ``path`` the file it came from, if any; ``spectral`` the scene's colours as spectra
-    (:class:`geodesic.render._spectral.AbstractSpectralScene`) when ``settings.color`` is
+    (:class:`geodesic.rendering._spectral.AbstractSpectralScene`) when ``settings.color`` is
     "spectral", else None.
     """
 

@@ -2,12 +2,12 @@
 disk light reached by one sampled connection each, MIS-weighted (host side).
 
 The estimator, its class of connections, its support and the MIS weights are those of
-:mod:`geodesic.render._light_sampling`; the two-point solve is :func:`geodesic.render._connect.connect`.
+:mod:`geodesic.rendering._light_sampling`; the two-point solve is :func:`geodesic.rendering._connect.connect`.
 Conventions: G = c = M = 1, signature (-, +, +, +), Boyer-Lindquist-type charts.
 
 Random numbers: the vertex's dimensions 2 + 8 d + (1, 2) (d its scattering index) pick the
 disk point, the slots the flat estimator uses for its light sample
-(:mod:`geodesic.render._estimator`); :func:`geodesic.render._scatter.scatter` uses 2 + 8 d + (3 ... 6).
+(:mod:`geodesic.rendering._estimator`); :func:`geodesic.rendering._scatter.scatter` uses 2 + 8 d + (3 ... 6).
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class NeeStats:
     occluded: int = 0
     unconverged: int = 0  # of the failures: Newton did not converge
     iterations: int = 0  # traces spent by Newton, summed over the connections
-    emitter_connections: int = 0  # emitter points sampled (geodesic.render._emitter_next_event)
+    emitter_connections: int = 0  # emitter points sampled (geodesic.rendering._emitter_next_event)
     emitter_found: int = 0  # of those: connections in the class (converged, unoccluded)
 
 
@@ -70,7 +70,7 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
 
     ``vertex``: a dict of numpy arrays (m rows): ``x_up``, ``p_down`` (the arriving ray at the
     hit), ``object_index``, ``dx_up``, ``footprint_radius`` (as given to
-    :func:`geodesic.render._scatter.scatter`), and its outputs ``tetrad``, ``normal``, ``wo``,
+    :func:`geodesic.rendering._scatter.scatter`), and its outputs ``tetrad``, ``normal``, ``wo``,
     ``level``, ``omega``, ``world``, ``world_normal``, ``redshift`` (the camera_energy of
     the light leaving the vertex), the path's ``throughput`` (before Russian roulette),
     ``depth`` (scatterings before this vertex), ``pixel_index``, ``sample_index``.

@@ -1,11 +1,11 @@
 """Next-event estimation toward area emitters in curved space, combined with BSDF sampling by
 multiple importance sampling (host side).
 
-The estimator is the flat path tracer's (:mod:`geodesic.render._estimator`: Kajiya 1986, Veach 1997
+The estimator is the flat path tracer's (:mod:`geodesic.rendering._estimator`: Kajiya 1986, Veach 1997
 ch. 9): at a vertex x with a non-delta BSDF an emitter is chosen with the flat tracer's
-probabilities (:class:`geodesic.render._estimator.LightTable`: area times mean radiance), a point y
+probabilities (:class:`geodesic.rendering._estimator.LightTable`: area times mean radiance), a point y
 uniform in its world area (density p_A = 1 / area), and the light arriving along the
-connection of :mod:`geodesic.render._emitter_connect` is added with weight
+connection of :mod:`geodesic.rendering._emitter_connect` is added with weight
 f |cos| L_e / p_nee times the power heuristic p_nee^2 / (p_nee^2 + p_bsdf^2), where
 p_nee = p_select p_A |det J| per solid angle at x. L_e is the emitter's light along that
 geodesic exactly as a BSDF-sampled ray that hit y gets it (its rest frame, the path's
@@ -15,7 +15,7 @@ toward its hit, :func:`emitter_hit_weight`), 1 otherwise.
 
 Random numbers: the vertex's dimensions 2 + 8 d + (0, 1, 2) (d its scattering index) choose
 the emitter and the point, the flat estimator's slots for its light sample; the disk's
-next-event step (:mod:`geodesic.render._next_event`) reads (1, 2) too: the two estimators are then
+next-event step (:mod:`geodesic.rendering._next_event`) reads (1, 2) too: the two estimators are then
 correlated, which biases neither. Conventions: G = c = M = 1, signature (-, +, +, +).
 """
 
@@ -80,7 +80,7 @@ def _sample_points(objects, u, cdf, *, emissive):
 @jax.jit
 def _emitter_radiance(metric, objects, x_up, p_down, object_index, camera_energy):
     """The light (n, 3) an emitter sends along the rays that hit it at (``x_up``, ``p_down``),
-    as :func:`geodesic.render._scatter.scatter` evaluates it (RGB mode): its rest frame, the shift
+    as :func:`geodesic.rendering._scatter.scatter` evaluates it (RGB mode): its rest frame, the shift
     g = ``camera_energy`` / energy there."""
     n = x_up.shape[0]
     v = vertex_setup(metric, objects, x_up, p_down, object_index, jnp.zeros((n, 2, 4)),
@@ -93,8 +93,8 @@ def _emitter_radiance(metric, objects, x_up, p_down, object_index, camera_energy
 def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, backend, vertex,
                        stats):
     """The MIS-weighted emitter light (m, 3) reaching m vertices by next-event estimation
-    (throughput applied); ``vertex`` as for :func:`geodesic.render._next_event.disk_next_event`;
-    ``stats`` a :class:`geodesic.render._next_event.NeeStats` (its ``emitter_*`` counts)."""
+    (throughput applied); ``vertex`` as for :func:`geodesic.rendering._next_event.disk_next_event`;
+    ``stats`` a :class:`geodesic.rendering._next_event.NeeStats` (its ``emitter_*`` counts)."""
     metric, objects = scene.spacetime, scene.objects
     m = vertex["x_up"].shape[0]
     light = np.zeros((m, 3))

@@ -1,7 +1,7 @@
 """One scattering vertex of a curved-space path: emission, the BSDF sample, the next ray.
 
-The vertex itself is :mod:`geodesic.render._vertex`'s (the flat path tracer's code); what is curved
-is only the frame it happens in (:mod:`geodesic.render._surfaces`: the static observer at the hit)
+The vertex itself is :mod:`geodesic.rendering._vertex`'s (the flat path tracer's code); what is curved
+is only the frame it happens in (:mod:`geodesic.rendering._surfaces`: the static observer at the hit)
 and the ray it hands back to the transport (a chart position and a covariant momentum).
 
 Frequencies (RGB mode; G = c = M = 1): every path segment carries ``camera_energy``, the
@@ -15,7 +15,7 @@ is (exactly: it is a blackbody at g T); the disk's emission is evaluated at the 
 shift (exact for grey reflectances), the sky is not shifted (as for the camera's own rays).
 In spectral mode (``render.color = "spectral"``) nothing is approximate: the path carries
 camera-frame wavelengths, reflectance and emission are evaluated at g lambda and the light
-scaled by g^5 (:mod:`geodesic.render._spectral_paths`).
+scaled by g^5 (:mod:`geodesic.rendering._spectral_paths`).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
 from ._vertex import emitted, materials, russian_roulette, sample_bsdf, select_rows
 
 #: random dimensions of the path: 0-1 jitter the pixel sample, each scattering d uses the 8
-#: starting at 2 + 8 d (the flat estimator's layout, :mod:`geodesic.render._estimator`)
+#: starting at 2 + 8 d (the flat estimator's layout, :mod:`geodesic.rendering._estimator`)
 FIRST_BOUNCE_DIM = 2
 DIMS_PER_BOUNCE = 8
 
@@ -45,7 +45,7 @@ def vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_r
     photon's ``energy`` there (n,), the shape's ``level`` value (n,) and frame's ``omega``
     (n,), the per-hit ``bsdfs`` (list, textures filtered over the footprint) and each row's
     ``material`` (n,), and ``uv`` (n, 2), ``world`` (n, 3), ``world_normal`` (n, 3) of the
-    hit. Shared by :func:`scatter` and next-event estimation (:mod:`geodesic.render._light_sampling`),
+    hit. Shared by :func:`scatter` and next-event estimation (:mod:`geodesic.rendering._light_sampling`),
     so both see one BSDF."""
     n = x_up.shape[0]
     bsdfs, material_of_object = materials(objects)
@@ -92,21 +92,21 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
     ``depth`` (n,) scatterings so far; ``dx_up`` (n, 2, 4) the beam's deviation vectors at
     the hit (zeros for scattered rays) and ``footprint_radius`` (n,) the angle at the camera
     they are scaled by: textures are filtered over that footprint
-    (:func:`geodesic.render._surfaces.footprint_on_surface`; a point lookup for rays).
+    (:func:`geodesic.rendering._surfaces.footprint_on_surface`; a point lookup for rays).
 
     Returns a dict: ``emitted`` (n, 3) the light the surface sends along the path (throughput
     applied), ``redshift`` (n,) g = nu_camera / nu_surface, ``x_up``, ``p_down`` (n, 4) the
     next ray, ``throughput`` (n, 3) its weight (Russian roulette applied), ``alive`` (n,)
     whether the path goes on, ``uv`` (n, 2) and ``world`` (n, 3) of the hit; for next-event
-    estimation and MIS (:mod:`geodesic.render._light_sampling`) also the sampled tetrad-frame
+    estimation and MIS (:mod:`geodesic.rendering._light_sampling`) also the sampled tetrad-frame
     direction ``wi`` (n, 3), its solid-angle ``pdf`` (n,) and ``delta`` (n,) flag, and the
     frame of :func:`vertex_setup` (``tetrad``, ``normal``, ``wo``, ``level``, ``omega``,
     ``world_normal``).
 
-    Spectral mode: ``spectral`` (the scene's :class:`geodesic.render._spectral.AbstractSpectralScene`)
+    Spectral mode: ``spectral`` (the scene's :class:`geodesic.rendering._spectral.AbstractSpectralScene`)
     and the path's camera-frame ``wavelengths`` (n, N); the throughputs are then (n, N), the
     BSDF and the emitter are evaluated at the local wavelengths g lambda and the emission is
-    scaled by g^5 (:mod:`geodesic.render._spectral_paths`).
+    scaled by g^5 (:mod:`geodesic.rendering._spectral_paths`).
     """
     v = vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius)
     tetrad, normal, wo_frame, energy = v["tetrad"], v["normal"], v["wo"], v["energy"]

@@ -3,14 +3,14 @@ sampling by multiple importance sampling.
 
 Conventions: G = c = M = 1, signature (-, +, +, +), Boyer-Lindquist-type charts with the thin
 disk in theta = pi/2 between r_in (``disk.inner_edge()``) and r_out; directions at a vertex
-in the spatial legs of the surface's rest-frame tetrad (:mod:`geodesic.render._surfaces`); solid
+in the spatial legs of the surface's rest-frame tetrad (:mod:`geodesic.rendering._surfaces`); solid
 angles measured there.
 
 **The estimator** (Kajiya 1986; Veach 1997, thesis ch. 9). At a vertex x with a non-delta
 BSDF the light reflected toward the camera is L_o = int f(wo, w) L_i(w) |cos| dOmega. Next-event
 estimation samples a disk point y with density p(y) per dr dphi (uniform in the flat area
 r dr dphi: :func:`sample_disk`), finds the null geodesic x -> y of the *first-crossing class*
-(:mod:`geodesic.render._connect`: the ray from x meets theta = pi/2 first at y) by Newton, and
+(:mod:`geodesic.rendering._connect`: the ray from x meets theta = pi/2 first at y) by Newton, and
 counts it as the direction w it leaves x with. The density of w is the change of variables
 p_nee(w) = p(y) |det d(r, phi)_hit / d(a, b)| (a, b orthonormal angles at x), i.e.
 p(y) cos(theta_y) dA_y / (dA_y ... ) = Kajiya's cos(theta_y) / D_A^2 with D_A seen from x
@@ -123,8 +123,8 @@ def power_heuristic(pdf_a, pdf_b):
 def bsdf_toward(bsdfs, material, normal, wo, wi):
     """f(wo, wi) |cos theta_i| (n, 3) and the BSDF's sampling density of ``wi`` (n,) per
     solid angle, for the per-hit ``bsdfs`` and ``material`` of
-    :func:`geodesic.render._scatter.vertex_setup` and tetrad-frame ``normal``, ``wo``, ``wi``
-    (n, 3): the same BSDF that :func:`geodesic.render._scatter.scatter` samples."""
+    :func:`geodesic.rendering._scatter.vertex_setup` and tetrad-frame ``normal``, ``wo``, ``wi``
+    (n, 3): the same BSDF that :func:`geodesic.rendering._scatter.scatter` samples."""
     s_axis, t_axis = orthonormal_basis(normal)
     wo_local = to_local(wo, s_axis, t_axis, normal)
     wi_local = to_local(wi, s_axis, t_axis, normal)
@@ -143,7 +143,7 @@ def nee_capable(objects):
 @jax.jit
 def vertex_bsdf_toward(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius,
                        wi):
-    """:func:`bsdf_toward` at the vertices of :func:`geodesic.render._scatter.scatter` (same
+    """:func:`bsdf_toward` at the vertices of :func:`geodesic.rendering._scatter.scatter` (same
     arguments), toward the tetrad directions ``wi`` (n, 3)."""
     v = vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius)
     return bsdf_toward(v["bsdfs"], v["material"], v["normal"], v["wo"], wi)

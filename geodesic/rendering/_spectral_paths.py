@@ -1,7 +1,7 @@
 """Spectral transport along curved paths: the wavelengths a path carries and what shifts them.
 
 A path carries N hero wavelengths lambda (nm) in the **camera's frame**, drawn as in the
-flat path tracer (:mod:`geodesic.render._spectral`, RNG dimension ``WAVELENGTH_DIMENSION``). A
+flat path tracer (:mod:`geodesic.rendering._spectral`, RNG dimension ``WAVELENGTH_DIMENSION``). A
 segment's ``camera_energy`` is the frequency the camera measures per unit frequency of the
 segment's momentum; where the segment meets something that measures frequency nu_s (a
 surface's rest frame: nu_s = -p.u; the sky's static observers at infinity: nu_s = E = -p_t),
@@ -16,7 +16,7 @@ the shift is g = nu_camera / nu_s = camera_energy / nu_s, and
 * reflectances are evaluated at lambda_s (elastic scattering in the surface's rest frame).
 
 Path throughputs carry only BSDF factors (dimensionless, per wavelength); the g^5 belongs to
-the light added at the segment's end (:func:`sky_light`, and ``geodesic.render._scatter`` for
+the light added at the segment's end (:func:`sky_light`, and ``geodesic.rendering._scatter`` for
 emitters), so it is applied once, with the shift of the whole way from that source to the
 camera.
 """

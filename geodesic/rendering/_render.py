@@ -127,7 +127,7 @@ def _run_batch(content, pixel_index, sample_index, weight, seed, spp, *, static:
     """Radiance (and per-bounce radiance) of one batch of pixel samples; jit-compiled.
 
     ``content`` is (camera, objects, sky, transport), and in spectral mode also the scene's
-    :class:`~geodesic.render._spectral.AbstractSpectralScene`: each path then draws its hero
+    :class:`~geodesic.rendering._spectral.AbstractSpectralScene`: each path then draws its hero
     wavelengths (RNG dimension ``WAVELENGTH_DIMENSION``), the estimator carries N channels,
     and the film turns them into linear Rec.709 before the weights (``_spectral.film_rgb``).
     """

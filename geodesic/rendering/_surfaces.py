@@ -25,7 +25,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from metrics._tetrad import gram_schmidt_tetrad
+from metrics import gram_schmidt_tetrad
 
 from ..rays._beams import p_down_from_view
 from ..rays._stops import world_position

@@ -4,8 +4,8 @@ Conventions: G = c = M = 1, signature (-, +, +, +), spherical-type charts (t, r,
 with the disk in the plane theta = pi/2 (Boyer-Lindquist, Schwarzschild); ``p_down``
 covariant and future-directed; rays are traced backward from x (the light travels from y to
 x). Directions at x are unit vectors ``w`` in the spatial legs of the surface's rest-frame
-tetrad (:func:`geodesic.render._surfaces.observer_tetrad`), pointing toward the light, exactly as
-:func:`geodesic.render._surfaces.leave_surface` launches a BSDF-sampled ray: the same launch, so
+tetrad (:func:`geodesic.rendering._surfaces.observer_tetrad`), pointing toward the light, exactly as
+:func:`geodesic.rendering._surfaces.leave_surface` launches a BSDF-sampled ray: the same launch, so
 a connection found here is the ray a BSDF sample of that direction would trace.
 
 **The connection class** (``first crossing``): the geodesic leaves x and meets the plane
@@ -15,7 +15,7 @@ terminal disk stop from r = 0 to the escape radius), so "first crossing" is read
 trace's status alone; a ray in the class ends with ``Status.DISK`` at its first crossing.
 This is the class the renderer's next-event estimation samples; every other geodesic from
 x to y (crossing the plane before, e.g. under the inner edge, or around the hole) is left to
-BSDF sampling (``geodesic.render._light_sampling``).
+BSDF sampling (``geodesic.rendering._light_sampling``).
 
 The class holds one geodesic per y in Schwarzschild: the orbit lies in the plane through
 the hole, x and y; a first crossing at y sweeps the angle between them the short way
@@ -91,7 +91,7 @@ def plane_stops(stops: Stops) -> Stops:
 def launch_beams(metric, x_up, tetrad, normal, level, omega, w):
     """The beams (x_new, p_down, dp_down (n, 2, 4)) of the rays leaving a surface at ``x_up``
     (n, 4) toward the tetrad directions ``w`` (n, 3), as
-    :func:`geodesic.render._surfaces.leave_surface` launches them, with the deviation vectors per
+    :func:`geodesic.rendering._surfaces.leave_surface` launches them, with the deviation vectors per
     radian of the orthonormal angles (a, b) of w(a, b) = normalize(w + a t_1 + b t_2) (the
     positions do not depend on w but through the side of the surface: dx = 0). Also
     returns (t_1, t_2) (n, 3) each."""
@@ -181,7 +181,7 @@ def connect(metric, x_up, tetrad, normal, level, omega, r_y, phi_y, stops, setti
             w_start=None, max_iterations=MAX_ITERATIONS):
     """Solve the two-point problem from the surface points ``x_up`` (n, 4) (rest-frame
     ``tetrad`` (n, 4, 4), tetrad-frame ``normal`` (n, 3), level-set value ``level`` (n,) and
-    angular velocity ``omega`` (n,) of the surface, as :func:`geodesic.render._scatter` has them)
+    angular velocity ``omega`` (n,) of the surface, as :func:`geodesic.rendering._scatter` has them)
     to the disk points (``r_y``, ``phi_y``) (n,) in the first-crossing class (module
     docstring), by Newton from the straight line (or ``w_start`` (n, 3)). ``stops`` must be
     :func:`connection_stops`; ``settings`` a :class:`geodesic.rays._trace.TraceSettings`.

@@ -75,7 +75,7 @@ def write_png(path: str | os.PathLike, rgb_linear, exposure_stops: float = 0.0,
     """Tone-map linear radiance (H, W, 3) and write an 8-bit sRGB PNG (Pillow), atomically.
 
     Quantisation rounds to the nearest of 256 levels. The write goes to a temporary file in
-    the same directory, then ``os.replace`` (see :func:`geodesic.render._film.atomic_output`).
+    the same directory, then ``os.replace`` (see :func:`geodesic.rendering._film.atomic_output`).
     """
     from PIL import Image
 

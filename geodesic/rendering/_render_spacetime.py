@@ -42,7 +42,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _compile_clock
+from ..runtime import _compile_clock
 from ._accumulator import SampleAccumulator
 from ..rays._backend import resolve_backend, to_numpy
 from ..rays._backend import trace as trace_on
@@ -130,7 +130,7 @@ def _trace_paths(scene, paths, stops, trace_settings, backend, nee=False):
     rays as rays (no deviation vectors), each group in one trace. With ``nee``, the rays
     that leave a next-event vertex (``paths.mis``) are traced as beams (their deviation
     vectors give the NEE density of their direction) and stop on the whole equatorial plane
-    (:func:`geodesic.render._connect.plane_stops`: their first crossing decides their class)."""
+    (:func:`geodesic.rendering._connect.plane_stops`: their first crossing decides their class)."""
     fields = ("x_up", "p_down", "status", "steps", "constraint", "dx_up", "dp_down",
               "sky_theta", "sky_phi", "beam_major", "beam_minor", "beam_angle",
               "magnification")
@@ -174,14 +174,14 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     next: the sky adds its light (filtered over the beam's footprint for the camera's own
     beams), the horizon ends the path, the disk adds its redshifted emission and lets the
     transmitted part go on, and a shape adds its emission and scatters the path by its BSDF
-    (:func:`geodesic.render._scatter.scatter`) into a new segment, traced along geodesics again.
+    (:func:`geodesic.rendering._scatter.scatter`) into a new segment, traced along geodesics again.
     ``footprint_scale`` widens the sky filter relative to the traced beam; ``backend`` traces;
     ``pixel_index`` (n,) and ``sample_index`` key the random numbers of the scatterings.
-    ``nee``: a :class:`geodesic.render._next_event.NeeStats` to sample the disk (if any) by
+    ``nee``: a :class:`geodesic.rendering._next_event.NeeStats` to sample the disk (if any) by
     next-event estimation at every non-delta vertex, combined with BSDF sampling by MIS
-    (:mod:`geodesic.render._light_sampling`), and the area emitters ``emitters`` (an
-    :class:`geodesic.render._emitter_next_event.EmitterLights`, or None) likewise
-    (:mod:`geodesic.render._emitter_next_event`), counting the connections there; None: BSDF
+    (:mod:`geodesic.rendering._light_sampling`), and the area emitters ``emitters`` (an
+    :class:`geodesic.rendering._emitter_next_event.EmitterLights`, or None) likewise
+    (:mod:`geodesic.rendering._emitter_next_event`), counting the connections there; None: BSDF
     sampling only.
     """
     settings = scene.settings
@@ -191,7 +191,7 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     pixel_index = np.arange(n) if pixel_index is None else np.asarray(pixel_index)
     sample_index = np.broadcast_to(np.asarray(sample_index, np.uint32), (n,))
     max_depth = settings.max_depth if scene.objects else 0
-    # spectral mode: each path carries camera-frame hero wavelengths (geodesic.render._spectral_paths)
+    # spectral mode: each path carries camera-frame hero wavelengths (geodesic.rendering._spectral_paths)
     spectral = scene.spectral if settings.color == "spectral" else None
     n_channels = 3 if spectral is None else spectral.wavelengths
     wavelengths = (np.zeros((n, 0)) if spectral is None else
@@ -429,7 +429,7 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
 
 
 def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
-    """Render a scene whose camera is an :class:`geodesic.render._base.AbstractBeamCamera`.
+    """Render a scene whose camera is an :class:`geodesic.rendering._base.AbstractBeamCamera`.
 
     ``trace_settings``: a :class:`geodesic.rays._trace.TraceSettings` for every trace (None:
     :data:`geodesic.rays._trace.RENDER_TRACE_SETTINGS`), e.g. tight tolerances to compare the
