@@ -44,8 +44,9 @@ def main():
     parser.add_argument("--width", type=int, default=1920)
     parser.add_argument("--height", type=int, default=1080)
     parser.add_argument("--frames", type=int, default=2, help="warm frames to time")
-    parser.add_argument("--image-skies", action="store_true",
-                        help="two generated 2048 x 1024 EXR panoramas instead of the procedural skies")
+    parser.add_argument(
+        "--image-skies", action="store_true",
+        help="two generated 2048 x 1024 EXR panoramas instead of the procedural skies")
     opts = parser.parse_args()
     overrides = [f"camera.width={opts.width}", f"camera.height={opts.height}",
                  "render.beams=true"]

@@ -3,8 +3,9 @@
 The same three functions as :mod:`metrics._autodiff` (jax), with the same shapes and meaning,
 for float64 torch tensors (:mod:`metrics._autodiff` dispatches torch tensors here, so the
 metric defaults and the sky map run on tensors unchanged); plus :func:`hamiltonian_rhs` and
-:func:`to_torch`, which turns a metric's float leaves into tensors. Conventions as in :mod:`metrics._base` (G = c = M = 1, signature -+++, ``x_up`` in the
-metric's chart, covariant ``p_down``).
+:func:`to_torch`, which turns a metric's float leaves into tensors. Conventions as in
+:mod:`metrics._base` (G = c = M = 1, signature -+++, ``x_up`` in the metric's chart, covariant
+``p_down``).
 
 Forward-mode ``torch.func.jvp`` along the coordinate basis gives per-ray partials for any
 batch shape (rays are independent, so one jvp per coordinate serves the whole batch); the

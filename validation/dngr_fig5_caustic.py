@@ -30,8 +30,8 @@ theta, and the image's parity flips, where sqrt(lambda^2 - a^2) tau = pi, tau th
 Mino time from the camera through its periastron to infinity (a quadrature of 1/sqrt(R)); the
 caustic point is then phi' = -integral of dphi/dtau. :func:`equatorial_critical_point` solves
 that with scipy quad and brentq (to ~1e-12). It gives the astroid's phi' extremes, so its
-span and centre in phi' exactly: span 0.45111 deg (the refs print 0.450, 1.1e-3 less, presumably from a sampled curve;
-DNGR's inset 0.45), centre -12.30312 deg.
+span and centre in phi' exactly: span 0.45111 deg (the refs print 0.450, 1.1e-3 less, presumably
+from a sampled curve; DNGR's inset 0.45), centre -12.30312 deg.
 """
 
 from __future__ import annotations

@@ -149,7 +149,8 @@ def scene_reference(root):
                         or _default_text(field, meta)
                     out.append(f"| `{field.name}` | {meta.get('kind')} | "
                                f"{meta.get('unit') or ''} | {_escape(default)}"
-                               f" | {_escape(', '.join(bounds))} | {_escape(meta.get('doc', ''))} |")
+                               f" | {_escape(', '.join(bounds))}"
+                               f" | {_escape(meta.get('doc', ''))} |")
                 out.append("")
             out.append("```toml\n" + _snippet(kind, name, cls) + "\n```\n")
     return "\n".join(out)

@@ -14,10 +14,11 @@ and momentum, say), a crossing direction, and what a crossing means:
   steps smaller than the feature, e.g. with ``max_step``) and records the first one's state.
 
 The crossing is searched for only between the endpoints of an accepted step: a sign change of g
-there is bracketed and (unless the event has ``locate=False``) located on the step's continuous extension by the Illinois variant of
-regula falsi (Dowell & Jarratt, BIT 11 (1971) 168-174), to ``event_tol`` in the step fraction
-theta = (t - t_n)/h. The reported point is the bracket's far end, so g has already changed sign
-there (a terminal state is on the far side of its surface by at most ``event_tol |h|`` in t).
+there is bracketed and (unless the event has ``locate=False``) located on the step's continuous
+extension by the Illinois variant of regula falsi (Dowell & Jarratt, BIT 11 (1971) 168-174), to
+``event_tol`` in the step fraction theta = (t - t_n)/h. The reported point is the bracket's far end,
+so g has already changed sign there (a terminal state is on the far side of its surface by at most
+``event_tol |h|`` in t).
 
 Events are frozen dataclasses holding the function; they hash by the function's identity, so
 they can be static arguments of jitted code. Reuse the same function objects (not fresh

@@ -284,7 +284,8 @@ _DOP853_A_FULL = _rows(_DOP853_A, 16, 16)
 _DOP853_B = _DOP853_A_FULL[12][:_DOP853_S]
 _DOP853_E5_T = tuple(float(_DOP853_E5.get(i, 0.0)) for i in range(_DOP853_S))
 _DOP853_E3_T = tuple(
-    (_DOP853_B[i] if i < 12 else 0.0) - float(_DOP853_E3_FROM_B.get(i, 0.0)) for i in range(_DOP853_S)
+    (_DOP853_B[i] if i < 12 else 0.0) - float(_DOP853_E3_FROM_B.get(i, 0.0))
+    for i in range(_DOP853_S)
 )
 
 DOP853 = ButcherTableau(
@@ -312,4 +313,5 @@ def get_tableau(method) -> ButcherTableau:
     try:
         return TABLEAUS[method]
     except KeyError:
-        raise ValueError(f"unknown Runge-Kutta method {method!r}; known: {sorted(TABLEAUS)}") from None
+        raise ValueError(
+            f"unknown Runge-Kutta method {method!r}; known: {sorted(TABLEAUS)}") from None

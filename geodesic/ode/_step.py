@@ -302,7 +302,8 @@ def _locate(events, args, interp, g_old, g_new, cross, settings):
         return it + 1, a_new, b_new, ga_new, gb_new, side_new, done_new
 
     zeros = jnp.zeros_like(g_old)
-    init = (jnp.int32(0), zeros, jnp.ones_like(g_old), g_old, g_new, jnp.zeros(g_old.shape, jnp.int32), ~cross)
+    init = (jnp.int32(0), zeros, jnp.ones_like(g_old), g_old, g_new,
+            jnp.zeros(g_old.shape, jnp.int32), ~cross)
     _, _, b, _, _, _, _ = jax.lax.while_loop(cond, body, init)
     return jnp.where(cross, b, jnp.inf), interp(b)
 

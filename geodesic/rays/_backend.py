@@ -2,9 +2,9 @@
 
 Conventions as :mod:`geodesic.rays._trace` (G = c = M = 1, signature -+++, the metric's chart,
 backward tracing in the affine parameter). Both backends take the same metric, beams, stops
-and :class:`geodesic.rays._trace.TraceSettings` and return :class:`geodesic.rays._trace.GeodesicHits`
-(jax arrays, or torch tensors for torch), held to the same answers by
-``tests/unit/test_backends.py`` (docs/backends.md). The sky map and beam
+and :class:`geodesic.rays._trace.TraceSettings` and return
+:class:`geodesic.rays._trace.GeodesicHits` (jax arrays, or torch tensors for torch), held to the
+same answers by ``tests/unit/test_backends.py`` (docs/backends.md). The sky map and beam
 ellipse are one source for both (:mod:`geodesic.rays._sky_map`, on the array namespace), and beams
 near the polar axis of a spherical-type chart are traced as five offset rays on both
 (:mod:`geodesic.rays._axis_beams`). The
@@ -35,7 +35,8 @@ from ._trace import GeodesicHits, TraceSettings
 @dataclasses.dataclass(frozen=True)
 class JaxBackend:
     """The jax backend. ``differentiable=True``: one compiled loop that forward-mode autodiff
-    goes through (slower for large batches: no refill); False: :func:`geodesic.rays._trace.trace_jax`."""
+    goes through (slower for large batches: no refill); False:
+    :func:`geodesic.rays._trace.trace_jax`."""
 
     differentiable: bool = False
 
@@ -128,7 +129,8 @@ def _max_step_jax(y, args):
 
 def _trace_jax_differentiable(metric, beams, stops, settings):
     """The jax trace of Hamilton's equations through :func:`geodesic.ode._solve.integrate`
-    (one compiled loop, traceable end to end), finished as :func:`geodesic.rays._trace.trace_jax`."""
+    (one compiled loop, traceable end to end), finished as
+    :func:`geodesic.rays._trace.trace_jax`."""
     from metrics import SPHERICAL_CHARTS
 
     from ..ode import integrate

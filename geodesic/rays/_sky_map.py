@@ -9,7 +9,8 @@ celestial sphere the ray ends on, upper or lower), docs/architecture.md (``sky.t
 One physics source for both backends: every function is written against the array namespace
 of its input (``metrics._array.namespace``: jax.numpy for jax arrays, array-api-compat's torch
 for tensors) and takes its jvps through ``metrics._autodiff``, which dispatches torch tensors
-to ``torch.func``; ``geodesic.rays._trace`` (jax) and ``geodesic.rays._backend_torch`` call the same code.
+to ``torch.func``; ``geodesic.rays._trace`` (jax) and ``geodesic.rays._backend_torch`` call the same
+code.
 
 **Asymptotic direction.** At the escape radius the ray is still bending, by about M b / r^2
 (b the impact parameter) if the direction were read off the momentum. Instead the point of the

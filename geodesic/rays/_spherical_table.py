@@ -28,25 +28,26 @@ Numerics:
   :func:`geodesic.ode._scheduler.trace_batched` with terminal events on the metric's seams (l = +-a,
   where r'' or, for M = 0, r' jumps). Between seams the right-hand side uses the smooth piece of
   r the ray is in, continued past its end, so no step ever sees the jump (its dense output and
-  the event location stay high order); at a seam the ray is restarted in the next piece, and where r' jumps the variational state gets the saltation jump
-  dp_l+ = dp_l- + (f_p- - f_p+) (-du / p_l) (the crossing time depends on the initial data).
-  A ray ends where |l| reaches ``escape_distance`` moving outward; Delta chi is the angle of its
-  momentum there, chi + arcsin(b / r) (the position alone leaves an O(b / l_max) error).
+  the event location stay high order); at a seam the ray is restarted in the next piece, and where
+  r' jumps the variational state gets the saltation jump dp_l+ = dp_l- + (f_p- - f_p+) (-du / p_l)
+  (the crossing time depends on the initial data). A ray ends where |l| reaches ``escape_distance``
+  moving outward; Delta chi is the angle of its momentum there, chi + arcsin(b / r) (the position
+  alone leaves an O(b / l_max) error).
 * The table variable is s = ln|psi - psi_edge| on each side of the disc edge
   psi_edge = arcsin(rho / r(l_c)) (the metric's ``apparent_disc_radius``), where Delta chi
   diverges logarithmically (the photons wind around the throat, r = rho is an unstable circular
   orbit); in s, Delta chi is smooth. Delta chi and dDelta chi/ds are interpolated by cubic
   Hermite polynomials (the exact node derivatives make the value 4th and the slope 3rd order).
 * Error control: every interval of the table is checked at its midpoint against a freshly
-  integrated ray and split until |Delta chi error| <= ``tolerance`` (1 + |Delta chi|) + noise and |slope error|
-  <= ``slope_rtol`` |slope| + noise, where noise = 10 rtol (1 + |dDelta chi/dpsi|) is the
-  integration's own conditioning floor (a relative perturbation rtol of the initial data moves
+  integrated ray and split until |Delta chi error| <= ``tolerance`` (1 + |Delta chi|) + noise and
+  |slope error| <= ``slope_rtol`` |slope| + noise, where noise = 10 rtol (1 + |dDelta chi/dpsi|) is
+  the integration's own conditioning floor (a relative perturbation rtol of the initial data moves
   Delta chi by rtol |dDelta chi/dpsi|); at most ``max_rounds`` halvings.
   Directions closer than ``edge_gap_min`` to the edge are clamped to it (``clamped``).
 
 Generic: any metric object with ``radius_and_slope_piece(l, piece)`` (even r, odd r'), ``seams()``,
-``half_length`` and ``apparent_disc_radius(l_c)`` works (metrics._wormhole). Schwarzschild fits after the optical
-metric reduction (null rays of -f dt^2 + dr^2/f + r^2 dOmega^2 are those of
+``half_length`` and ``apparent_disc_radius(l_c)`` works (metrics._wormhole). Schwarzschild fits
+after the optical metric reduction (null rays of -f dt^2 + dr^2/f + r^2 dOmega^2 are those of
 dl = dr / f, R(l) = r / sqrt f), with the horizon as the "other side".
 """
 

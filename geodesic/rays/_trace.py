@@ -81,8 +81,8 @@ class TraceSettings:
       up to 16384 beams, then smaller and smaller sets of rays continuing through the disk:
       without a floor each size would compile anew (~20 s for beams).
     * ``threads``: trace the rays in this many equal parts at once, one host thread each
-      (one compiled loop keeps about one core busy; see :mod:`geodesic.runtime._parallel`). Results are
-      bitwise those of one thread. Parts smaller than ``slots`` rays are not split off.
+      (one compiled loop keeps about one core busy; see :mod:`geodesic.runtime._parallel`). Results
+      are bitwise those of one thread. Parts smaller than ``slots`` rays are not split off.
     * ``parallel``: how the ``threads`` parts run: "threads" (host threads of this process,
       sharing its one XLA thread pool) or "processes" (persistent worker processes, each
       pinned to one CPU core with an XLA pool of one thread, :mod:`geodesic.runtime._workers`:

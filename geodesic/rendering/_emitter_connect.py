@@ -4,16 +4,16 @@ point y on an emitting shape, and the class of connections next-event estimation
 Conventions: G = c = M = 1, signature (-, +, +, +), the metric's chart; shapes live in the
 world frame of :func:`geodesic.rays._stops.world_position`; rays are traced backward from x (light
 travels from y to x); directions at x are unit vectors ``w`` in the spatial legs of the
-surface's rest-frame tetrad, launched as :func:`geodesic.rendering._surfaces.leave_surface` launches a
-BSDF sample (:func:`geodesic.rendering._connect.launch_beams`).
+surface's rest-frame tetrad, launched as :func:`geodesic.rendering._surfaces.leave_surface` launches
+a BSDF sample (:func:`geodesic.rendering._connect.launch_beams`).
 
 **The class is the procedure.** Several geodesics may join x and y, and no rule on the path
 alone names one of them for every metric and emitter shape (the disk's "first crossing of the
 plane" has no analogue for a sphere). So the class is defined by a deterministic procedure
 P(x, y) (:func:`connect_to_emitter`): from the world-frame straight line toward y (given up at
 once when that line leaves x's surface on the other side than ``wo``), Newton on the launch
-direction (:func:`geodesic.rendering._connect.newton`), each trial traced with the *scene's* stops, a
-trial in the class when its ray's first stop is y's own shape; converged when that hit lies
+direction (:func:`geodesic.rendering._connect.newton`), each trial traced with the *scene's* stops,
+a trial in the class when its ray's first stop is y's own shape; converged when that hit lies
 within ``POSITION_TOLERANCE`` of y. A direction w belongs to the class when P(x, y(w)) ends at
 w, y(w) the emitter point its ray meets (within ``CLASS_TOLERANCE``). Next-event estimation
 produces only directions of the class (its converged ray meets the emitter at y, so
@@ -64,8 +64,8 @@ def tangent_plane_jacobian(metric, x_up, p_down, dx_up, y_normal):
     """At rays ending on an emitter: J (n, 2, 2) = d(t_1 . X, t_2 . X)_hit / d(a, b) from the
     deviation vectors ``dx_up`` (n, 2, 4), slid along the ray onto the plane through the hit
     normal to the world vector ``y_normal`` (n, 3) ((t_1, t_2) an orthonormal pair
-    perpendicular to it, :func:`geodesic.rendering._vec.orthonormal_basis`), the hit's world position
-    (n, 3), and (t_1, t_2) (n, 3) each. NaN where the ray runs in the plane."""
+    perpendicular to it, :func:`geodesic.rendering._vec.orthonormal_basis`), the hit's world
+    position (n, 3), and (t_1, t_2) (n, 3) each. NaN where the ray runs in the plane."""
     normal = y_normal / jnp.linalg.norm(y_normal, axis=-1, keepdims=True)
     jacobian = _world_jacobian(metric, x_up)  # (n, 3, 4)
     k_up = jnp.einsum("nmk,nk->nm", metric.g_uu(x_up), p_down)
@@ -99,11 +99,11 @@ def connect_to_emitter(metric, x_up, tetrad, normal, side, level, omega, y_world
 
     The vertex: ``x_up`` (n, 4), rest-frame ``tetrad`` (n, 4, 4), tetrad-frame ``normal``
     and ``side`` (n, 3) (the normal turned to the side ``wo`` leaves from), ``level`` and
-    ``omega`` (n,) (as :func:`geodesic.rendering._scatter.scatter` returns them). The emitter points:
-    world ``y_world``, ``y_normal`` (n, 3) and ``status_y`` (n,) the trace status of their
+    ``omega`` (n,) (as :func:`geodesic.rendering._scatter.scatter` returns them). The emitter
+    points: world ``y_world``, ``y_normal`` (n, 3) and ``status_y`` (n,) the trace status of their
     shape (``SHAPE_STATUS_BASE`` + object index). ``stops``: the scene's own. Returns a
-    :class:`geodesic.rendering._connect.Connection` whose ``det`` is |det J| (world area per steradian
-    at x) of the converged rows."""
+    :class:`geodesic.rendering._connect.Connection` whose ``det`` is |det J| (world area per
+    steradian at x) of the converged rows."""
     y_world = np.asarray(y_world, np.float64)
     y_normal = np.asarray(y_normal, np.float64)
     status_y = np.asarray(status_y)

@@ -1,10 +1,10 @@
 """Next-event estimation toward area emitters in curved space, combined with BSDF sampling by
 multiple importance sampling (host side).
 
-The estimator is the flat path tracer's (:mod:`geodesic.rendering._estimator`: Kajiya 1986, Veach 1997
-ch. 9): at a vertex x with a non-delta BSDF an emitter is chosen with the flat tracer's
-probabilities (:class:`geodesic.rendering._estimator.LightTable`: area times mean radiance), a point y
-uniform in its world area (density p_A = 1 / area), and the light arriving along the
+The estimator is the flat path tracer's (:mod:`geodesic.rendering._estimator`: Kajiya 1986,
+Veach 1997 ch. 9): at a vertex x with a non-delta BSDF an emitter is chosen with the flat tracer's
+probabilities (:class:`geodesic.rendering._estimator.LightTable`: area times mean radiance), a point
+y uniform in its world area (density p_A = 1 / area), and the light arriving along the
 connection of :mod:`geodesic.rendering._emitter_connect` is added with weight
 f |cos| L_e / p_nee times the power heuristic p_nee^2 / (p_nee^2 + p_bsdf^2), where
 p_nee = p_select p_A |det J| per solid angle at x. L_e is the emitter's light along that
@@ -15,8 +15,8 @@ toward its hit, :func:`emitter_hit_weight`), 1 otherwise.
 
 Random numbers: the vertex's dimensions 2 + 8 d + (0, 1, 2) (d its scattering index) choose
 the emitter and the point, the flat estimator's slots for its light sample; the disk's
-next-event step (:mod:`geodesic.rendering._next_event`) reads (1, 2) too: the two estimators are then
-correlated, which biases neither. Conventions: G = c = M = 1, signature (-, +, +, +).
+next-event step (:mod:`geodesic.rendering._next_event`) reads (1, 2) too: the two estimators are
+then correlated, which biases neither. Conventions: G = c = M = 1, signature (-, +, +, +).
 """
 
 from __future__ import annotations
@@ -80,8 +80,8 @@ def _sample_points(objects, u, cdf, *, emissive):
 @jax.jit
 def _emitter_radiance(metric, objects, x_up, p_down, object_index, camera_energy):
     """The light (n, 3) an emitter sends along the rays that hit it at (``x_up``, ``p_down``),
-    as :func:`geodesic.rendering._scatter.scatter` evaluates it (RGB mode): its rest frame, the shift
-    g = ``camera_energy`` / energy there."""
+    as :func:`geodesic.rendering._scatter.scatter` evaluates it (RGB mode): its rest frame, the
+    shift g = ``camera_energy`` / energy there."""
     n = x_up.shape[0]
     v = vertex_setup(metric, objects, x_up, p_down, object_index, jnp.zeros((n, 2, 4)),
                      jnp.zeros(n))

@@ -1,8 +1,8 @@
 """Transport along numerically integrated null geodesics, behind the path tracer's interface.
 
 ``Geodesics(metric, objects)`` implements :class:`AbstractTransport` for any metric, so the
-estimator of ``geodesic.rendering._estimator`` renders curved scenes with no change: nothing above the
-transport knows whether rays are straight. In Minkowski space it must reproduce
+estimator of ``geodesic.rendering._estimator`` renders curved scenes with no change: nothing above
+the transport knows whether rays are straight. In Minkowski space it must reproduce
 ``StraightLines`` (tested per pixel, in the Cartesian and the spherical chart).
 
 World frame: the Cartesian frame (x, y, z) of flat space; for a spherical-type chart
@@ -99,7 +99,8 @@ class Geodesics(AbstractTransport):
         return v @ jnp.asarray(self.chart_axes, dtype=jnp.float64).T
 
     def _chart_position(self, position):
-        position = self._local(position - jnp.asarray(self.chart_origin, dtype=jnp.float64)[None, :])
+        position = self._local(
+            position - jnp.asarray(self.chart_origin, dtype=jnp.float64)[None, :])
         t = jnp.zeros(position.shape[:1])
         if not self._spherical():
             return jnp.concatenate([t[:, None], position], axis=-1)

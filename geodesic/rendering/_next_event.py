@@ -2,12 +2,14 @@
 disk light reached by one sampled connection each, MIS-weighted (host side).
 
 The estimator, its class of connections, its support and the MIS weights are those of
-:mod:`geodesic.rendering._light_sampling`; the two-point solve is :func:`geodesic.rendering._connect.connect`.
-Conventions: G = c = M = 1, signature (-, +, +, +), Boyer-Lindquist-type charts.
+:mod:`geodesic.rendering._light_sampling`; the two-point solve is
+:func:`geodesic.rendering._connect.connect`. Conventions: G = c = M = 1, signature (-, +, +, +),
+Boyer-Lindquist-type charts.
 
 Random numbers: the vertex's dimensions 2 + 8 d + (1, 2) (d its scattering index) pick the
 disk point, the slots the flat estimator uses for its light sample
-(:mod:`geodesic.rendering._estimator`); :func:`geodesic.rendering._scatter.scatter` uses 2 + 8 d + (3 ... 6).
+(:mod:`geodesic.rendering._estimator`); :func:`geodesic.rendering._scatter.scatter` uses
+2 + 8 d + (3 ... 6).
 """
 
 from __future__ import annotations

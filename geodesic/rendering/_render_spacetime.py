@@ -191,7 +191,8 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     pixel_index = np.arange(n) if pixel_index is None else np.asarray(pixel_index)
     sample_index = np.broadcast_to(np.asarray(sample_index, np.uint32), (n,))
     max_depth = settings.max_depth if scene.objects else 0
-    # spectral mode: each path carries camera-frame hero wavelengths (geodesic.rendering._spectral_paths)
+    # spectral mode: each path carries camera-frame hero wavelengths
+    # (geodesic.rendering._spectral_paths)
     spectral = scene.spectral if settings.color == "spectral" else None
     n_channels = 3 if spectral is None else spectral.wavelengths
     wavelengths = (np.zeros((n, 0)) if spectral is None else

@@ -1,8 +1,8 @@
 """One scattering vertex of a curved-space path: emission, the BSDF sample, the next ray.
 
-The vertex itself is :mod:`geodesic.rendering._vertex`'s (the flat path tracer's code); what is curved
-is only the frame it happens in (:mod:`geodesic.rendering._surfaces`: the static observer at the hit)
-and the ray it hands back to the transport (a chart position and a covariant momentum).
+The vertex itself is :mod:`geodesic.rendering._vertex`'s (the flat path tracer's code); what is
+curved is only the frame it happens in (:mod:`geodesic.rendering._surfaces`: the static observer at
+the hit) and the ray it hands back to the transport (a chart position and a covariant momentum).
 
 Frequencies (RGB mode; G = c = M = 1): every path segment carries ``camera_energy``, the
 frequency the camera measures for light of unit frequency in the segment's momentum units
@@ -45,8 +45,8 @@ def vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_r
     photon's ``energy`` there (n,), the shape's ``level`` value (n,) and frame's ``omega``
     (n,), the per-hit ``bsdfs`` (list, textures filtered over the footprint) and each row's
     ``material`` (n,), and ``uv`` (n, 2), ``world`` (n, 3), ``world_normal`` (n, 3) of the
-    hit. Shared by :func:`scatter` and next-event estimation (:mod:`geodesic.rendering._light_sampling`),
-    so both see one BSDF."""
+    hit. Shared by :func:`scatter` and next-event estimation
+    (:mod:`geodesic.rendering._light_sampling`), so both see one BSDF."""
     n = x_up.shape[0]
     bsdfs, material_of_object = materials(objects)
     material = jnp.asarray(material_of_object, dtype=jnp.int32)[object_index]
@@ -103,10 +103,11 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
     frame of :func:`vertex_setup` (``tetrad``, ``normal``, ``wo``, ``level``, ``omega``,
     ``world_normal``).
 
-    Spectral mode: ``spectral`` (the scene's :class:`geodesic.rendering._spectral.AbstractSpectralScene`)
-    and the path's camera-frame ``wavelengths`` (n, N); the throughputs are then (n, N), the
-    BSDF and the emitter are evaluated at the local wavelengths g lambda and the emission is
-    scaled by g^5 (:mod:`geodesic.rendering._spectral_paths`).
+    Spectral mode: ``spectral`` (the scene's
+    :class:`geodesic.rendering._spectral.AbstractSpectralScene`) and the path's camera-frame
+    ``wavelengths`` (n, N); the throughputs are then (n, N), the BSDF and the emitter are evaluated
+    at the local wavelengths g lambda and the emission is scaled by g^5
+    (:mod:`geodesic.rendering._spectral_paths`).
     """
     v = vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius)
     tetrad, normal, wo_frame, energy = v["tetrad"], v["normal"], v["wo"], v["energy"]

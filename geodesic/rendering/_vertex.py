@@ -2,8 +2,8 @@
 
 One set of functions for the flat path tracer's compiled bounce loop
 (:mod:`geodesic.rendering._estimator`) and the curved renderer's host-side path loop
-(:mod:`geodesic.rendering._render_spacetime`): the emission of the object hit, the BSDF sample for the
-next direction, and Russian roulette. All in the local shading frame (z = the geometric
+(:mod:`geodesic.rendering._render_spacetime`): the emission of the object hit, the BSDF sample for
+the next direction, and Russian roulette. All in the local shading frame (z = the geometric
 normal; ``wo`` toward the camera, ``wi`` toward the light, both away from the surface).
 """
 

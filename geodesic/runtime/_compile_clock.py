@@ -2,8 +2,8 @@
 
 jax reports every XLA compile (or load from the on-disk cache) of this process as a
 ``/jax/core/compile/backend_compile_duration`` event; :func:`seconds` is their running sum
-since the listener was installed. A tracing worker process (:mod:`geodesic.runtime._workers`) sums its
-own and sends, with each job's result, what the job spent compiling; the parent adds the
+since the listener was installed. A tracing worker process (:mod:`geodesic.runtime._workers`) sums
+its own and sends, with each job's result, what the job spent compiling; the parent adds the
 longest of a parallel trace's parts (:func:`add`), since the parts compile at the same time on
 their own cores. What a render reports is the difference of :func:`seconds` over the render:
 the compile time on its critical path, give or take compiles that overlap in the parent's

@@ -11,8 +11,8 @@ They still share the process's one intra-op pool and contend on it: bench_kerr 5
 2 threads, 83-88 us per beam wall (shared 2-core machine, two runs); the same frame in two
 worker processes, each pinned to one core with an XLA pool of one thread, 49-58 us per beam
 (rays: 27-34 -> 18-20 us). :func:`run_in_processes` does the latter with the persistent
-workers of :mod:`geodesic.runtime._workers`; ``geodesic.rays._trace`` hands each worker a part of the
-beams whole (start states, integration, sky map: nothing serial is left in the parent but
+workers of :mod:`geodesic.runtime._workers`; ``geodesic.rays._trace`` hands each worker a part of
+the beams whole (start states, integration, sky map: nothing serial is left in the parent but
 the split and the merge) where at least two parts of ``slots`` beams result, and the beams
 are dealt out in turn (:func:`balanced_rows`) so the parts finish together. The price is the
 first call: each worker compiles the loop itself, on its one core (bench_kerr's first beam

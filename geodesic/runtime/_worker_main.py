@@ -1,8 +1,8 @@
 """The loop of a tracing worker process (started by :mod:`geodesic.runtime._workers`).
 
 Reads jobs from the pipe ``read_fd`` until EOF (the parent closed it or died) and answers on
-``write_fd``; the protocol is in :mod:`geodesic.runtime._workers`. A job's function runs here exactly
-as it would in the parent (``function(*args, y_part, span_part, progress)``), so a part's
+``write_fd``; the protocol is in :mod:`geodesic.runtime._workers`. A job's function runs here
+exactly as it would in the parent (``function(*args, y_part, span_part, progress)``), so a part's
 results are those of a thread of the parent, bitwise. Compiled programs stay in this process
 between jobs.
 """
