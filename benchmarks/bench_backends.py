@@ -46,10 +46,13 @@ import jax.numpy as jnp  # noqa: E402
 import torch  # noqa: E402
 
 import metrics  # noqa: E402
-from geodesic import to_numpy, trace  # noqa: E402
-from geodesic import observer_beams  # noqa: E402
-from geodesic import Stops  # noqa: E402
-from geodesic import TraceSettings  # noqa: E402
+from geodesic import (  # noqa: E402
+    Stops,  # noqa: E402
+    TraceSettings,  # noqa: E402
+    observer_beams,  # noqa: E402
+    to_numpy,
+    trace,
+)
 
 
 def frame_beams(metric, size, r_camera=15.0, fov=math.radians(50.0)):

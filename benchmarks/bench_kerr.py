@@ -34,14 +34,18 @@ import numpy as np
 
 jax.config.update("jax_enable_x64", True)
 
-import metrics  # noqa: E402
-from geodesic import observer_beams  # noqa: E402
-from geodesic import IntegratorSettings  # noqa: E402
-from geodesic import Stops  # noqa: E402
-from geodesic import RENDER_TRACE_SETTINGS, TraceSettings, trace  # noqa: E402
-from geodesic.runtime import shutdown_workers, worker_pids  # noqa: E402
-
 from _proc import proc_field  # noqa: E402  (benchmarks/ is the script's folder)
+
+import metrics  # noqa: E402
+from geodesic import (  # noqa: E402
+    RENDER_TRACE_SETTINGS,
+    IntegratorSettings,  # noqa: E402
+    Stops,  # noqa: E402
+    TraceSettings,
+    observer_beams,  # noqa: E402
+    trace,
+)
+from geodesic.runtime import shutdown_workers, worker_pids  # noqa: E402
 
 
 def cpu_seconds():

@@ -9,6 +9,15 @@ Precision: the engine works in float64, but jax computes in float32 unless its f
 :class:`PrecisionWarning`. numpy and torch inputs keep their own dtypes.
 """
 
+# the seams the engine (geodesic) builds on: chart families, the array namespace of an input,
+# the fast polar sin/cos, tetrads and the jvp that dispatches torch tensors
+from ._array import SIN_FLOOR as SIN_FLOOR
+from ._array import away_from_zero as away_from_zero
+from ._array import namespace as array_namespace
+from ._array import vector as vector
+from ._autodiff import directional_derivative as directional_derivative
+from ._base import CARTESIAN_CHARTS as CARTESIAN_CHARTS
+from ._base import SPHERICAL_CHARTS as SPHERICAL_CHARTS
 from ._base import AbstractMetric as AbstractMetric
 from ._charts import boyer_lindquist_from_kerr_schild as boyer_lindquist_from_kerr_schild
 from ._charts import carry_covector as carry_covector
@@ -42,19 +51,9 @@ from ._precision import float64_enabled as float64_enabled
 from ._pytree import pytree_dataclass as pytree_dataclass
 from ._pytree import static_field as static_field
 from ._schwarzschild import Schwarzschild as Schwarzschild
+from ._sincos import sincos as sincos
+from ._tetrad import gram_schmidt_tetrad as gram_schmidt_tetrad
+from ._wormhole import LENSING_WIDTH_PER_MASS as LENSING_WIDTH_PER_MASS
 from ._wormhole import AbstractSphericalWormhole as AbstractSphericalWormhole
 from ._wormhole import DnegWormhole as DnegWormhole
 from ._wormhole import EllisWormhole as EllisWormhole
-from ._wormhole import LENSING_WIDTH_PER_MASS as LENSING_WIDTH_PER_MASS
-
-# the seams the engine (geodesic) builds on: chart families, the array namespace of an input,
-# the fast polar sin/cos, tetrads and the jvp that dispatches torch tensors
-from ._array import SIN_FLOOR as SIN_FLOOR
-from ._array import away_from_zero as away_from_zero
-from ._array import namespace as array_namespace
-from ._array import vector as vector
-from ._autodiff import directional_derivative as directional_derivative
-from ._base import CARTESIAN_CHARTS as CARTESIAN_CHARTS
-from ._base import SPHERICAL_CHARTS as SPHERICAL_CHARTS
-from ._sincos import sincos as sincos
-from ._tetrad import gram_schmidt_tetrad as gram_schmidt_tetrad

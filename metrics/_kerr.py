@@ -20,8 +20,11 @@ from typing import ClassVar, NamedTuple
 
 from ._array import DENOMINATOR_FLOOR, SIN_FLOOR, away_from_zero, matrix, namespace, vector
 from ._base import AbstractMetric, carter_q
-from ._charts import carry_covector, kerr_schild_from_boyer_lindquist, \
-    kerr_schild_from_boyer_lindquist_jacobian
+from ._charts import (
+    carry_covector,
+    kerr_schild_from_boyer_lindquist,
+    kerr_schild_from_boyer_lindquist_jacobian,
+)
 from ._parameters import check_mass, check_spin, metric_param
 from ._pytree import pytree_dataclass
 from ._sincos import sincos

@@ -12,9 +12,9 @@ from typing import ClassVar
 from ._array import SIN_FLOOR, away_from_zero, matrix, namespace, vector
 from ._base import AbstractMetric, carter_q
 from ._charts import (
+    carry_covector,
     cartesian_from_spherical,
     cartesian_from_spherical_jacobian,
-    carry_covector,
     pull_covector,
     spherical_from_cartesian,
 )

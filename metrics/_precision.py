@@ -28,7 +28,7 @@ def enable_float64() -> None:
 
 def float64_enabled() -> bool:
     """Whether jax makes float64 arrays (``jax_enable_x64`` is on)."""
-    return bool(jax.config.jax_enable_x64)
+    return bool(jax.config.read("jax_enable_x64"))
 
 
 _warned = False

@@ -14,8 +14,11 @@ class the executable compiled for the other.)
 from __future__ import annotations
 
 import dataclasses
+from typing import TypeVar, dataclass_transform
 
 import jax
+
+_T = TypeVar("_T")
 
 
 def static_field(**kwargs):
@@ -25,7 +28,9 @@ def static_field(**kwargs):
     return dataclasses.field(metadata=metadata, **kwargs)
 
 
-def pytree_dataclass(cls):
+# dataclass_transform: type checkers see the generated __init__ and frozen fields
+@dataclass_transform(frozen_default=True, field_specifiers=(dataclasses.field, static_field))
+def pytree_dataclass(cls: type[_T]) -> type[_T]:
     """Make ``cls`` a frozen dataclass registered as a jax pytree.
 
     Fields whose metadata has ``static=True`` are metadata; all others are data leaves.
@@ -33,7 +38,7 @@ def pytree_dataclass(cls):
     transformations), as equinox does.
     """
     cls = dataclasses.dataclass(frozen=True)(cls)
-    fields = dataclasses.fields(cls)
+    fields = dataclasses.fields(cls)  # type: ignore[arg-type]
     data_fields = tuple(f.name for f in fields if not f.metadata.get("static", False))
     meta_fields = tuple(f.name for f in fields if f.metadata.get("static", False))
 

@@ -83,11 +83,9 @@ def closed_form_extremes(a, theta_o):
 def _captured(alpha, beta, spin, theta_o):
     """HORIZON (True) or SKY (False) for image points (alpha, beta) of (spin, theta_o) arrays."""
     import jax.numpy as jnp
+
     import metrics
-    from geodesic import Beams
-    from geodesic import Status
-    from geodesic import Stops
-    from geodesic import TraceSettings, trace
+    from geodesic import Beams, Status, Stops, TraceSettings, trace
 
     out = np.zeros(len(alpha), bool)
     for a in np.unique(spin):

@@ -46,12 +46,10 @@ def impact_parameter(periastron):
 
 def traced_deflection(b):
     import jax.numpy as jnp
+
     import metrics
-    from geodesic import Beams
-    from geodesic import IntegratorSettings
+    from geodesic import Beams, IntegratorSettings, Stops, TraceSettings, trace
     from geodesic.rays import sky_angles
-    from geodesic import Stops
-    from geodesic import TraceSettings, trace
 
     b = np.asarray(b, float)
     r_far = 1e7

@@ -24,8 +24,7 @@ TITLE = "DNGR Fig. 12 camera speeds (a = 0.999, r_c = 2.60) and Fig. 4's orbit s
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    from scenes.cameras import KerrCamera
-    from scenes.cameras import relative_speed
+    from scenes.cameras import KerrCamera, relative_speed
 
     timer = _common.Timer()
     geo = float(KerrCamera(r=2.6, spin=0.999, frame="circular-orbit").velocity()[0])

@@ -75,6 +75,7 @@ def scene_dict(width, height, fov_deg):
 
 def run(quick=False, out=_common.DEFAULT_OUT):
     import jax.numpy as jnp
+
     import geodesic
     import metrics
     import scenes

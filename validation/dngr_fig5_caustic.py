@@ -123,10 +123,9 @@ def _view(psi, chi):
 
 def trace_directions(psi, chi):
     import jax.numpy as jnp
+
     import metrics
-    from geodesic import observer_beams
-    from geodesic import Stops
-    from geodesic import TraceSettings, trace
+    from geodesic import Stops, TraceSettings, observer_beams, trace
 
     metric = metrics.Kerr(spin=SPIN)
     x = np.tile([0.0, R_CAMERA, np.pi / 2, 0.0], (len(psi), 1))

@@ -27,8 +27,8 @@ its gradient is tested against a finite difference in tests/unit/test_backends.p
 from __future__ import annotations
 
 import math
-import sys
 import pathlib
+import sys
 
 import numpy as np
 import torch
@@ -95,10 +95,7 @@ def traced_shadow(spin):
     """The hard shadow (size^2,) bool from the tracer (jax backend, statuses)."""
     import jax.numpy as jnp
 
-    from geodesic import to_numpy, trace
-    from geodesic import observer_beams
-    from geodesic import Status
-    from geodesic import Stops
+    from geodesic import Status, Stops, observer_beams, to_numpy, trace
 
     metric = metrics.Kerr(spin=spin)
     x = jnp.asarray(camera_event(SIZE * SIZE))

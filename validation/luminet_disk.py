@@ -94,11 +94,9 @@ def _second_crossing(x_up, p_down, metric):
 def traced_radii(b, alpha, theta_0):
     """(first crossing r, second crossing r or NaN) of the backward rays of plate points."""
     import jax.numpy as jnp
+
     import metrics
-    from geodesic import Beams
-    from geodesic import Status
-    from geodesic import DiskStop, LevelSet, Stops
-    from geodesic import TraceSettings, trace
+    from geodesic import Beams, DiskStop, LevelSet, Status, Stops, TraceSettings, trace
 
     b, alpha = np.asarray(b, float), np.asarray(alpha, float)
     n = len(b)

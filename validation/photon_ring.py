@@ -83,10 +83,9 @@ def _tight():
 
 def crossing_counts(spin, alpha, beta):
     import jax.numpy as jnp
+
     import metrics
-    from geodesic import Beams
-    from geodesic import DiskStop, Stops
-    from geodesic import TraceSettings, trace
+    from geodesic import Beams, DiskStop, Stops, TraceSettings, trace
 
     counts = np.zeros(len(alpha), int)
     for a in np.unique(spin):

@@ -34,10 +34,7 @@ def synge_psi_deg(r_c):
 
 def run(quick=False, out=_common.DEFAULT_OUT):
     import metrics
-    from geodesic import observer_beams
-    from geodesic import Status
-    from geodesic import Stops
-    from geodesic import TraceSettings, trace
+    from geodesic import Status, Stops, TraceSettings, observer_beams, trace
 
     timer = _common.Timer()
     table = _common.reference_table(NAME)

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import geodesic
 import scenes
-from geodesic.runtime import enable_compile_cache
 from geodesic import write_png
+from geodesic.runtime import enable_compile_cache
 
 #: preset -> (width, height, spp, exposure in stops)
 SHOWCASES = {

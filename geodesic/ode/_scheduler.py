@@ -31,7 +31,6 @@ from ._settings import IntegrationResult, IntegratorSettings
 from ._solve import _STATIC, _padded
 from ._step import _init, _result, _select, _State, _step
 
-
 #: fields of a ray's initial state that are the same for every ray (kept once, not per ray)
 _CONSTANT_AT_START = ("t", "err_prev", "rejects_in_row", "rejected_last", "event_index",
                       "n_accepted", "n_rejected", "event_count", "event_t", "event_y")

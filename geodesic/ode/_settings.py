@@ -11,7 +11,6 @@ from metrics import pytree_dataclass
 from ._rk_tableaus import ButcherTableau, get_tableau
 from ._status import Status
 
-
 #: status of a ray that is still being integrated
 RUNNING = -1
 

@@ -14,7 +14,6 @@ from ._events import Event
 from ._settings import IntegrationResult, IntegratorSettings
 from ._step import _init, _result, _step
 
-
 #: batch sizes are padded to a multiple of this. XLA's CPU code computes the elements of a
 #: vector-width block and of the scalar remainder loop with different instruction sequences
 #: (FMA contraction), which differ in the last ulp; with every slot inside full vector blocks

@@ -35,9 +35,9 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
+from ..ode._status import Status
 from ._beams import Beams
 from ._sky_map import ellipse_from_jacobian, magnification_from_jacobian
-from ..ode._status import Status
 
 #: beams with |L| <= AXIS_MARGIN * (change of L across eps) are traced as rays
 AXIS_MARGIN = 10.0

@@ -93,8 +93,12 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
         import torch
 
         from ._backend_torch import trace_torch
-        from ._trace import (axis_beam_rows, beams_requested, refine_wide_beams,
-                             trace_with_axis_beams)
+        from ._trace import (
+            axis_beam_rows,
+            beams_requested,
+            refine_wide_beams,
+            trace_with_axis_beams,
+        )
 
         with_beams = beams_requested(beams, settings)
         axis = axis_beam_rows(metric, beams, with_beams)
@@ -134,10 +138,15 @@ def _trace_jax_differentiable(metric, beams, stops, settings):
     from metrics import SPHERICAL_CHARTS
 
     from ..ode import integrate
-    from ._null_rhs import beam_rhs, hamiltonian_diagnostic, pack, ray_rhs
-    from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
-                           sky_angles, sky_jacobian)
     from ..ode._status import Status
+    from ._null_rhs import beam_rhs, hamiltonian_diagnostic, pack, ray_rhs
+    from ._sky_map import (
+        ellipse_from_jacobian,
+        fold_poles,
+        magnification_from_jacobian,
+        sky_angles,
+        sky_jacobian,
+    )
     from ._stops import build_events, trace_args
 
     x_up = jnp.asarray(beams.x_up, jnp.float64)

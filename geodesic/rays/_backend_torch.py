@@ -61,12 +61,17 @@ import numpy as np
 import torch
 import torchdiffeq
 
-from metrics.autodiff_torch import hamiltonian_rhs, to_torch
 from metrics import CARTESIAN_CHARTS, SPHERICAL_CHARTS
+from metrics.autodiff_torch import hamiltonian_rhs, to_torch
 
-from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
-                       sky_angles, sky_jacobian)
 from ..ode._status import Status
+from ._sky_map import (
+    ellipse_from_jacobian,
+    fold_poles,
+    magnification_from_jacobian,
+    sky_angles,
+    sky_jacobian,
+)
 
 _METHODS = {"dopri5": "dopri5", "dop853": "dopri8", "dopri8": "dopri8"}
 _T_END = 1e30  # the Sundman-clock span: the solve ends through the callbacks, not here

@@ -15,6 +15,8 @@ helper for a given observer frame and view directions (tests, scripts).
 
 from __future__ import annotations
 
+from typing import Any
+
 import jax
 import jax.numpy as jnp
 
@@ -32,11 +34,11 @@ class Beams:
     * ``pixel_radius`` (n,): angular radius of the beam at the camera (radians).
     """
 
-    x_up: object
-    p_down: object
-    dx_up: object
-    dp_down: object
-    pixel_radius: object
+    x_up: Any
+    p_down: Any
+    dx_up: Any
+    dp_down: Any
+    pixel_radius: Any
 
     @property
     def n(self) -> int:

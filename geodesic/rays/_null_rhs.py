@@ -26,9 +26,20 @@ import jax
 import jax.numpy as jnp
 
 import metrics
-from metrics.kerr_mino import AFFINE, MINO_SIZE, E, K, L, mino_hamiltonian, mino_position, \
-    mino_rhs, mino_rhs_with_tangents, mino_state_from_ray, ray_from_mino_state
 from metrics import sincos
+from metrics.kerr_mino import (
+    AFFINE,
+    MINO_SIZE,
+    E,
+    K,
+    L,
+    mino_hamiltonian,
+    mino_position,
+    mino_rhs,
+    mino_rhs_with_tangents,
+    mino_state_from_ray,
+    ray_from_mino_state,
+)
 
 RAY_SIZE = 8
 

@@ -63,8 +63,8 @@ import numpy as np
 
 from metrics import pytree_dataclass
 
-from ..ode._events import Event
 from ..ode import IntegratorSettings, trace_batched
+from ..ode._events import Event
 from ..runtime._padding import pad_with_first_row
 
 #: event labels of the plane integration (statuses of the integrator's terminal events)

@@ -36,17 +36,21 @@ import numpy as np
 
 from metrics import SPHERICAL_CHARTS, pytree_dataclass
 
-from ._axis_beams import beams_from_offsets, near_axis, offset_rays
-from ._beams import Beams
 from ..ode import IntegratorSettings, trace_batched
-from ._null_rhs import Flow, flow_for
+from ..ode._status import Status
 from ..runtime._padding import pad_with_first_row
 from ..runtime._parallel import PARALLEL_MODES, default_threads, run_in_processes, run_in_threads
-from ._sky_map import (ellipse_from_jacobian, fold_poles, magnification_from_jacobian,
-                       sky_angles, sky_jacobian)
-from ..ode._status import Status
+from ._axis_beams import beams_from_offsets, near_axis, offset_rays
+from ._beams import Beams
+from ._null_rhs import Flow, flow_for
+from ._sky_map import (
+    ellipse_from_jacobian,
+    fold_poles,
+    magnification_from_jacobian,
+    sky_angles,
+    sky_jacobian,
+)
 from ._stops import Stops, build_events, shape_capped_max_step, trace_args
-
 
 #: rays queued on the device per call of the integrator's refill driver (a longer input is
 #: traced in parts of this size)

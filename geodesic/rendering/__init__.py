@@ -36,6 +36,7 @@ from ._spectral import xyz_to_rgb_matrix as xyz_to_rgb_matrix
 from ._transport import AbstractTransport as AbstractTransport
 from ._transport import Hits as Hits
 from ._transport import StraightLines as StraightLines
+
 # 3-vector helpers (batch in the leading axes, components last) for content plugins
 from ._vec import cross as cross
 from ._vec import dot as dot

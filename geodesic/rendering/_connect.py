@@ -51,12 +51,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..ode._status import Status
 from ..rays._backend import to_numpy
-from ..runtime._padding import padded_call
 from ..rays._backend import trace as trace_on
 from ..rays._beams import Beams
-from ..ode._status import Status
 from ..rays._stops import DiskStop, Stops, world_position
+from ..runtime._padding import padded_call
 from ._surfaces import _world_jacobian, leave_surface
 from ._vec import normalize, orthonormal_basis
 

@@ -42,9 +42,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._connect import Connection, newton, straight_line_to
-from ..runtime._padding import padded_call
 from ..rays._stops import world_position
+from ..runtime._padding import padded_call
+from ._connect import Connection, newton, straight_line_to
 from ._surfaces import _world_jacobian, leave_surface, observer_tetrad
 from ._vec import dot, orthonormal_basis
 

@@ -28,13 +28,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..rays._stops import SHAPE_STATUS_BASE
+from ..runtime._padding import padded_call
 from ._emitter_connect import CLASS_TOLERANCE, connect_to_emitter
 from ._estimator import LightTable
 from ._light_sampling import power_heuristic, vertex_bsdf_toward
 from ._next_event import _uniforms, side_normal
-from ..runtime._padding import padded_call
 from ._scatter import DIMS_PER_BOUNCE, FIRST_BOUNCE_DIM, vertex_redshift, vertex_setup
-from ..rays._stops import SHAPE_STATUS_BASE
 from ._vec import dot
 from ._vertex import emitted, select_rows
 

@@ -26,11 +26,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import _rng
 from ..ode._status import Status
+from . import _rng
 from ._transport import AbstractTransport
 from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
-from ._vertex import emitted as emitted_by, materials, russian_roulette, sample_bsdf, select_rows
+from ._vertex import emitted as emitted_by
+from ._vertex import materials, russian_roulette, sample_bsdf, select_rows
 
 DIMS_PER_BOUNCE = 8
 FIRST_BOUNCE_DIM = 2

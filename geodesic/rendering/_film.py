@@ -137,7 +137,7 @@ def write_exr(path: str | os.PathLike, channels: Mapping[str, np.ndarray],
                              f"the others {shape}")
         shape = array.shape
         pixels[name] = array
-    if 0 in shape:
+    if shape is None or 0 in shape:
         raise ValueError(f"write_exr: empty image of shape {shape}")
 
     exr_header = {

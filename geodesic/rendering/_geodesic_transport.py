@@ -32,10 +32,10 @@ import jax.numpy as jnp
 
 from metrics import SPHERICAL_CHARTS, AbstractMetric, pytree_dataclass, static_field
 
-from ._base import SceneObject
-from ..ode._events import Event
 from ..ode import IntegratorSettings, integrate
+from ..ode._events import Event
 from ..ode._status import Status
+from ._base import SceneObject
 from ._transport import AbstractTransport, Hits, nearest_hit
 from ._vec import dot, normalize
 

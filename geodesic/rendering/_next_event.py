@@ -19,15 +19,19 @@ import dataclasses
 import jax
 import numpy as np
 
-from . import _rng
-from ._connect import (_wrap, connect, connection_stops, plane_jacobian, plane_stops,
-                       trace_launch)
-from ..runtime._padding import padded_call
-from ._light_sampling import (disk_density, in_support, power_heuristic, sample_disk,
-                              vertex_bsdf_toward)
-from ._scatter import DIMS_PER_BOUNCE, FIRST_BOUNCE_DIM
 from ..ode._status import Status
 from ..rays._stops import SHAPE_STATUS_BASE
+from ..runtime._padding import padded_call
+from . import _rng
+from ._connect import _wrap, connect, connection_stops, plane_jacobian, plane_stops, trace_launch
+from ._light_sampling import (
+    disk_density,
+    in_support,
+    power_heuristic,
+    sample_disk,
+    vertex_bsdf_toward,
+)
+from ._scatter import DIMS_PER_BOUNCE, FIRST_BOUNCE_DIM
 
 #: a visibility trace counts as reaching y when it ends on the plane this close to the
 #: converged connection (its own trace with the shapes as stops: the step caps near shapes

@@ -17,17 +17,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from metrics import AbstractSphericalWormhole
+from metrics import AbstractSphericalWormhole, Minkowski
 
 from . import _rng, _spectral
-from metrics import Minkowski
-
 from ._accumulator import SampleAccumulator
 from ._base import AbstractBeamCamera
 from ._estimator import LightTable, trace_paths
+from ._geodesic_transport import Geodesics
 from ._progress import AbstractProgressMeter, NoProgress
 from ._scene import Scene
-from ._geodesic_transport import Geodesics
 from ._transport import StraightLines
 
 #: paths traced together in one batch (memory is bounded by this, not by the image size)
@@ -222,7 +220,7 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     job_sample = np.tile(np.arange(spp), order.size)
     n = _batch_size(job_pixel.size, batch_paths)
     transport = make_transport(scene) if transport is None else transport
-    content = (scene.camera, scene.objects, scene.sky, transport)
+    content: tuple = (scene.camera, scene.objects, scene.sky, transport)
     static = _Static(settings.max_depth, settings.rr_depth, settings.bounce_channels,
                      LightTable.build(scene.objects))
     if settings.color == "spectral":

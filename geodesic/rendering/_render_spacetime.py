@@ -42,23 +42,23 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..runtime import _compile_clock
-from ._accumulator import SampleAccumulator
+from ..ode._status import Status
 from ..rays._backend import resolve_backend, to_numpy
 from ..rays._backend import trace as trace_on
-from ._connect import BEAM_RADIUS, launch_beams, plane_stops
-from ._light_sampling import nee_capable, on_disk
-from ._next_event import NeeStats, bsdf_hit_weight, disk_next_event, side_normal
-from ._emitter_next_event import EmitterLights, emitter_hit_weight, emitter_next_event
 from ..rays._beams import Beams
-from ._progress import NoProgress
-from ._render import Image, _tile_order, assemble_image, jittered_positions, version
-from ..runtime._padding import padded_call
-from ..ode._status import Status
-from ._scatter import scatter
-from . import _spectral_paths
 from ..rays._stops import SHAPE_STATUS_BASE, DiskStop, Stops
 from ..rays._trace import RENDER_TRACE_SETTINGS
+from ..runtime import _compile_clock
+from ..runtime._padding import padded_call
+from . import _spectral_paths
+from ._accumulator import SampleAccumulator
+from ._connect import BEAM_RADIUS, launch_beams, plane_stops
+from ._emitter_next_event import EmitterLights, emitter_hit_weight, emitter_next_event
+from ._light_sampling import nee_capable, on_disk
+from ._next_event import NeeStats, bsdf_hit_weight, disk_next_event, side_normal
+from ._progress import NoProgress
+from ._render import Image, _tile_order, assemble_image, jittered_positions, version
+from ._scatter import scatter
 
 #: a texture seen by a camera beam is filtered over an ellipse of semi-axes this many times
 #: the beam's radius (the equal-area radius of a pixel, pitch / sqrt(pi)): one pixel pitch,

@@ -56,18 +56,18 @@ import numpy as np
 
 from metrics import pytree_dataclass
 
-from ..runtime import _compile_clock
-from ._accumulator import SampleAccumulator
+from ..ode import IntegratorSettings
+from ..ode._status import Status
 from ..rays._backend import resolve_backend, to_numpy
 from ..rays._backend import trace as trace_on
-from ._base import AbstractSky
-from ..ode import IntegratorSettings
-from ._progress import NoProgress
-from ._render import Image, assemble_image, jittered_positions, version
 from ..rays._spherical_table import build_spherical_table
-from ..ode._status import Status
 from ..rays._stops import Stops
 from ..rays._trace import TraceSettings
+from ..runtime import _compile_clock
+from ._accumulator import SampleAccumulator
+from ._base import AbstractSky
+from ._progress import NoProgress
+from ._render import Image, assemble_image, jittered_positions, version
 
 #: pixels per batch of the fast path (and per sky-lookup chunk: one compiled shape)
 BATCH_PIXELS = 1 << 15

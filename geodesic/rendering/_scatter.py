@@ -25,9 +25,9 @@ import functools
 import jax
 import jax.numpy as jnp
 
+from ..rays._stops import world_position
 from . import _rng
 from ._spectral_paths import shifted
-from ..rays._stops import world_position
 from ._surfaces import footprint_on_surface, leave_surface, surface_frame
 from ._vec import dot, normalize, orthonormal_basis, to_local, to_world
 from ._vertex import emitted, materials, russian_roulette, sample_bsdf, select_rows

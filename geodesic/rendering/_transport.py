@@ -13,8 +13,8 @@ import jax.numpy as jnp
 
 from metrics import pytree_dataclass
 
-from ._base import SceneObject
 from ..ode._status import Status
+from ._base import SceneObject
 
 
 @pytree_dataclass
