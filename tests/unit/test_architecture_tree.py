@@ -38,6 +38,7 @@ def documented_tree(markdown: str) -> set[str]:
 def package_tree(root: Path = ROOT) -> set[str]:
     paths = set()
     for top in PACKAGES:
+        paths.add(top)
         for path in (root / top).rglob("*"):
             relative = path.relative_to(root)
             if "__pycache__" in relative.parts:
