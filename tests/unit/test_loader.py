@@ -18,9 +18,9 @@ from geodesic.rendering._base import AbstractBSDF, AbstractCamera, AbstractEmitt
 from metrics import pytree_dataclass
 from scenes import _plugins
 from scenes._errors import SceneError
-from scenes._loader import dump_scene, list_presets, load
+from scenes._loader import dump_scene, load
 from scenes._overrides import apply_overrides, format_key_path, parse_value
-from scenes._presets import presets_dir
+from scenes._presets import list_presets, presets_dir
 from scenes._registry import param, register
 from scenes._toml_lines import dumps, key_lines, line_of
 
@@ -392,7 +392,7 @@ def test_apply_overrides_alone_leaves_the_input_unchanged():
 def test_presets_are_listed_and_loaded_by_name(no_plugin_packages, tmp_path, monkeypatch):
     (tmp_path / "tiny.toml").write_text("# A tiny scene.\n# more\n" + _GOOD_FILE + _sky_text())
     (tmp_path / "blank.toml").write_text('[camera]\ntype = "_t_cam"\nwidth = 1\n')
-    monkeypatch.setattr(loader, "presets_dir", lambda: tmp_path)
+    monkeypatch.setattr("scenes._presets.presets_dir", lambda: tmp_path)
     assert list_presets() == [("blank", ""), ("tiny", "A tiny scene.")]
     scene = load("tiny")
     assert scene.path == str(tmp_path / "tiny.toml") and len(scene.objects) == 2
