@@ -118,6 +118,15 @@ def figure(out, name, draw):
     return path.name, None
 
 
+def image_panels(fig, axes, colorbar_image):
+    """``fig`` with its image panels' axes hidden and a colour bar for ``colorbar_image``
+    beside the last panel (the comparison figures of the image checks)."""
+    fig.colorbar(colorbar_image, ax=axes[-1])
+    for ax in axes:
+        ax.axis("off")
+    return fig
+
+
 def _fmt(value):
     if value is None:
         return "-"

@@ -1,7 +1,7 @@
 """Bardeen's critical curve (the Kerr shadow edge for a distant observer), several spins and
 inclinations. G = c = M = 1; image-plane coordinates (alpha, beta) in M.
 
-Closed form (Bardeen 1973; kerr-dngr.md 4.2): for photon-orbit radius r in [r_1, r_2],
+Closed form (Bardeen 1973): for photon-orbit radius r in [r_1, r_2],
 alpha = -b_o(r) / sin theta_o, beta = +-sqrt(q_o(r) + a^2 cos^2 theta_o - b_o(r)^2 cot^2
 theta_o), with b_o, q_o of the spherical photon orbits (DNGR A.5, ``metrics.
 spherical_photon_orbit``). Ours: backward rays from an observer at r_o = 1e4 with the constants
@@ -17,16 +17,11 @@ finite-distance effect is that the horizon-or-sky fate is decided by them alone 
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 import scipy.optimize
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "bardeen_shadow"
 TITLE = "Kerr critical curve vs Bardeen's closed form (distant observer)"
@@ -121,9 +116,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         a_min, a_max, a_top, b_top = closed_form_extremes(a, th)
         label = f"a = {a:g}, theta_o = {t['theta_o_deg']:g} deg"
         for key, value in (("alpha_min", a_min), ("alpha_max", a_max), ("beta_max", b_top)):
-            rows.append(_common.row(f"{key} closed form vs refs, {label}", t[key], value, 2e-4,
+            rows.append(_common.row(f"{key} closed form vs table, {label}", t[key], value, 2e-4,
                                     source=t["source"],
-                                    why="refs print 5 decimals read off a sampled curve "
+                                    why="the table prints 5 decimals read off a sampled curve "
                                         "(1.3e-4 off the exact root at 17 deg)"))
         brackets += [(a, th, 0.0, 0, a_min), (a, th, 0.0, 0, a_max), (a, th, a_top, 1, b_top)]
     spin = np.array([b[0] for b in brackets])

@@ -1,4 +1,4 @@
-"""Schwarzschild light deflection against Darwin's exact formula (kerr-dngr.md 4.3).
+"""Schwarzschild light deflection against Darwin's exact formula (Darwin 1959).
 G = c = M = 1; impact parameter b in M, deflection in radians.
 
 Darwin (1959), in Luminet's (1979) notation: with periastron P, Q = sqrt((P - 2)(P + 6)),
@@ -8,23 +8,19 @@ alpha = 4 sqrt(P / Q) [K(k) - F(zeta, k)] - pi.
 Ours: equatorial rays of impact parameter b from r = 1e7 (photon moving outward), traced back
 past the hole by ``geodesic.trace`` to r = 1e7; the deflection is the angle between the
 sky-map directions of the two ends (the map's asymptotic correction leaves < 3e-17). The rays
-are taken from the refs' periastra, so the refs' table is compared directly too.
+are taken at the periastra of validation/data/darwin_deflection.csv, so its table is
+compared directly too.
 """
 
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 import scipy.optimize
 import scipy.special
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "darwin_deflection"
 TITLE = "Schwarzschild deflection angle vs Darwin's exact formula"
@@ -82,9 +78,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     ours = np.where(status == 0, deflection + 2 * np.pi * winding, np.nan)
     rows = []
     for t, e, o in zip(table, exact, ours):
-        rows.append(_common.row(f"Darwin formula vs refs table, P = {t['periastron']:g}",
+        rows.append(_common.row(f"Darwin formula vs table, P = {t['periastron']:g}",
                                 t["alpha_rad"], e, 2e-9, source=t["source"],
-                                why="the refs print 9 decimals"))
+                                why="the table prints 9 decimals"))
         rows.append(_common.row(f"deflection, b = {impact_parameter(t['periastron']):.6g} (rad)",
                                 e, o, 1e-8, relative=True, source="Darwin 1959 closed form",
                                 why="integration at rtol 1e-13 over 2e7 M (measured < 1e-9)"))

@@ -2,8 +2,8 @@
 G = c = M = 1; speeds in units of c along e_phi-hat.
 
 DNGR (James et al. 2015, CQG 32 065001) Fig. 12 quotes the speeds of the ZAMO (FIDO) and the
-static camera relative to the prograde circular-geodesic camera as -0.546c and -0.813c; the
-refs (kerr-dngr.md 4.5) reproduce 0.5464 and -0.8133, and beta = 0.408196 of the geodesic at
+static camera relative to the prograde circular-geodesic camera as -0.546c and -0.813c; an
+independent reimplementation gives 0.5464 and -0.8133, and beta = 0.408196 of the geodesic at
 6.03 (DNGR A.7). Ours: ``scenes.cameras.KerrCamera(...).velocity()`` (speed relative to the
 FIDO) and the collinear relativistic subtraction.
 """
@@ -11,13 +11,8 @@ FIDO) and the collinear relativistic subtraction.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "dngr_fig12_speeds"
 TITLE = "DNGR Fig. 12 camera speeds (a = 0.999, r_c = 2.60) and Fig. 4's orbit speed"
@@ -38,14 +33,14 @@ def run(quick=False, out=_common.DEFAULT_OUT):
                     source=dngr, why="half a unit of DNGR's third digit"),
         _common.row("static speed relative to the geodesic camera (c)", -0.813, static_rel,
                     5e-4, source=dngr, why="half a unit of DNGR's third digit"),
-        _common.row("geodesic speed vs refs, r_c = 2.60 (c)", 0.5464, geo, 5e-5,
-                    source="kerr-dngr.md 4.5 (refs reimplementation, 4 digits)",
+        _common.row("geodesic speed vs reimplementation, r_c = 2.60 (c)", 0.5464, geo, 5e-5,
+                    source="DNGR Fig. 12 reimplementation (4 digits)",
                     why="half a unit of the fourth digit"),
-        _common.row("static relative speed vs refs, r_c = 2.60 (c)", -0.8133, static_rel, 5e-5,
-                    source="kerr-dngr.md 4.5 (refs reimplementation, 4 digits)",
+        _common.row("static relative speed vs reimplementation, r_c = 2.60 (c)", -0.8133,
+                    static_rel, 5e-5, source="DNGR Fig. 12 reimplementation (4 digits)",
                     why="half a unit of the fourth digit"),
         _common.row("Fig. 4 geodesic speed, r_c = 6.03 (c)", 0.408196, orbit_603, 5e-7,
-                    source="kerr-dngr.md 4.5 (DNGR A.7, 6 digits)",
+                    source="DNGR A.7, Fig. 4 camera (6 digits)",
                     why="half a unit of the sixth digit"),
     ]
     return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer)

@@ -8,14 +8,14 @@ scene: the ``gargantua_physical`` preset (a = 0.6, ZAMO camera at r_c = 74.1, th
 deg, Keplerian disk to 18.70 M), rendered small with a black sky; g is the EXR ``redshift``
 channel of the pixel-centre rays. DNGR do not state the disk's inner radius; we take it from
 their own 0.55c: the radius where the Keplerian speed relative to the ZAMO, v = (varpi /
-alpha)(Omega - omega) (DNGR A.7; kerr-dngr.md 5), is 0.55 (r = 4.1348 for a = 0.6; at the
+alpha)(Omega - omega) (DNGR A.7), is 0.55 (r = 4.1348 for a = 0.6; at the
 ISCO, r = 3.8291, v = 0.5771). Measured: with the inner edge at the ISCO instead, g spans
 [0.329, 1.513] (the receding edge 0.07 below DNGR's 0.4); at v = 0.545 and 0.555, [0.368,
 1.472] and [0.355, 1.484].
 
 Two comparisons: the extremes of g over the disk image against DNGR's two numbers (tolerance
 0.05: half a unit of DNGR's one significant digit), and every pixel's g against the closed
-form g = (f_c / f') / (u^t (1 - Omega b)) (kerr-dngr.md 5; f_c / f' the camera's DNGR A.16
+form g = (f_c / f') / (u^t (1 - Omega b)) (docs/theory/redshift.md; f_c / f' the camera's DNGR A.16
 factor, b the ray's axial angular momentum, u^t and Omega of the circular orbit at the hit
 radius), which checks the shading's redshift independently of the trace.
 """
@@ -29,11 +29,7 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "dngr_fig15_doppler"
 TITLE = "DNGR Fig. 15: Doppler + gravitational frequency factors of the a = 0.6 disk"
@@ -112,15 +108,15 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         _common.row("g at the receding edge (min over disk)", 0.4, g_min, 0.05,
                     source=source, why=why),
         _common.row("max |g / g_closed_form - 1| over disk pixels", 0.0, formula_error, 1e-6,
-                    source="kerr-dngr.md 5: g = (f_c/f') / (u^t (1 - Omega b))",
+                    source="docs/theory/redshift.md: g = (f_c/f') / (u^t (1 - Omega b))",
                     why="the shading's g at the traced hit vs the formula (rounding ~1e-12)"),
         _common.row("Keplerian ZAMO speed at the ISCO (c)", 0.577,
                     zamo_speed(float(metrics.isco_radius(spin))), 5e-4,
-                    source="kerr-dngr.md 4.5 (refs, 3 decimals)",
+                    source="DNGR A.7 on the BPT72 orbit (3 decimals)",
                     why="half a unit of the third decimal (checks the speed that sets the "
                         "inner edge)"),
         _common.row("Keplerian ZAMO speed at r = 9.26 (c)", 0.349, zamo_speed(9.26), 5e-4,
-                    source="kerr-dngr.md 4.5 (refs, 3 decimals)",
+                    source="DNGR A.7 on the BPT72 orbit (3 decimals)",
                     why="half a unit of the third decimal"),
         _common.row("approaching side on the left (1 = yes)", 1.0, float(approaching_left), 0,
                     source="DNGR Fig. 15: the left side moves toward the camera",

@@ -4,7 +4,7 @@ G = c = M = 1; angles in degrees.
 DNGR (James et al. 2015, CQG 32 065001, Fig. 5 and its inset): a tiny astroid about 0.45 deg
 across in both theta' and phi', centred near phi' = -12.3 deg in DNGR's convention (phi'
 measured so that the point behind the hole is 0; ours: Delta phi = phi' - phi_c - 180 deg),
-theta' = 90 deg. The refs (kerr-dngr.md 4.5) reproduce theta' in [89.788, 90.212] deg (0.424
+theta' = 90 deg. An independent DNGR reimplementation gives theta' in [89.788, 90.212] deg (0.424
 deg), phi' over 0.450 deg, centred at Delta phi = 167.697 deg, and the primary critical curve
 on the FIDO camera sky 74.855 deg from the hole toward +e_phi, 46.690 toward -e_phi and 60.046
 up/down. Caustics do not depend on the camera's velocity, so a ZAMO camera is used.
@@ -23,31 +23,26 @@ critical points then differ by 1e-3 deg), so the vertical point is extrapolated 
 pairs chi = 90 deg +- 1e-3 and +- 2e-3 rad (Richardson on the pair means: O(eps^4) left),
 and the same for 270 deg, where up and down agree to 1e-8 deg.
 
-Independent reference for the equatorial cusps (here, not from the refs): for an equatorial
+Independent reference for the equatorial cusps (computed here): for an equatorial
 ray (eta = 0) the polar motion linearises to x'' = -(lambda^2 - a^2) x in Mino time (x = cos
 theta; Carter's Theta, DNGR A.4 / MTW 33.32), so a thin beam from the camera refocuses in
 theta, and the image's parity flips, where sqrt(lambda^2 - a^2) tau = pi, tau the ray's whole
 Mino time from the camera through its periastron to infinity (a quadrature of 1/sqrt(R)); the
 caustic point is then phi' = -integral of dphi/dtau. :func:`equatorial_critical_point` solves
 that with scipy quad and brentq (to ~1e-12). It gives the astroid's phi' extremes, so its
-span and centre in phi' exactly: span 0.45111 deg (the refs print 0.450, 1.1e-3 less, presumably
-from a sampled curve; DNGR's inset 0.45), centre -12.30312 deg.
+span and centre in phi' exactly: span 0.45111 deg (the reimplementation prints 0.450, 1.1e-3
+less, presumably from a sampled curve; DNGR's inset 0.45), centre -12.30312 deg.
 """
 
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 import scipy.integrate
 import scipy.optimize
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "dngr_fig5_caustic"
 TITLE = "DNGR Fig. 5: primary caustic of a = 0.999 at r_c = 6.03 (astroid 0.45 deg)"
@@ -139,7 +134,7 @@ def critical_curve(chi, iterations=6):
     """psi (rad) of the primary critical curve along each chi: the outermost sign change of
     ``beam_minor`` on a coarse grid of psi, then regula falsi (Illinois) on its value, which
     crosses zero linearly there (a fold). NaN where no sign change is found."""
-    estimate = np.radians(60.4 + 14.1 * np.cos(chi))  # the refs' three values, roughly
+    estimate = np.radians(60.4 + 14.1 * np.cos(chi))  # the reimplementation's three values
     grid = np.linspace(-7.0, 12.0, 9)
     psi = (estimate[:, None] + np.radians(grid)[None, :])
     minor = np.asarray(trace_directions(psi.ravel(), np.repeat(chi, len(grid))).beam_minor)
@@ -214,8 +209,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     # the independent quadrature of the equatorial cusps (module docstring)
     (psi_0, phi_0), (psi_180, phi_180) = (equatorial_critical_point(+1),
                                           equatorial_critical_point(-1))
-    refs = "kerr-dngr.md 4.5 (refs' DNGR reimplementation, 3 decimals)"
-    half_unit = "half a unit of the refs' third decimal, plus 1e-4 for our cusp sampling"
+    reimpl = "DNGR Fig. 5 reimplementation (3 decimals)"
+    half_unit = ("half a unit of the reimplementation's third decimal, plus 1e-4 for our cusp "
+                 "sampling")
     # the sky map's contract: 1e-7 rad (docs/architecture.md, "EXR channels") on each end
     map_deg = float(np.degrees(1e-7))
     quad = "Mino-time quadrature of the equatorial ray (this script, module docstring)"
@@ -223,22 +219,22 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     theta_why = ("24 directions sample the theta' cusps coarsely (quick)" if quick else
                  half_unit)
     rows = [
-        _common.row("caustic theta' min (deg)", 89.788, theta_min, theta_tol, source=refs,
+        _common.row("caustic theta' min (deg)", 89.788, theta_min, theta_tol, source=reimpl,
                     why=theta_why),
-        _common.row("caustic theta' max (deg)", 90.212, theta_max, theta_tol, source=refs,
+        _common.row("caustic theta' max (deg)", 90.212, theta_max, theta_tol, source=reimpl,
                     why=theta_why),
         _common.row("caustic span in phi' (deg)", 0.45, phi_max - phi_min, 5e-3,
                     source="DNGR 2015 Fig. 5 inset (2 digits, 0.45 deg)",
-                    why="half a unit of DNGR's second digit (the refs' 0.450 is from a "
-                        "sampled curve, 1.1e-3 below the quadrature)"),
+                    why="half a unit of DNGR's second digit (the reimplementation's 0.450 "
+                        "is from a sampled curve, 1.1e-3 below the quadrature)"),
         _common.row("caustic span in phi' vs quadrature (deg)", phi_0 - phi_180,
                     phi_max - phi_min, 2 * map_deg, source=quad,
                     why="the sky map's 1e-7 rad contract on each end"),
         _common.row("caustic centre, DNGR phi' = Delta phi - 180 (deg)", -12.3, centre - 180,
                     0.05, source="DNGR 2015 Fig. 5 inset (-12.3 deg)",
                     why="half a unit of DNGR's printed digit"),
-        _common.row("caustic centre phi' vs refs (deg)", -12.303, centre - 180, 6e-4,
-                    source="kerr-dngr.md 4.5 (167.697 - 180)", why=half_unit),
+        _common.row("caustic centre phi' vs reimplementation (deg)", -12.303, centre - 180, 6e-4,
+                    source="DNGR Fig. 5 reimplementation (167.697 - 180)", why=half_unit),
         _common.row("caustic centre phi' vs quadrature (deg)", 0.5 * (phi_0 + phi_180) - 180,
                     centre - 180, map_deg, source=quad,
                     why="the sky map's 1e-7 rad contract"),
@@ -252,14 +248,14 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     for chi_deg, ref, exact in ((0.0, 74.855, psi_0), (180.0, 46.690, psi_180)):
         k = int(np.argmin(np.abs(np.degrees(chi) - chi_deg)))
         rows.append(_common.row(f"critical curve psi at chi = {chi_deg:g} deg", ref,
-                                psi_deg[k], 6e-4, source=refs, why=half_unit))
+                                psi_deg[k], 6e-4, source=reimpl, why=half_unit))
         rows.append(_common.row(f"critical curve psi at chi = {chi_deg:g} deg vs quadrature",
                                 exact, psi_deg[k], 1e-6, source=quad,
                                 why="regula falsi on beam_minor converged far below; the "
                                     "quadrature is good to ~1e-12"))
     for label, value in (("90 deg (up)", psi_up), ("270 deg (down)", psi_down)):
         rows.append(_common.row(f"critical curve psi at chi = {label}", 60.046, value, 6e-4,
-                                source=refs, why=half_unit))
+                                source=reimpl, why=half_unit))
     rows.append(_common.row("critical psi up minus down (deg)", 0.0, psi_up - psi_down, 1e-6,
                             source="symmetry about the equator (rays over the north and the "
                                    "south pole)", why="regula falsi converged far below"))

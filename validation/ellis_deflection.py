@@ -1,4 +1,4 @@
-"""Ellis wormhole deflection against the exact elliptic-integral forms (wormhole.md 4.1).
+"""Ellis wormhole deflection against the exact elliptic-integral forms (Nakajima & Asada 2012).
 G = c = 1, lengths in the throat radius rho = 1, angles in radians.
 
 Nakajima & Asada (2012, PRD 85 107501): alpha(b) = 2 K(1/b) - pi for b > rho (source and
@@ -13,16 +13,11 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 from scipy.special import ellipk
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "ellis_deflection"
 TITLE = "Ellis wormhole deflection and through-throat sweep (Nakajima & Asada 2012)"
@@ -61,9 +56,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     rows = []
     for t, o in zip(table, ours):
         exact = float(closed_form(t["b"], t["kind"]))
-        rows.append(_common.row(f"{t['kind']} closed form vs refs, b = {t['b']:g}",
+        rows.append(_common.row(f"{t['kind']} closed form vs table, b = {t['b']:g}",
                                 t["value_rad"], exact, 1e-9, source=t["source"],
-                                why="the refs print 10 decimals"))
+                                why="the table prints 10 decimals"))
         rows.append(_common.row(f"{t['kind']} traced, b = {t['b']:g} (rad)", exact, o, 1e-8,
                                 source="Nakajima & Asada 2012 closed form",
                                 why="two half rays at rtol 1e-12 (measured ~1e-10)"))

@@ -28,11 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "flat_cornell"
 TITLE = "Flat-space Cornell box vs mitsuba 3 (equal samples, per-pixel t-test)"
@@ -143,10 +139,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         zmap = np.abs(zfull).max(axis=-1)
         im = axes[2].imshow(zmap, vmin=0, vmax=5)
         axes[2].set_title("max |t| per pixel")
-        fig.colorbar(im, ax=axes[2])
-        for ax in axes:
-            ax.axis("off")
-        return fig
+        return _common.image_panels(fig, axes, im)
 
     return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
                           notes=notes)

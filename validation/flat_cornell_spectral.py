@@ -34,11 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "flat_cornell_spectral"
 TITLE = "Spectral Cornell box vs mitsuba 3 scalar_spectral (image means, 16x16 blocks)"
@@ -149,10 +145,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
                                   (axes[2], z, "transport test")):
             im = ax.imshow(np.abs(values).max(axis=0), vmin=0, vmax=4)
             ax.set_title(f"max |z|: {title}")
-        fig.colorbar(im, ax=axes[2])
-        for ax in axes:
-            ax.axis("off")
-        return fig
+        return _common.image_panels(fig, axes, im)
 
     return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
                           notes=notes)

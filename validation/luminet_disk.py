@@ -3,8 +3,8 @@ equatorial plane of a Schwarzschild hole, for the primary (direct) and secondary
 G = c = M = 1; radii in M, image coordinates (b, alpha) with b the impact parameter and alpha
 Luminet's polar angle on the plate (0 toward the projection of the disk's near side).
 
-Closed form (Luminet 1979, A&A 75, 228, eq. 13, with the typo fixes of bgmeulem/luminet;
-kerr-dngr.md 5): with periastron P of b = sqrt(P^3 / (P - 2)), Q = sqrt((P - 2)(P + 6)),
+Closed form (Luminet 1979, A&A 75, 228, eq. 13, with the typo fixes of bgmeulem/luminet):
+with periastron P of b = sqrt(P^3 / (P - 2)), Q = sqrt((P - 2)(P + 6)),
 k^2 = (Q - P + 6) / (2Q), zeta = arcsin sqrt((Q - P + 2) / (Q - P + 6)),
 cos gamma = cos alpha / sqrt(cos^2 alpha + cot^2 theta_0),
 
@@ -32,16 +32,11 @@ equation is integrated by quadrature instead.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 from scipy.special import ellipj, ellipk, ellipkinc
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "luminet_disk"
 TITLE = "Schwarzschild disk isoradials, primary and secondary images (Luminet 1979)"
@@ -60,7 +55,7 @@ def periastron_of(b):
 
 
 def darwin_deflection(b):
-    """Darwin's exact deflection angle (kerr-dngr.md 4.3) of the ray of impact parameter
+    """Darwin's exact deflection angle (Darwin 1959) of the ray of impact parameter
     b > 3 sqrt 3: alpha = 4 sqrt(P / Q) [K(k) - F(zeta, k)] - pi."""
     p = periastron_of(b)
     q = np.sqrt((p - 2) * (p + 6))

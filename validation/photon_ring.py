@@ -1,7 +1,7 @@
 """Photon-ring demagnification: the Lyapunov exponent gamma of Kerr's spherical photon orbits,
 measured from rays at successive windings. G = c = M = 1.
 
-Reference (Johnson et al. 2020, Sci. Adv. 6 eaaz1310, eq. 4; kerr-dngr.md 4.4): per half
+Reference (Johnson et al. 2020, Sci. Adv. 6 eaaz1310, eq. 4): per half
 theta-orbit, gamma(r) = 4 r sqrt(chi) K(u+/u-) / sqrt(-u- a^2), chi = 1 - Delta / (r (r - 1)^2),
 u+- = r / (a^2 (r - 1)^2) [-r^3 + 3r - 2a^2 +- 2 sqrt(Delta (2r^3 - 3r^2 + a^2))]; gamma = pi for
 Schwarzschild. Successive subrings n -> n + 1 are thinner and fainter by e^-gamma.
@@ -33,16 +33,11 @@ gamma = ln(w_n / w_(n+1)) with the +-1 pixel bound, then against pi. Quick: 2000
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 from scipy.special import ellipk
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "photon_ring"
 TITLE = "Photon-ring Lyapunov exponents gamma (Schwarzschild pi; Kerr, Johnson et al. 2020)"
@@ -153,8 +148,8 @@ B_CRIT = np.sqrt(27.0)
 
 
 def darwin_deflection(b):
-    """Darwin's exact Schwarzschild deflection of impact parameter b > 3 sqrt 3 (kerr-dngr.md
-    4.3): periastron P = (2b / sqrt 3) cos(arccos(-3 sqrt(3) / b) / 3), Q = sqrt((P-2)(P+6)),
+    """Darwin's exact Schwarzschild deflection of impact parameter b > 3 sqrt 3 (Darwin 1959):
+    periastron P = (2b / sqrt 3) cos(arccos(-3 sqrt(3) / b) / 3), Q = sqrt((P-2)(P+6)),
     k^2 = (Q - P + 6) / 2Q, alpha = 4 sqrt(P / Q) [K(k) - F(zeta, k)] - pi."""
     from scipy.special import ellipkinc
 
@@ -257,7 +252,7 @@ def ring_rows(quick):
         first = int(np.sum(edges_ref > b.max()))
         image, counts, edges = measure_subrings(b, status, sky_phi, first)
         data[name] = {"b": b, "image": image}
-        src = "Darwin's exact deflection (kerr-dngr.md 4.3), camera at 1e4 M"
+        src = "Darwin's exact deflection (Darwin 1959), camera at 1e4 M"
         # complete subrings inside the strip, several (>= 5) pixels wide
         shown = [n for n in range(1, 6) if edges_ref[n - 1] < b_hi and
                  widths_ref[n - 1] / pitch >= 5]
@@ -323,9 +318,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
             r2 = 2 * (1 + np.cos(2 / 3 * np.arccos(a)))
             r = r1 + t["fraction"] * (r2 - r1)
         cases.append((a, r))
-        rows.append(_common.row(f"gamma closed form vs refs, a={a:g}, r={r:.5f}", t["gamma"],
+        rows.append(_common.row(f"gamma closed form vs table, a={a:g}, r={r:.5f}", t["gamma"],
                                 lyapunov_gamma(r, a), 2e-6, source=t["source"],
-                                why="refs print 6 decimals"))
+                                why="the table prints 6 decimals"))
     gammas, counts = measure(cases, 16 if quick else 24)
     more, ring_notes, ring_data = ring_rows(quick)
     for t, (a, r), g in zip(table, cases, gammas):

@@ -4,22 +4,17 @@ psi > 90 deg inside r = 3. G = c = M = 1; psi from the hole's direction, in degr
 
 Ours: rays of a static camera at (r_c, 90 deg, 0) in Kerr with a = 0, traced backward by
 ``geodesic.trace``; the edge is located by multisection on the ray status (HORIZON inside,
-SKY outside). Reference: the closed form, and the refs' table (kerr-dngr.md 2,
-validation/data/synge_shadow.csv).
+SKY outside). Reference: the closed form, and the table in
+validation/data/synge_shadow.csv.
 """
 
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "synge_shadow"
 TITLE = "Schwarzschild shadow radius seen by a static camera (Synge 1966)"
@@ -58,9 +53,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     psi = _common.multisect(captured, expected - 2.0, expected + 2.0, tol=tol_deg)
     rows = []
     for t, e, p in zip(table, expected, psi):
-        rows.append(_common.row(f"closed form vs refs table, r_c = {t['r_c']:g} (deg)",
+        rows.append(_common.row(f"closed form vs table, r_c = {t['r_c']:g} (deg)",
                                 t["psi_deg"], e, 1e-6, source=t["source"],
-                                why="the refs print 6 decimals"))
+                                why="the table prints 6 decimals"))
         rows.append(_common.row(f"shadow radius psi, r_c = {t['r_c']:g} (deg)", e, p,
                                 2 * tol_deg, source="Synge 1966 closed form",
                                 why="twice the multisection resolution; the stop is exact"))

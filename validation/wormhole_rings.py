@@ -1,4 +1,4 @@
-"""Wormhole apparent-disc edge and Einstein rings against camera distance (wormhole.md 4.4).
+"""Wormhole apparent-disc edge and Einstein rings against camera distance.
 G = c = 1, lengths in the throat radius rho = 1, angles in degrees from the throat direction.
 
 * edge: the apparent disc's radius, where the rays switch from the far universe to the
@@ -17,23 +17,18 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
-if __package__:  # imported as validation.<name> (beamtracer validate, python -m)
-    from . import _common
-else:  # run as a file: python validation/<name>.py
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import _common  # noqa: E402
+from validation import _common
 
 NAME = "wormhole_rings"
 TITLE = "Wormhole disc edge and Einstein rings vs camera distance (Ellis, DNEG)"
 
 
-#: W / M of the Dneg wormhole, the closed form of JVFT15 eq. (7) (wormhole.md 1):
-#: (pi / 2 sqrt 2) tan(pi / 2 sqrt 2) - ln sec(pi / 2 sqrt 2) = 1.4295268...; the refs' table
-#: was computed with it (the paper prints 1.42953)
+#: W / M of the Dneg wormhole, the closed form of JVFT15 eq. (7) (docs/theory/wormholes.md):
+#: (pi / 2 sqrt 2) tan(pi / 2 sqrt 2) - ln sec(pi / 2 sqrt 2) = 1.4295268...; the table
+#: (validation/data/wormhole_rings.csv) was computed with it (the paper prints 1.42953)
 WIDTH_PER_MASS = (math.pi / (2 * math.sqrt(2)) * math.tan(math.pi / (2 * math.sqrt(2)))
                   + math.log(math.cos(math.pi / (2 * math.sqrt(2)))))
 
@@ -91,14 +86,14 @@ def run(quick=False, out=_common.DEFAULT_OUT):
                                                if isinstance(t["lensing_mass"], float)
                                                else f"W={t['lensing_width']:g}"))
         label = f"{t['metric']}{size}, l_c-a={t['l_minus_a']:g}"
-        why = ("half a unit of the refs' fifth decimal (deg), plus 1e-6 for the refs' own "
+        why = ("half a unit of the table's fifth decimal (deg), plus 1e-6 for the table's own "
                "1e-8 agreement and our 1e-10 rad multisection")
         for key, value in (("edge", edge), ("E-ring", ering), ("far-ring", farring)):
             rows.append(_common.row(f"{key} (deg), {label}", t[key.replace("-", "").lower()
                                                                 + "_deg"], value, 6e-6,
                                     source=t["source"], why=why))
         rows.append(_common.row(f"edge vs arcsin(rho / r_c) (deg), {label}", edge_exact, edge,
-                                1e-7, source="exact predicate (wormhole.md 2)",
+                                1e-7, source="exact predicate (docs/theory/wormholes.md)",
                                 why="multisection to 1e-10 rad"))
     measured = np.array(measured)
 
@@ -115,7 +110,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.set_yscale("log")
         ax.set_xlabel("l_c - a (rho)")
         ax.set_ylabel("angle from the throat (deg)")
-        ax.set_title("edge (squares), E-ring (circles), far-ring (triangles); + refs", fontsize=8)
+        ax.set_title("edge (squares), E-ring (circles), far-ring (triangles); + table", fontsize=8)
         return fig
 
     return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,

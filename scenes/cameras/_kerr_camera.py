@@ -13,7 +13,7 @@ A.10), and the covariant momentum (A.11)
 normalised to unit energy at infinity; p is future-directed (the engine traces it backward).
 
 Camera frame and orientation (our convention, written down because DNGR's figures are mirrored
-against their equations, kerr-dngr.md section 2): the camera's legs (r', theta', phi') are the
+against their equations A.8-A.10): the camera's legs (r', theta', phi') are the
 FIDO legs boosted along B (for a ZAMO camera they are the FIDO legs). ``look_at = "center"``
 looks along -r' (towards the hole) with north (-theta') up; ``look_at = "direction"`` looks
 along ``look_direction`` (camera-leg components) with ``up`` as near to up as it can. The image
@@ -52,15 +52,21 @@ import math
 import jax
 import jax.numpy as jnp
 
-from geodesic import AbstractBeamCamera
-from geodesic import Beams
+from geodesic import AbstractBeamCamera, Beams
 from geodesic.rendering import dot, normalize
 from metrics import kerr_lapse_shift, pytree_dataclass, static_field
 
 from .._registry import param
-from ._camera_frames import film_directions
-from ._camera_frames import MAX_SPEED, aberrate, dngr_camera_basis, doppler_factor, \
-    sky_direction, view_basis
+from ._beam_film import BeamFilm, fov_param, projection_param, size_param, up_param
+from ._camera_frames import (
+    MAX_SPEED,
+    aberrate,
+    dngr_camera_basis,
+    doppler_factor,
+    film_directions,
+    sky_direction,
+    view_basis,
+)
 
 #: floor on the FIDO energy denominator alpha + omega varpi n_phi, which vanishes only for
 #: photons of zero energy at infinity (cameras in the ergosphere): keeps p finite there
@@ -72,7 +78,7 @@ def _f64(value):
 
 
 @pytree_dataclass
-class KerrCamera(AbstractBeamCamera):
+class KerrCamera(BeamFilm, AbstractBeamCamera):
     """A camera at Boyer-Lindquist (r, theta, phi) near a Kerr hole of spin a/M (DNGR A.1).
 
     | parameter | kind | default | meaning |
@@ -127,14 +133,11 @@ class KerrCamera(AbstractBeamCamera):
                          doc='"center" (the hole) or "direction" (look_direction)', static=True)
     look_direction: object = param((-1.0, 0.0, 0.0), kind="vec3",
                                    doc="forward direction, camera (r', theta', phi') legs")
-    up: object = param((0.0, -1.0, 0.0), kind="vec3",
-                       doc="the direction that appears up, camera legs (default north)")
-    projection: str = param("pinhole", kind="choice", choices=("pinhole", "equirectangular"),
-                            doc="pinhole perspective or full-sky equirectangular", static=True)
-    fov: float = param(math.radians(60.0), kind="angle", unit="deg",
-                       doc="pinhole: horizontal field of view", min=1e-6, max=math.pi - 1e-6)
-    width: int = param(256, kind="int", doc="image width in pixels", min=1, max=65536)
-    height: int = param(128, kind="int", doc="image height in pixels", min=1, max=65536)
+    up: object = up_param()
+    projection: str = projection_param()
+    fov: float = fov_param()
+    width: int = size_param(256, "width")
+    height: int = size_param(128, "height")
     #: not a scene parameter: the loader never sees it
     chart: str = static_field(default="boyer_lindquist")
 
@@ -289,41 +292,3 @@ class KerrCamera(AbstractBeamCamera):
         b = p_down[..., 3]
         q = p_down[..., 2] ** 2 + jnp.cos(theta) ** 2 * (b**2 / sin_theta**2 - a**2)
         return b, q
-
-    # ------------------------------------------------------------------------- the film
-    def _film_extent(self):
-        """Half-width and half-height of the pinhole film at unit distance."""
-        half_w = jnp.tan(0.5 * _f64(self.fov))
-        return half_w, half_w * (self.height / self.width)
-
-    def pixel_solid_angle(self, pixel_xy):
-        """Solid angle (sr, camera frame) of the pixel-sized cell centred on ``pixel_xy``
-        (*b, 2), exact: for the pinhole the rectangle's solid angle at unit focal distance,
-        sum of +-atan(X Y / sqrt(1 + X^2 + Y^2)) over its corners; for the full sky the band
-        (2 pi / W)(cos theta_0 - cos theta_1), theta clipped to [0, pi]."""
-        x, y = pixel_xy[..., 0], pixel_xy[..., 1]
-        if self.projection == "pinhole":
-            half_w, half_h = self._film_extent()
-            x0, x1 = (2.0 * (x - 0.5) / self.width - 1.0) * half_w, \
-                (2.0 * (x + 0.5) / self.width - 1.0) * half_w
-            y0, y1 = (1.0 - 2.0 * (y + 0.5) / self.height) * half_h, \
-                (1.0 - 2.0 * (y - 0.5) / self.height) * half_h
-
-            def corner(u, v):
-                return jnp.arctan(u * v / jnp.sqrt(1.0 + u * u + v * v))
-
-            return corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)
-        theta_0 = jnp.clip(math.pi * (y - 0.5) / self.height, 0.0, math.pi)
-        theta_1 = jnp.clip(math.pi * (y + 0.5) / self.height, 0.0, math.pi)
-        return 2.0 * math.pi / self.width * (jnp.cos(theta_0) - jnp.cos(theta_1))
-
-    def pixel_radius(self, pixel_xy):
-        """Angular radius (radians) of the disc with the pixel's solid angle, sqrt(Omega / pi)."""
-        return jnp.sqrt(jnp.maximum(self.pixel_solid_angle(pixel_xy), 0.0) / math.pi)
-
-    def generate_rays(self, pixel_xy):
-        """(origin, direction) for the flat-camera interface: origin the spatial
-        Boyer-Lindquist position (r, theta, phi), direction the unit look direction N in the
-        camera's legs (r', theta', phi'); curved-space renders use :meth:`beams`."""
-        look = self.camera_direction(pixel_xy)[0]
-        return jnp.broadcast_to(self.position_up()[1:], look.shape), look

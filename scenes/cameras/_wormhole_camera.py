@@ -12,8 +12,8 @@ returns directions on those axes, the input of ``geodesic.rays._spherical_table`
 wormhole's centre is at N = -e_x). A moving camera has speed ``speed`` (beta, c = 1) along the
 unit vector ``direction`` (static-leg components); its own legs are the static legs boosted
 along it, and a look direction N (camera legs, pointing to the sky point seen) maps to the
-static frame by aberration of the photon direction n = -N (``_camera_frames.aberrate``; refs
-wormhole.md sect. 2 "Moving camera"). The camera measures the frequency ratio
+static frame by aberration of the photon direction n = -N (``_camera_frames.aberrate``; special
+relativity, as DNGR's camera-to-FIDO step A.9). The camera measures the frequency ratio
 g = nu_camera / nu_static = sqrt(1 - beta^2) / (1 + beta n . v) (``doppler_factor``).
 
 Photon state (JVFT15 A.9c with p_t = -1, the energy in the static frame, hence at infinity):
@@ -25,7 +25,7 @@ n the static-frame propagation direction (legs); p is future-directed (traced ba
 Orientation: ``look_at = "center"`` looks at the throat, forward = -sgn(l_c) e_l (for l_c = 0,
 toward the lower universe), with north (-e_theta) up; ``look_at = "direction"`` looks along
 ``look_direction`` (camera legs) with ``up`` as near to up as it can be. The image is never
-mirrored: right = forward x up (for the default view: right = +e_phi = +e_y, refs 2).
+mirrored: right = forward x up (for the default view: right = +e_phi = +e_y, JVFT15 A.9).
 Projections as the Kerr camera's (``_kerr_camera`` module docstring): ``pinhole`` (horizontal
 ``fov``) and ``equirectangular`` (full sky, the image centre forward, top row up).
 
@@ -46,14 +46,13 @@ import math
 import jax
 import jax.numpy as jnp
 
-from geodesic import AbstractBeamCamera
-from geodesic import Beams
+from geodesic import AbstractBeamCamera, Beams
 from geodesic.rendering import dot, normalize
 from metrics import pytree_dataclass, static_field
 
 from .._registry import param
-from ._camera_frames import film_directions
-from ._camera_frames import MAX_SPEED, aberrate, doppler_factor, view_basis
+from ._beam_film import BeamFilm, fov_param, projection_param, size_param, up_param
+from ._camera_frames import MAX_SPEED, aberrate, doppler_factor, film_directions, view_basis
 
 
 def _f64(value):
@@ -61,7 +60,7 @@ def _f64(value):
 
 
 @pytree_dataclass
-class WormholeCamera(AbstractBeamCamera):
+class WormholeCamera(BeamFilm, AbstractBeamCamera):
     """A camera at (l, theta, phi) near a spherical wormhole, static or moving (module doc).
 
     | parameter | kind | default | meaning |
@@ -101,14 +100,11 @@ class WormholeCamera(AbstractBeamCamera):
                          static=True)
     look_direction: object = param((-1.0, 0.0, 0.0), kind="vec3",
                                    doc="forward direction, camera (l, theta, phi)-hat legs")
-    up: object = param((0.0, -1.0, 0.0), kind="vec3",
-                       doc="the direction that appears up, camera legs (default north)")
-    projection: str = param("pinhole", kind="choice", choices=("pinhole", "equirectangular"),
-                            doc="pinhole perspective or full-sky equirectangular", static=True)
-    fov: float = param(math.radians(60.0), kind="angle", unit="deg",
-                       doc="pinhole: horizontal field of view", min=1e-6, max=math.pi - 1e-6)
-    width: int = param(256, kind="int", doc="image width in pixels", min=1, max=65536)
-    height: int = param(128, kind="int", doc="image height in pixels", min=1, max=65536)
+    up: object = up_param()
+    projection: str = projection_param()
+    fov: float = fov_param()
+    width: int = size_param(256, "width")
+    height: int = size_param(128, "height")
     #: the wormhole (set by :meth:`with_spacetime`; not a scene parameter)
     metric: object = None
     chart: str = static_field(default="wormhole")
@@ -196,37 +192,3 @@ class WormholeCamera(AbstractBeamCamera):
     def frequency_ratio(self, pixel_xy):
         """g = f_camera / f_static (*b,) (= f_camera / f_infinity: g_tt = -1)."""
         return self.static_direction(self.camera_direction(pixel_xy)[0])[1]
-
-    # ------------------------------------------------------------------------- the film
-    def _film_extent(self):
-        half_w = jnp.tan(0.5 * _f64(self.fov))
-        return half_w, half_w * (self.height / self.width)
-
-    def pixel_solid_angle(self, pixel_xy):
-        """Solid angle (sr, camera frame) of the pixel centred on ``pixel_xy`` (*b, 2), exact
-        (as the Kerr camera: the rectangle at unit focal distance, or the full-sky band)."""
-        x, y = pixel_xy[..., 0], pixel_xy[..., 1]
-        if self.projection == "pinhole":
-            half_w, half_h = self._film_extent()
-            x0 = (2.0 * (x - 0.5) / self.width - 1.0) * half_w
-            x1 = (2.0 * (x + 0.5) / self.width - 1.0) * half_w
-            y0 = (1.0 - 2.0 * (y + 0.5) / self.height) * half_h
-            y1 = (1.0 - 2.0 * (y - 0.5) / self.height) * half_h
-
-            def corner(u, v):
-                return jnp.arctan(u * v / jnp.sqrt(1.0 + u * u + v * v))
-
-            return corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)
-        theta_0 = jnp.clip(math.pi * (y - 0.5) / self.height, 0.0, math.pi)
-        theta_1 = jnp.clip(math.pi * (y + 0.5) / self.height, 0.0, math.pi)
-        return 2.0 * math.pi / self.width * (jnp.cos(theta_0) - jnp.cos(theta_1))
-
-    def pixel_radius(self, pixel_xy):
-        """Angular radius (rad) of the disc with the pixel's solid angle, sqrt(Omega / pi)."""
-        return jnp.sqrt(jnp.maximum(self.pixel_solid_angle(pixel_xy), 0.0) / math.pi)
-
-    def generate_rays(self, pixel_xy):
-        """(origin, direction) for the flat-camera interface: the chart position (l, theta,
-        phi) and the unit look direction N on the camera legs; renders use :meth:`beams`."""
-        look = self.camera_direction(pixel_xy)[0]
-        return jnp.broadcast_to(self.position_up()[1:], look.shape), look

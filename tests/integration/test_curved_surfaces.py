@@ -103,7 +103,6 @@ def test_scattered_light_follows_geodesics_into_the_horizon():
     scene = scenes.load(scene.source, overrides=["render.rr_depth=100",
                                                   "render.bounce_channels=true"])
     image = geodesic.render(scene)
-    shell = image.channels["status"] == int(Status.SURFACE)
     # bounce.0 counts the samples that saw the shell (L = 1): a whole number of 1/spp
     seen = image.channels["bounce.0.R"] * spp
     np.testing.assert_allclose(seen, np.round(seen), rtol=0, atol=1e-9)

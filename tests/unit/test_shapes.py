@@ -453,7 +453,9 @@ def test_solid_angles_closed_forms():
     _assert_agree(_solid_angles(s, view, planar=False),
                   2 * math.pi * (1 - math.sqrt(1 - 0.49 / big_d**2)))
     # rectangle 2a x 2b seen from distance h on its axis: 4 asin(ab / sqrt((a^2+h^2)(b^2+h^2)))
-    rect_omega = lambda a, b, h: 4 * math.asin(a * b / math.sqrt((a * a + h * h) * (b * b + h * h)))
+    def rect_omega(a, b, h):
+        return 4 * math.asin(a * b / math.sqrt((a * a + h * h) * (b * b + h * h)))
+
     _assert_agree(_solid_angles(Rectangle(to_world=LIGHT), (0, 0.49, 0.01), planar=True),
                   rect_omega(0.23, 0.19, 0.5))
     # a box seen on the axis of its +z face sees only that face
