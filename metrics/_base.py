@@ -108,7 +108,7 @@ class AbstractMetric(abc.ABC):
 
     def terminal(self, x_up, epsilon=1e-3):
         """True where the ray is inside r_+ (1 + epsilon), shape (*b,): it has reached the
-        horizon (DNGR step (v); kerr-dngr.md section 1, note 2). Always False without one."""
+        horizon (DNGR A.1 step (v); docs/theory/geodesics.md). Always False without one."""
         # radius >= 0, so with r_+ = 0 this is False everywhere
         return self.radius(x_up) < self.horizon_radius() * (1.0 + epsilon)
 

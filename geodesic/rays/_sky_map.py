@@ -35,7 +35,7 @@ point of the neighbouring ray (equal Mino time instead of equal lambda, say: shi
 parameter (:class:`geodesic.rays._null_rhs.Flow` moves them there).
 
 **Beam ellipse** (DNGR = James et al. 2015, CQG 32 065001, A.2.1 and the Jacobian cross-check
-of kerr-dngr.md section 3): J = d(theta_inf, sin(theta_inf) phi_inf) / d(camera angles), from the
+of docs/theory/beams.md): J = d(theta_inf, sin(theta_inf) phi_inf) / d(camera angles), from the
 deviation vectors pushed through the sky map by jvp. Its SVD J = U diag(s1, s2) V^T gives the
 semi-axes s1 and s2 (s2 signed: negative for a parity-flipped image) per radian at the camera,
 the major axis's angle from e_theta toward e_phi (DNGR A.27's mu, mod pi), and the point-source
@@ -150,7 +150,7 @@ def magnification_from_jacobian(jac):
 
 
 def fold_poles(x_up, p_down, dx_up=None, dp_down=None):
-    """Bring theta of spherical-type states back into [0, pi] (DNGR note 1 of kerr-dngr.md):
+    """Bring theta of spherical-type states back into [0, pi] (docs/theory/geodesics.md):
     theta -> 2 pi - theta (mod 2 pi) with phi -> phi + pi and p_theta -> -p_theta where theta
     left [0, pi] over a pole; phi then in [0, 2 pi). Deviations (n, 2, 4) are reflected alike."""
     xp = namespace(x_up, p_down)

@@ -5,7 +5,7 @@ either chart). The integrator steps from affine parameter 0 toward negative valu
 traced backward), and a level set's crossing direction is counted in that stepping order.
 
 * **horizon**: r - r_+ (1 + epsilon) falling through 0 -> ``Status.HORIZON`` (the same test as
-  ``metric.terminal``; DNGR step (v), kerr-dngr.md section 1 note 2). Metrics without a horizon
+  ``metric.terminal``; DNGR A.1 step (v), docs/theory/geodesics.md). Metrics without a horizon
   (r_+ = 0) never trigger it.
 * **sky**: r - r_escape rising through 0 (so the ray moves outward) -> ``Status.SKY``.
 * **disk**: the equatorial plane, cos(theta) = 0 in spherical-type charts (continuous when theta

@@ -83,7 +83,7 @@ MAX_FILTER_AXIS = 0.3
 #: near the rim (32768 beams up to 0.02 rad, 64 up to 0.45 rad)
 CHUNK_SIZES = (BATCH_PIXELS, 4096, 512, 64)
 CHUNK_AREA_BUDGET = BATCH_PIXELS * 0.02**2
-#: the general (reference) path's integrator: 8th order, tight tolerances (refs 2: H < 1e-9)
+#: the general (reference) path's integrator: 8th order, tight tolerances (|H| < 1e-9)
 REFERENCE_TRACE = TraceSettings(
     integrator=IntegratorSettings(method="dop853", rtol=1e-12, atol=1e-14, max_steps=200_000),
     beams=True, max_step_fraction=0.5)

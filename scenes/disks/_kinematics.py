@@ -2,7 +2,7 @@
 
 G = c = 1; Boyer-Lindquist radius ``r`` in units of ``mass`` (M = 1 by default); ``spin`` is
 the dimensionless a/M in [0, 1). Per unit rest mass (Bardeen, Press & Teukolsky 1972, ApJ 178,
-347, "BPT72", eqs. 2.12-2.13, 2.16; refs/kerr-dngr.md section 5), with everything in units of M:
+347, "BPT72", eqs. 2.12-2.13, 2.16), with everything in units of M:
 
     Omega = 1 / (r^(3/2) + a),
     u^t = (r^(3/2) + a) / D,   E = -u_t = (r^(3/2) - 2 r^(1/2) + a) / D,

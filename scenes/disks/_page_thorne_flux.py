@@ -12,7 +12,7 @@ the roots of x^3 - 3 x + 2 a = 0,
         / (x^4 (x^3 - 3 x + 2 a)),
 
 i.e. F = Mdot f / (4 pi r) with Page & Thorne's f (Page & Thorne 1974, ApJ 191, 499, eqs. 11b,
-14, 15n; Gyoto ``lib/PageThorneDisk.C``; refs/kerr-dngr.md section 5). It equals the direct
+14, 15n; Gyoto ``lib/PageThorneDisk.C``). It equals the direct
 integral f = -Omega_,r (E - Omega L)^-2 int_{r_isco}^r (E - Omega L) L_,r dr.
 
 ??? cite
@@ -88,7 +88,7 @@ def _peak_x_scalar(a):
 @jax.jit
 def page_thorne_peak_radius(spin, mass=1.0):
     """BL radius of the maximum of the Page-Thorne flux (units of length; shape of ``spin``):
-    9.55093 M at a = 0, 5.94501 M at 0.6, 3.44184 M at 0.9 (refs/kerr-dngr.md section 5).
+    9.55093 M at a = 0, 5.94501 M at 0.6, 3.44184 M at 0.9 (tests/unit/test_disks.py).
     Found to ~1e-8 relative (the slope's rounding near its zero limits it)."""
     a = jnp.asarray(spin, dtype=jnp.float64)
     return mass * jnp.vectorize(_peak_x_scalar)(a) ** 2

@@ -6,7 +6,7 @@ u_em the emitter's 4-velocity (:func:`keplerian_four_velocity`),
     g = (-p . u_cam)|_camera / (-p . u_em)|_hit,   -p . u_em = -u^t (p_t + Omega p_phi),
 
 (Gyoto ``PageThorneDisk``: nu_em / nu_obs = -p . u_em with p normalised so nu_obs = 1;
-refs/kerr-dngr.md section 5). For p_t = -1 and b = p_phi / (-p_t) this is
+docs/theory/redshift.md). For p_t = -1 and b = p_phi / (-p_t) this is
 g = (f_c / f') / (u^t (1 - Omega b)) with ``camera_energy`` = f_c / f' (1 for an observer at
 rest at infinity).
 """

@@ -7,7 +7,7 @@ pixel's beam meets the celestial sphere in an ellipse centred on the sky point (
 tangent plane there, with orthonormal axes e_theta (toward increasing theta, "south") and e_phi
 (toward increasing phi): a nearby point has tangent coordinates (x, y) = (d . e_theta,
 d . e_phi) (orthographic projection of its unit vector d; to first order x = dtheta,
-y = sin(theta) dphi, the coordinates of kerr-dngr.md section 3). ``major`` >= |``minor``| are
+y = sin(theta) dphi, the coordinates of docs/theory/beams.md). ``major`` >= |``minor``| are
 the ellipse's semi-axes (radians; a negative ``minor`` marks a parity-flipped image and only
 its magnitude is used); ``angle`` is the direction of the major axis measured from e_theta
 toward e_phi (mod pi), as DNGR's mu (A.27).
@@ -20,7 +20,7 @@ toward e_phi (mod pi), as DNGR's mu (A.27).
 i.e. a Gaussian of standard deviation 0.3 semi-axes, cut at the ellipse (3.33 sigma, where it
 has fallen to 0.4 %). With DNGR's beam radius of two pixel pitches this is sigma = 0.6 pixel,
 above the 0.55 pixel that keeps the grid-sum ripple of a point source below 2 % (Poisson
-summation: ripple ~ 8 exp(-2 pi^2 sigma^2); kerr-dngr.md section 3). A sky's
+summation: ripple ~ 8 exp(-2 pi^2 sigma^2)). A sky's
 ``incoming_beam`` returns the mean radiance over the footprint weighted by w; its integral
 over the tangent plane is :func:`filter_integral`.
 
@@ -111,7 +111,7 @@ def footprint_from_jacobian(jacobian, radius):
     (x along e_theta, y along e_phi) on the sky; the beam is the image of the camera-side disc
     of radius ``radius`` (radians; DNGR: two pixel pitches). With the SVD J = U diag(s1, s2)
     V^T: major = radius s1, minor = radius s2 sign(det J), angle = atan2(U_10, U_00) mod pi
-    (kerr-dngr.md section 3, "independent alternative"). The magnification of this beam is
+    (the Jacobian route of docs/theory/beams.md). The magnification of this beam is
     1 / |det J| = radius^2 / (major |minor|).
     """
     jacobian = jnp.asarray(jacobian, dtype=jnp.float64)

@@ -25,7 +25,7 @@ stars: dividing by the filter's integral over the *sky* ellipse already carries 
 accepted for the common interface and ignored). (b) *Sub-pixel invariance*: the sum over the
 pixel grid approximates the integral up to the Poisson-summation ripple ~ 8 exp(-2 pi^2
 sigma^2) of the camera-side Gaussian, sigma = s R = 0.6 pixel for R = 2 pixels: 0.7 %, within
-DNGR's 2 % (kerr-dngr.md section 3). A beam narrower than 2 pixels in radius raises the ripple.
+DNGR's 2 % (appendix A.3). A beam narrower than 2 pixels in radius raises the ripple.
 
 A degenerate beam (a caustic: minor -> 0) is floored at |minor| >= 1e-9 major, so a star
 inside it is very bright but finite; a zero-size or non-finite footprint gets no stars (0).

@@ -1,4 +1,4 @@
-"""Rendered black-hole images against independent numbers (kerr-dngr.md sections 2, 4.5, 5).
+"""Rendered black-hole images against independent numbers (Synge 1966; DNGR Figs. 4, 15; BPT72).
 
 G = c = M = 1, Boyer-Lindquist (t, r, theta, phi). Frames are tiny (the engine costs 2-10 ms
 per beam on a laptop core): every check here reads the lensing-map channels or the colour of a
@@ -107,7 +107,7 @@ def test_shadow_has_synge_radius_at_a0_and_a_flat_left_edge_at_a0999():
 
     # a = 0, static camera (= ZAMO at a = 0): Synge, sin psi = (3 sqrt 3 / r) sqrt(1 - 2 / r)
     psi = math.asin(3.0 * math.sqrt(3.0) / r_c * math.sqrt(1.0 - 2.0 / r_c))
-    assert math.isclose(math.degrees(psi), 27.694561, abs_tol=1e-6)  # refs section 2 table
+    assert math.isclose(math.degrees(psi), 27.694561, abs_tol=1e-6)  # synge_shadow.csv
     row, angles = _strip(0.0, "static", n, "row", r_c)
     columns, column_angles = _strip(0.0, "static", n, "column", r_c)
     for line, along in ((row, angles), (columns[0], column_angles), (columns[1], column_angles)):
@@ -143,7 +143,8 @@ def test_shadow_has_synge_radius_at_a0_and_a_flat_left_edge_at_a0999():
 # ------------------------------------------------------------------------------ redshift
 
 def _keplerian_g(r, b, camera_ratio, a):
-    """Closed form (refs 5; BPT72 2.12-2.16): g = (f_c / f') / (u^t (1 - Omega b))."""
+    """Closed form (docs/theory/redshift.md; BPT72 2.12-2.16):
+    g = (f_c / f') / (u^t (1 - Omega b))."""
     r32 = r**1.5
     omega = 1.0 / (r32 + a)
     u_t = (r32 + a) / (r**0.75 * np.sqrt(r32 - 3.0 * np.sqrt(r) + 2.0 * a))

@@ -1,9 +1,9 @@
 """``beamtracer validate``: the quick subset of the validation scripts through the CLI, the
 per-check JSON and the report, exit codes, and a script run alone.
 
-The checks themselves compare against published and closed-form numbers (validation/data/*.csv,
-shared/refs); here we check the plumbing and that the cheap quick checks pass. The full set is
-``beamtracer validate`` (or ``make validate``), minutes to tens of minutes.
+The checks themselves compare against published and closed-form numbers (validation/data/*.csv
+and the scripts' docstrings); here we check the plumbing and that the cheap quick checks pass.
+The full set is ``beamtracer validate`` (or ``make validate``), minutes to tens of minutes.
 """
 
 from __future__ import annotations

@@ -57,8 +57,8 @@ def pinhole_psi(width, height, fov):
 
 
 def test_disc_edge_is_arcsin_rho_over_r_and_aberrates():
-    # the film wormhole from l_c = 6.25 + a: r_c = 7.04944107, edge 8.155214 deg (refs 4.2)
-    # (refs computed them with the closed-form W/M = 1.4295268, the code and the paper use
+    # the film wormhole from l_c = 6.25 + a: r_c = 7.04944107, edge 8.155214 deg
+    # (computed with the closed-form W/M = 1.4295268, the code and the paper use
     # 1.42953: M differs by 2e-6 relative, r_c by 4e-7, the edge by 5e-7 deg)
     r_c = film_radius(6.255)
     assert abs(r_c - 7.04944107) < 1e-6

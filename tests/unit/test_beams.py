@@ -1,5 +1,6 @@
-"""Beams: the deviation-vector ellipse against finite differences of the ray map, and DNGR's
-regression vectors (kerr-dngr.md 4.6) for a ZAMO (FIDO) camera. G = c = M = 1."""
+"""Beams: the deviation-vector ellipse against finite differences of the ray map, and
+regression vectors of an independent DNGR A.2 implementation for a ZAMO (FIDO) camera.
+G = c = M = 1."""
 
 import numpy as np
 import jax.numpy as jnp
@@ -19,7 +20,7 @@ def zamo_view(theta_cs, phi_cs):
     """DNGR A.8-A.10 for a FIDO camera (beta = 0, B = e_phi-hat): the direction the light
     comes from, N, in the FIDO's (r-hat, theta-hat, phi-hat) legs, and the two unit tangents
     dN/dtheta_cs and dN/dphi_cs / sin(theta_cs). Camera axes: e_x = e_r, e_y = e_phi,
-    e_z = -e_theta (refs section 2), so N_F = (N_x, -N_z, N_y)."""
+    e_z = -e_theta (DNGR A.10), so N_F = (N_x, -N_z, N_y)."""
     def to_fido(v):
         return np.stack([v[..., 0], -v[..., 2], v[..., 1]], axis=-1)
 
@@ -30,7 +31,7 @@ def zamo_view(theta_cs, phi_cs):
     return to_fido(n_cam), np.stack([to_fido(d_theta), to_fido(d_phi)], axis=-2)
 
 
-# rows of kerr-dngr.md 4.6 with beta = 0: a, r_c, theta_c, (theta_cs, phi_cs), b, q,
+# those regression rows with beta = 0: a, r_c, theta_c, (theta_cs, phi_cs), b, q,
 # theta', phi', delta+, delta-, mu
 DNGR_ROWS = [
     (0.999, 6.03, np.pi / 2, 1.2, 0.9, -5.747223701, 7.849580900,
@@ -58,7 +59,7 @@ def test_dngr_regression_vectors_zamo_camera(row):
     q_num = (p[2] ** 2 + np.cos(theta_c) ** 2 * (p[3] ** 2 / np.sin(theta_c) ** 2
                                                  - a**2 * p[0] ** 2)) / p[0] ** 2
     np.testing.assert_allclose([b_num, q_num], [b, q], rtol=0, atol=2e-9)
-    # the refs' theta', phi' are the position theta(zeta_f), phi(zeta_f) at r_max = 1e6 (7
+    # the rows' theta', phi' are the position theta(zeta_f), phi(zeta_f) at r_max = 1e6 (7
     # decimals; they carry the O(b / r_max) ~ 1e-5 the position still has to turn): compare
     # our position there, then our sky map (limit r -> infinity) from 1e4 and from 1e6
     far = trace(metric, beams, Stops(r_escape=1e6))
@@ -71,7 +72,7 @@ def test_dngr_regression_vectors_zamo_camera(row):
                                [float(far.sky_theta[0]), float(far.sky_phi[0])], atol=1e-8)
     # ... and is 1e-5 away from the position at 1e6 (~ b / r; so the map is not the position)
     assert abs(float(hits.sky_phi[0]) - phi_s) > 1e-6
-    # delta+-: the refs' optical-scalar implementation agrees with finite differences to ~5e-5
+    # delta+-: the rows' optical-scalar implementation agrees with finite differences to ~5e-5
     # relative; mu to 1e-6 rad
     np.testing.assert_allclose([float(hits.beam_major[0]), float(hits.beam_minor[0])],
                                [d_plus, d_minus], rtol=1e-4)

@@ -1,5 +1,5 @@
 """Schwarzschild light deflection through geodesic.trace and its sky map, against Darwin's
-exact formula and the weak-field series (kerr-dngr.md 4.3). G = c = M = 1."""
+exact formula and the weak-field series (Darwin 1959). G = c = M = 1."""
 
 import numpy as np
 import jax.numpy as jnp
@@ -60,7 +60,7 @@ def test_deflection_darwin_and_weak_field():
     # compare mod 2 pi (the sky map has no winding number); 1e-8 relative (measured < 1e-9)
     error = np.angle(np.exp(1j * (deflection - exact)))
     np.testing.assert_array_less(np.abs(error), 1e-8 * exact)
-    # the table of the refs (Darwin, 1e-9) at b = b(P = 4) is covered by the formula itself
+    # the Darwin table (validation/data/darwin_deflection.csv, 1e-9) is covered by the formula
     np.testing.assert_allclose(darwin(np.array([4.0, 100.0])), [2.184100188, 0.040795613],
                                atol=1e-9)
     # weak field: 4/b + 15 pi / (4 b^2) holds to its next term 128 / (3 b^3) (Keeton &

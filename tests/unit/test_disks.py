@@ -1,7 +1,7 @@
 """Thin accretion disk: Keplerian kinematics, redshift, Page-Thorne flux, emission transfer.
 
-Reference numbers: refs/kerr-dngr.md sections 4.1, 4.5, 5 (DNGR = James et al. 2015, CQG 32
-065001; Page & Thorne 1974; BPT72). G = c = M = 1.
+Reference numbers: BPT72 (eq. 2.21, the ISCO), DNGR (James et al. 2015, CQG 32 065001, Fig. 15,
+eq. A.7) and Page & Thorne 1974. G = c = M = 1.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from scenes.disks import (
     zero_angular_momentum_redshift,
 )
 
-ISCO = {0.0: 6.0, 0.6: 3.829069418813151, 0.999: 1.181765}  # refs 4.1 (0.6 to full precision)
+ISCO = {0.0: 6.0, 0.6: 3.829069418813151, 0.999: 1.181765}  # BPT72 2.21 (0.6 to full precision)
 
 
 def _isco(spin):
@@ -45,7 +45,7 @@ def _isco(spin):
     (0.0, None, 0.500), (0.6, None, 0.577), (0.999, None, 0.553), (0.6, 9.26, 0.349),
 ])
 def test_zamo_relative_speed_dngr(spin, r, expected):
-    # DNGR section 4.4 as quoted in refs 4.5 (Fig. 15 is a = 0.6: 0.349 at r = 9.26 holds for
+    # DNGR section 4.4 and eq. A.7 (Fig. 15 is a = 0.6: 0.349 at r = 9.26 holds for
     # a = 0.6; a = 0.999 gives 0.335). Three printed digits: tolerance half a unit, 5e-4.
     r = _isco(spin) if r is None else r
     assert abs(float(zamo_relative_speed(r, spin)) - expected) < 5e-4
@@ -92,8 +92,8 @@ def _hit(r, b, p_r=0.3):
 
 
 def test_redshift_schwarzschild_zero_b():
-    # refs 5: g(b = 0) = sqrt(1 - 3/r): 0.707107 at r = 6, 0.836660 at r = 10 (six printed
-    # digits, 5e-7), and the closed form itself to rounding (1e-14).
+    # g(b = 0) = sqrt(1 - 3/r) (docs/theory/redshift.md): 0.707107 at r = 6, 0.836660 at
+    # r = 10 (six printed digits, 5e-7), and the closed form itself to rounding (1e-14).
     x_up, p_down = _hit(jnp.array([6.0, 10.0, 37.0]), 0.0)
     g = redshift(metrics.Schwarzschild() if hasattr(metrics, "Schwarzschild") else 0.0,
                  x_up, p_down, 1.0)
@@ -104,7 +104,7 @@ def test_redshift_schwarzschild_zero_b():
 
 @pytest.mark.parametrize("spin, expected", [(0.6, 0.568236), (0.999, 0.072630)])
 def test_redshift_kerr_isco(spin, expected):
-    # refs 5: g(b = 0) at the prograde ISCO; six printed decimals -> 5e-7.
+    # g(b = 0) = 1 / u^t (BPT72 2.12-2.13) at the prograde ISCO; six printed decimals -> 5e-7.
     x_up, p_down = _hit(jnp.array([_isco(spin)]), 0.0)
     assert abs(float(redshift(metrics.Kerr(spin=spin), x_up, p_down)[0]) - expected) < 5e-7
 
@@ -114,7 +114,7 @@ def test_redshift_against_zamo_frame_doppler(spin):
     # Independent route (DNGR A.3, A.7): in the ZAMO frame the photon has energy
     # E_z = (E - omega L) / alpha and phi-component L / varpi; the emitter moves at v along
     # e_phi, so -p.u_em = gamma (E_z - v L / varpi). With a camera factor f, g = f / that.
-    # Also the closed form g = f / (u^t (1 - Omega b)) of refs 5. Rounding: 1e-12.
+    # Also the closed form g = f / (u^t (1 - Omega b)) of docs/theory/redshift.md. Rounding: 1e-12.
     r = jnp.array([_isco(spin) + 0.1, 7.0, 15.0, 40.0])
     b = jnp.array([-4.0, 0.0, 3.0, 6.5])
     camera_energy = jnp.array([1.0, 1.28, 0.9, 1.6])
@@ -156,7 +156,7 @@ def test_redshift_never_nan():
 
 def _pt_quadrature(r, spin):
     """F = f / (4 pi r), f = -Omega_r (E - Omega L)^-2 int_{r_isco}^r (E - Omega L) L_r dr
-    (Page & Thorne 1974; refs 5), with BPT72 orbits written here and derivatives by autodiff."""
+    (Page & Thorne 1974), with BPT72 orbits written here and derivatives by autodiff."""
     def omega(x):
         return 1.0 / (x**1.5 + spin)
 
@@ -179,7 +179,7 @@ def _pt_quadrature(r, spin):
 
 @pytest.mark.parametrize("spin", [0.0, 0.6, 0.9])
 def test_page_thorne_flux_against_quadrature(spin):
-    # refs 5: the closed form equals the PT integral (verified there to 1e-9); here 1e-8
+    # the closed form equals the PT integral (Page & Thorne 1974); here 1e-8
     # relative (quadrature at epsrel 1e-13, closed form to rounding).
     radii = [_isco(spin) * 1.05, 6.5, 12.0, 50.0]
     closed = page_thorne_flux(jnp.array(radii), spin)
@@ -188,7 +188,7 @@ def test_page_thorne_flux_against_quadrature(spin):
 
 
 def test_page_thorne_flux_schwarzschild_closed_form():
-    # refs 5: a = 0 limit, coefficient sqrt(3)/2 and natural log; to rounding, 1e-12.
+    # the a = 0 limit, coefficient sqrt(3)/2 and natural log; to rounding, 1e-12.
     r = np.array([6.5, 9.55, 20.0, 400.0])
     s3, s6 = math.sqrt(3), math.sqrt(6)
     closed = 3 / (8 * math.pi) * (np.sqrt(r) - s6 + s3 / 2 * np.log(
@@ -197,7 +197,7 @@ def test_page_thorne_flux_schwarzschild_closed_form():
 
 
 def test_page_thorne_peak_radii():
-    # refs 5: 9.55093, 5.94501, 3.44184, 1.58118, 1.47443 (six significant digits, 5e-6 abs;
+    # peaks: 9.55093, 5.94501, 3.44184, 1.58118, 1.47443 (six significant digits, 5e-6 abs;
     # the bisection itself finds the peak to ~1e-8).
     spins = jnp.array([0.0, 0.6, 0.9, 0.998, 0.999])
     expected = [9.55093, 5.94501, 3.44184, 1.58118, 1.47443]
@@ -265,7 +265,7 @@ def test_doppler_colour_only_keeps_luminance():
 
 def test_gravitational_shift_off_divides_by_zero_b_shift():
     # Schwarzschild, r = 10: without the gravitational part the shift is g / sqrt(1 - 3/r)
-    # (refs 5's b = 0 value), so luminance ratio (g / sqrt(0.7))^4 (rounding, 1e-12).
+    # (the b = 0 value above), so luminance ratio (g / sqrt(0.7))^4 (rounding, 1e-12).
     disk = BlackbodyDisk(doppler_color=True, beaming=True, gravitational_shift=False)
     rgb, _ = _on_disk(disk, G_VALUES)
     np.testing.assert_allclose(luminance(rgb), (G_VALUES / math.sqrt(0.7)) ** 4, rtol=1e-12)
@@ -392,7 +392,7 @@ def test_inner_radius_errors(params):
 
 
 def test_for_spacetime_moves_isco():
-    # The "isco" inner edge follows the metric's spin (refs 4.1: 3.829069 at a = 0.6).
+    # The "isco" inner edge follows the metric's spin (BPT72 2.21: 3.829069 at a = 0.6).
     disk = BlackbodyDisk().for_spacetime(metrics.Kerr(spin=0.6))
     assert abs(float(disk.inner_edge()) - 3.829069) < 5e-7
     assert float(BlackbodyDisk().for_spacetime(object()).inner_edge()) == 6.0

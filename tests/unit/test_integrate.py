@@ -398,7 +398,7 @@ def escaped(y, args):
 
 
 def _darwin(periastron):
-    """Darwin's exact deflection (Luminet 1979 notation, refs kerr-dngr.md 4.3)."""
+    """Darwin's exact deflection (Darwin 1959, in Luminet 1979 notation)."""
     p = periastron
     q = np.sqrt((p - 2) * (p + 6))
     m = (q - p + 6) / (2 * q)
@@ -408,7 +408,7 @@ def _darwin(periastron):
 
 def test_schwarzschild_deflection_darwin():
     periastron = np.array([4.0, 6.0, 10.0, 100.0])
-    published = np.array([2.184100188, 1.014875432, 0.500235657, 0.040795613])  # refs 4.3
+    published = np.array([2.184100188, 1.014875432, 0.500235657, 0.040795613])  # Darwin 1959
     b = np.sqrt(periastron**3 / (periastron - 2))
     # start at r = R_FAR moving in, with p_t = -1, p_phi = b and p_r from H = 0; stop at R_FAR
     f = 1 - 2 / _R_FAR

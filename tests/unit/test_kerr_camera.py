@@ -1,5 +1,5 @@
 """The Kerr camera (DNGR appendix A.1): regression vectors, frames, null condition, aberration,
-projections and solid angles. G = c = M = 1; refs = /work/shared/refs/kerr-dngr.md."""
+projections and solid angles. G = c = M = 1; DNGR = James et al. 2015, CQG 32 065001."""
 
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ from scenes.cameras._camera_frames import aberrate, dngr_camera_basis, doppler_f
     relative_speed, sky_direction
 from scenes.cameras._kerr_camera import KerrCamera
 
-# refs 4.6: (a, r_c, theta_c, frame, theta_cs, phi_cs, b, q, f_c/f', p_r, p_theta).
+# regression rows of an independent DNGR A.1 implementation:
+# (a, r_c, theta_c, frame, theta_cs, phi_cs, b, q, f_c/f', p_r, p_theta).
 # Row 2's beta = 0.408196 is the circular-orbit speed (A.7) rounded to 6 digits; its 1e-8 digits
 # need the unrounded speed, so it is built as the "circular-orbit" camera.
 REGRESSION_ROWS = [
@@ -67,7 +68,7 @@ CAMERAS = [
 ]
 
 
-# --------------------------------------------------------------------------- refs numbers
+# ------------------------------------------------------------------------ regression rows
 @pytest.mark.parametrize("row", REGRESSION_ROWS)
 def test_regression_table(row):
     a, r, theta, frame, theta_cs, phi_cs, b_ref, q_ref, f_ref, p_r_ref, p_theta_ref = row
@@ -90,11 +91,11 @@ def test_regression_table(row):
 
 def test_circular_orbit_and_fig12_speeds():
     beta_6, b_hat = KerrCamera(r=6.03, spin=0.999, frame="circular-orbit").velocity()
-    assert abs(float(beta_6) - 0.408196) < 5e-7  # refs 4.5, printed to 6 decimals
+    assert abs(float(beta_6) - 0.408196) < 5e-7  # DNGR A.7, printed to 6 decimals
     assert np.allclose(b_hat, [0.0, 0.0, 1.0])
     beta_geo = KerrCamera(r=2.6, spin=0.999, frame="circular-orbit").velocity()[0]
     beta_static = KerrCamera(r=2.6, spin=0.999, frame="static").velocity()[0]
-    # DNGR Fig. 12 quotes 4 digits (0.546c, 0.813c; refs reproduce 0.5464, -0.8133): 5e-5
+    # DNGR Fig. 12 quotes 4 digits (0.546c, 0.813c; a reimplementation gives 0.5464, -0.8133): 5e-5
     assert abs(float(beta_geo) - 0.5464) < 5e-5
     assert abs(float(relative_speed(beta_static, beta_geo)) + 0.8133) < 5e-5
     assert abs(float(relative_speed(0.0, beta_geo)) + 0.5464) < 5e-5  # the ZAMO camera
@@ -301,7 +302,7 @@ def _edge_angle(cam, constant, target, x_lo, x_hi):
 
 
 def test_flat_shadow_edge_is_on_the_left():
-    """a = 0.999, FIDO at r = 6.03 (refs 2): along the equator q = 0, so the shadow edges are
+    """a = 0.999, FIDO at r = 6.03 (DNGR A.8-A.10): along the equator q = 0, so the shadow edges are
     where b reaches b_o(r_1) = +2.078 (flat, prograde) and b_o(r_2) = -6.998 (round)."""
     a = 0.999
     cam = KerrCamera(r=6.03, spin=a, projection="equirectangular", width=360, height=180)
@@ -309,7 +310,8 @@ def test_flat_shadow_edge_is_on_the_left():
     b_round = float(spherical_photon_orbit(photon_orbit_radius(a, prograde=False), a)[0])
     psi_flat = _edge_angle(cam, lambda b, q: b, b_flat, 100.0, 180.0)
     psi_round = _edge_angle(cam, lambda b, q: b, b_round, 180.0, 330.0)
-    # refs: flat edge 16.41 deg towards -e_phi, round edge 61.62 deg towards +e_phi (2 decimals)
+    # DNGR A.8-A.10 taken literally: flat edge 16.41 deg towards -e_phi, round edge 61.62 deg
+    # towards +e_phi (2 decimals)
     assert abs(psi_flat + 16.41) < 0.006
     assert abs(psi_round - 61.62) < 0.006
     # and the centre pixel is in the shadow (b between the two, outgoing at the camera)
@@ -319,7 +321,8 @@ def test_flat_shadow_edge_is_on_the_left():
 
 def test_synge_shadow_radius():
     """a = 0: the shadow edge is at total impact parameter sqrt(b^2 + q) = 3 sqrt(3); Synge:
-    sin psi = (3 sqrt 3 / r) sqrt(1 - 2 / r) (refs 2 table: 44.786210 deg at r = 6.03)."""
+    sin psi = (3 sqrt 3 / r) sqrt(1 - 2 / r) (validation/data/synge_shadow.csv: 44.786210 deg
+    at r = 6.03)."""
     for r, psi_table in [(6.03, 44.786210), (30.0, 9.632732)]:
         cam = KerrCamera(r=r, spin=0.0, frame="static", theta=1.0,
                          projection="equirectangular", width=360, height=180)

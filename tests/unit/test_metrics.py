@@ -3,7 +3,7 @@
 Every check compares against an independent number: autodiff or finite differences of g_dd for
 the closed-form derivatives, the Schwarzschild and Minkowski formulas (written separately) for
 the limits, the pull-back through the chart Jacobian for Kerr-Schild, DNGR (A.2) for the
-observers, the refs table (kerr-dngr.md 4.1, 4.2) for the radii, and conserved quantities /
+observers, BPT72 and Bardeen 1973 (DNGR A.6) for the radii, and conserved quantities /
 straight lines for integrated rays. Units G = c = M = 1 unless a test sets the mass.
 """
 
@@ -554,8 +554,8 @@ def test_kerr_schild_is_regular_on_the_axis():
         scaled_allclose(dg[:, lam], fd, 1e-7)
 
 
-# ----------------------------------------------------------------------------- orbits (refs)
-# kerr-dngr.md 4.1: a, r_+, r_ph pro, r_ph retro, r_isco pro, r_isco retro, eta (6 decimals)
+# ---------------------------------------------------------------------------- orbits (BPT72)
+# BPT72, DNGR A.6: a, r_+, r_ph pro, r_ph retro, r_isco pro, r_isco retro, eta (6 decimals)
 REFS_TABLE_4_1 = [
     (0.0, 2.0, 3.0, 3.0, 6.0, 6.0, 0.057191),
     (0.5, 1.866025, 2.347296, 3.532089, 4.233003, 7.554585, 0.082118),
@@ -604,10 +604,10 @@ def test_circular_orbits_are_geodesics_of_the_metric(spin, prograde):
     assert abs(float(de_dr)) < 1e-7  # analytic zero; the ISCO formula is exact to rounding
 
 
-# kerr-dngr.md 4.2: Bardeen critical curve at theta_o = 90 deg: alpha = -b_o(r) at r_ph,pro/retro
+# Bardeen 1973 critical curve at theta_o = 90 deg: alpha = -b_o(r) at r_ph,pro/retro
 REFS_TABLE_4_2_EDGE_ON = [(0.5, -4.09622, 6.13816), (0.9, -2.84439, 6.83224),
                           (0.99, -2.25170, 6.98324), (0.999, -2.07813, 6.99824)]
-# kerr-dngr.md 4.2 face on: r_polar (b_o = 0) and the ring radius sqrt(q_o + a^2)
+# Bardeen 1973, face on: r_polar (b_o = 0) and the ring radius sqrt(q_o + a^2)
 REFS_TABLE_4_2_FACE_ON = [(0.5, 2.883218, 5.120531), (0.9, 2.559997, 4.916063),
                           (0.99, 2.430983, 4.838284), (0.999, 2.415918, 4.829426)]
 

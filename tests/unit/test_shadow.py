@@ -1,5 +1,5 @@
 """Shadows by bisection on the ray status (HORIZON vs SKY): Synge's static-camera shadow of
-Schwarzschild and Bardeen's critical curve of Kerr (kerr-dngr.md 2 and 4.2). G = c = M = 1."""
+Schwarzschild and Bardeen's critical curve of Kerr (Synge 1966; Bardeen 1973). G = c = M = 1."""
 
 import numpy as np
 import jax.numpy as jnp
@@ -41,7 +41,7 @@ def test_synge_shadow_static_camera():
     r_c = np.array([4.0, 6.03, 10.0, 30.0, 100.0])
     # Synge: sin psi = (3 sqrt 3 / r) sqrt(1 - 2 / r), psi > 90 deg inside r = 3
     expected = np.degrees(np.arcsin(3 * np.sqrt(3) / r_c * np.sqrt(1 - 2 / r_c)))
-    # the refs' table (their own DNGR implementation, 1e-6 deg)
+    # validation/data/synge_shadow.csv (a DNGR reimplementation, 1e-6 deg)
     np.testing.assert_allclose(expected[:4], [66.716268, 44.786210, 27.694561, 9.632732],
                                atol=1e-6)
     stops = Stops(r_escape=1e4)
@@ -97,8 +97,9 @@ def test_bardeen_critical_curve_kerr():
         lo, hi = _bardeen_alpha_extremes(a, th)
         key = (a, round(np.degrees(th)))
         if key in published:
-            # the closed form against the refs table (5 decimals, from a sampled curve: it
-            # is 4.7e-5 off the exact photon-orbit value -b_o(r_1) = -4.096267 at a = 0.5)
+            # the closed form against validation/data/bardeen_shadow.csv (5 decimals, from a
+            # sampled curve: it is 4.7e-5 off the exact photon-orbit value -b_o(r_1) =
+            # -4.096267 at a = 0.5)
             np.testing.assert_allclose([lo, hi], published[key], atol=1e-4)
         expected += [lo, hi]
     expected = np.array(expected)
@@ -109,7 +110,7 @@ def test_bardeen_critical_curve_kerr():
 
     def captured_for(alpha, spin):
         """Distant observer at r_o: (alpha, beta = 0) -> lambda = -alpha sin(theta_o),
-        eta = (alpha^2 - a^2) cos^2(theta_o) (kerr-dngr.md 2), p_theta = 0 there."""
+        eta = (alpha^2 - a^2) cos^2(theta_o) (Bardeen 1973), p_theta = 0 there."""
         out = np.zeros(len(alpha), bool)
         for a in np.unique(spin):
             sel = spin == a

@@ -1,10 +1,10 @@
 """The spherical fast path (geodesic.rays._spherical_table) against closed forms and the full 3-D
 A.7 integration. rho = 1, angles in radians unless named _deg.
 
-Independent numbers: the Ellis elliptic-integral forms (Nakajima & Asada 2012; refs
-wormhole.md 4.1, computed here with scipy), the thin-shell and cylinder closed forms (refs 4.3),
-the weak-field Dneg deflection 2M/b (refs 4.2), the exact disc edge arcsin(rho / r_c) (refs 2),
-Einstein-ring radii root-found on the closed forms (refs 4.4 lists them too), and finite
+Independent numbers: the Ellis elliptic-integral forms (Nakajima & Asada 2012, computed here
+with scipy), the thin-shell and cylinder closed forms, the weak-field Dneg deflection 2M/b and
+the exact disc edge arcsin(rho / r_c) (docs/theory/wormholes.md), Einstein-ring radii
+root-found on the closed forms (validation/data/wormhole_rings.csv lists them too), and finite
 differences of 3-D integrated rays for the beam footprints.
 """
 
@@ -38,7 +38,7 @@ def film_table():
 
 
 def ellis_closed_form(l_c, psi):
-    """Delta phi of an Ellis camera at l_c (refs 4.1; scipy's m = k^2)."""
+    """Delta phi of an Ellis camera at l_c (Nakajima & Asada 2012; scipy's m = k^2)."""
     r_c = math.hypot(1.0, l_c)
     b = r_c * math.sin(psi)
     if b > 1:
@@ -75,7 +75,7 @@ def test_ellis_deflection_and_through_sweep(ellis_table):
 
 def test_einstein_rings_and_edge_ellis(ellis_table):
     # rings: Delta phi = pi outside (camera side) and inside (far side) the disc, root-found on
-    # the closed form and on the table; the refs 4.4 values (ODE-checked) to 1e-5 deg
+    # the closed form and on the table; the wormhole_rings.csv values (ODE-checked) to 1e-5 deg
     edge = float(ellis_table.psi_edge)
     for lo, hi, ref_deg in ((edge + 1e-9, 0.5, 11.96089), (1e-6, edge - 1e-9, 4.58923)):
         exact = scipy.optimize.brentq(lambda p: ellis_closed_form(10.0, p) - math.pi, lo, hi,
@@ -98,8 +98,8 @@ def test_disc_edge_from_side_predicate():
 
 def test_thin_shell_and_cylinder_closed_forms():
     # thin shell with a cylinder (M = 0, a = 1): through sweep 2 arcsin b + 2ab / sqrt(1 - b^2)
-    # (refs 4.3, exact), rays with b > rho undeflected (pi); the integrator lands on the seams,
-    # so 1e-9
+    # (exact; docs/theory/wormholes.md), rays with b > rho undeflected (pi); the integrator
+    # lands on the seams, so 1e-9
     thin = DnegWormhole.thin_shell(1.0, 1.0)
     l_c = 5.0  # r_c = 5
     b = np.array([0.3, 0.7, 0.95, 1.5, 3.0])
@@ -118,7 +118,7 @@ def test_thin_shell_and_cylinder_closed_forms():
 
 
 def test_dneg_weak_field_deflection():
-    # far from the throat alpha -> 2M/b, half Schwarzschild's (no g_tt); refs 4.2 find
+    # far from the throat alpha -> 2M/b, half Schwarzschild's (no g_tt); quadrature gives
     # alpha b / 2M within 0.006 of 1 at b = 100; the next term is O(M/b, rho^2/b^2), so 1% here
     m = DnegWormhole.create(1.0, 0.5, 0.3)
     l_c = 1500.0
@@ -131,8 +131,8 @@ def test_dneg_weak_field_deflection():
 
 
 def test_film_rings(film_table):
-    # film wormhole camera-side and far-side rings (refs 4.4, 6.25 + a: 9.82952 and 7.90533 deg,
-    # with M rounded to 0.0349766: 1e-4 deg)
+    # film wormhole camera-side and far-side rings (wormhole_rings.csv, 6.25 + a: 9.82952 and
+    # 7.90533 deg, with M rounded to 0.0349766: 1e-4 deg)
     edge = float(film_table.psi_edge)
     ring = scipy.optimize.brentq(lambda p: chi(film_table, p) - math.pi, edge + 1e-9, 0.5)
     far = scipy.optimize.brentq(lambda p: chi(film_table, p) - math.pi, 1e-6, edge - 1e-9)
@@ -142,7 +142,8 @@ def test_film_rings(film_table):
 
 
 def _sky_3d(metric, l_c, n):
-    """Asymptotic sky directions of 3-D A.7 backward rays (refs 2: from the momentum)."""
+    """Asymptotic sky directions of 3-D A.7 backward rays, taken from the momentum
+    (docs/theory/wormholes.md)."""
     y0 = camera_rays(metric, l_c, n)
     settings = IntegratorSettings(method="dop853", rtol=1e-12, atol=1e-14)
     res = integrate(_rhs, y0, -1e7, settings, events=_ESCAPE, args=metric)

@@ -63,14 +63,14 @@ def test_slope_is_derivative_and_continuous(name):
 
 
 def test_shape_closed_forms():
-    # Dneg (5a) written out in plain math at the film camera l = 6.255; the refs' r_c =
-    # 7.04944107 (4.2) used a rounded M, which moves r by ~4e-7
+    # Dneg (5a) written out in plain math at the film camera l = 6.255; the reference r_c =
+    # 7.04944107 (docs/theory/wormholes.md) used a rounded M, which moves r by ~4e-7
     film = DnegWormhole.create(1.0, 0.005, 0.0349766)
     x = 2 * (6.255 - 0.005) / (math.pi * 0.0349766)
     r_5a = 1 + 0.0349766 * (x * math.atan(x) - 0.5 * math.log(1 + x * x))
     assert abs(float(film.radius_and_slope(np.float64(6.255))[0]) - r_5a) < 1e-14
     assert abs(r_5a - 7.04944107) < 1e-6
-    # far field r ~ (|l| - a) + rho - M - M ln x (refs 1), error O(M / x^2)
+    # far field r ~ (|l| - a) + rho - M - M ln x (JVFT15 5a, large x), error O(M / x^2)
     l = 1e4
     x = 2 * (l - 0.005) / (math.pi * film.lensing_mass)
     far = (l - 0.005) + 1 - film.lensing_mass * (1 + math.log(x))
@@ -159,7 +159,8 @@ def camera_rays(metric, l_c, directions):
 
 def test_a7_rays_conserve_and_split_hemispheres():
     # camera on the throat of the long Dneg wormhole (inside the cylinder): each universe fills
-    # one hemisphere exactly, side = sgn(N_l) (refs 2); H, b and B^2 are conserved by A.7
+    # one hemisphere exactly, side = sgn(N_l) (docs/theory/wormholes.md); H, b and B^2 are
+    # conserved by A.7
     m = METRICS["dneg_long"]
     rng = np.random.default_rng(3)
     n = rng.normal(size=(32, 3))
@@ -171,7 +172,7 @@ def test_a7_rays_conserve_and_split_hemispheres():
     assert np.all(np.asarray(res.status) == 0)
     # backward ray ends on side sgn(l) = sgn(N_x): the look direction's l component
     np.testing.assert_array_equal(np.sign(np.asarray(res.y[:, 1])), np.sign(n[:, 0]))
-    # H stays at 0: DOP853 at rtol 1e-11 keeps |H| ~ 1e-11 (refs 2: < 1e-9)
+    # H stays at 0: DOP853 at rtol 1e-11 keeps |H| ~ 1e-11 (bound: 1e-9)
     assert float(np.max(res.diag_max)) < 1e-9
     c0 = m.conserved(jnp.asarray(y0[:, :4]), jnp.asarray(y0[:, 4:]))
     c1 = m.conserved(res.y[:, :4], res.y[:, 4:])
