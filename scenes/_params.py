@@ -81,7 +81,10 @@ def describe(meta) -> str:
                  for key in ("min", "max")}
         return f'an angle{_range_text(shown, unit)} (a number in {unit} or a string like "40 deg")'
     if kind == "temperature":
-        return f'a temperature{_range_text(meta, "K")} (a number in K or a string like "4500 K")'
+        # every temperature is finite and above 0 K (scenes/_units.py), whatever its min
+        bounds = dict(meta, min=None) if meta.get("min") in (None, 0.0) else meta
+        range_text = _range_text(bounds, "K") or " above 0 K"
+        return f'a temperature{range_text} (a number in K or a string like "4500 K")'
     if kind == "transform":
         return ("a list of transform operations ({translate = [x, y, z]}, {rotate = {axis = "
                 '[x, y, z], angle = "90 deg"}}, {scale = [sx, sy, sz] or s}, {matrix = '

@@ -37,8 +37,7 @@ import numpy as np
 
 from geodesic import AbstractBSDF, AbstractEmitter, AbstractSky, BSDFSample
 from geodesic.rendering import AbstractSpectralScene
-from metrics import pytree_dataclass
-from metrics import static_field
+from metrics import pytree_dataclass, static_field
 
 from . import _spectrum
 from ._color import radiance_from_spec

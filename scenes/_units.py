@@ -146,7 +146,7 @@ def _bounded(x: float, dimension: str) -> float:
     finite and above it."""
     low, reason = _ABOVE.get(dimension, (None, None))
     if low is not None and not (math.isfinite(x) and x > low):
-        raise UnitError(reason)
+        raise UnitError(reason or f"{dimension} {x} out of range")
     return x
 
 

@@ -104,10 +104,7 @@ def _exr_channels(image):
 
 
 def _command_render(args) -> int:
-    from geodesic import require_backend
-    from geodesic import write_exr
-    from geodesic import write_png
-    from geodesic import render
+    from geodesic import render, require_backend, write_exr, write_png
 
     from ._errors import SceneError
     from ._loader import dump_scene, load

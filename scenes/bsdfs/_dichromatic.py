@@ -16,8 +16,16 @@ from scenes._registry import param, register
 from . import _microfacet_distributions as mf
 from ._fresnel import fresnel_dielectric
 from ._microfacet import specular_term
-from ._sampling import (INV_PI, flip_z, reflect, rgb, safe_divide, same_side,
-                        side_sign, square_to_cosine_hemisphere)
+from ._sampling import (
+    INV_PI,
+    flip_z,
+    reflect,
+    rgb,
+    safe_divide,
+    same_side,
+    side_sign,
+    square_to_cosine_hemisphere,
+)
 
 #: nodes in cos(theta) of the interface's albedo table, and the quadrature points per axis
 ALBEDO_TABLE_NODES = 65

@@ -16,8 +16,16 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from ._sampling import (INV_PI, channel_mean, finish_sample, flip_z, rgb, same_side,
-                        side_sign, square_to_cosine_hemisphere)
+from ._sampling import (
+    INV_PI,
+    channel_mean,
+    finish_sample,
+    flip_z,
+    rgb,
+    same_side,
+    side_sign,
+    square_to_cosine_hemisphere,
+)
 
 
 def lobe_probability(diffuse, specular):

@@ -13,8 +13,17 @@ from scenes._registry import param, register
 
 from . import _microfacet_distributions as mf
 from ._fresnel import fresnel_schlick
-from ._sampling import (INV_PI, finish_sample, flip_z, reflect, rgb, safe_divide, same_side,
-                        side_sign, square_to_cosine_hemisphere)
+from ._sampling import (
+    INV_PI,
+    finish_sample,
+    flip_z,
+    reflect,
+    rgb,
+    safe_divide,
+    same_side,
+    side_sign,
+    square_to_cosine_hemisphere,
+)
 
 
 def distribution_d(distribution, h, alpha):

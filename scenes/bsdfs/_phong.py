@@ -12,8 +12,13 @@ from metrics import pytree_dataclass
 from scenes._registry import param, register
 
 from ._diffuse_specular import mixture_eval, mixture_pdf, mixture_sample
-from ._sampling import cosine_power, cosine_power_pdf, reflect_about_normal, rotate_to_axis, \
-    square_to_cosine_power
+from ._sampling import (
+    cosine_power,
+    cosine_power_pdf,
+    reflect_about_normal,
+    rotate_to_axis,
+    square_to_cosine_power,
+)
 
 
 @register("bsdf", "phong")

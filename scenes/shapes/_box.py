@@ -9,9 +9,19 @@ from geodesic import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register
-from ._affine import (IDENTITY, apply_point, apply_vector, as_matrix, inverse, length,
-                      min_singular_value, miss_normal, normal_to_world, plane_area_factor,
-                      translation)
+from ._affine import (
+    IDENTITY,
+    apply_point,
+    apply_vector,
+    as_matrix,
+    inverse,
+    length,
+    min_singular_value,
+    miss_normal,
+    normal_to_world,
+    plane_area_factor,
+    translation,
+)
 
 
 def _face_areas(world_from_object):

@@ -9,10 +9,19 @@ from geodesic import AbstractShape, SurfaceHit
 from metrics import pytree_dataclass
 
 from .._registry import param, register
-from ._affine import (EDGE_TOLERANCE, IDENTITY, apply_point, as_matrix,
-                      intersect_object_z0_region, length, object_z0_normal,
-                      object_z0_plane_coordinates, plane_area_factor, segment_distance,
-                      translation)
+from ._affine import (
+    EDGE_TOLERANCE,
+    IDENTITY,
+    apply_point,
+    as_matrix,
+    intersect_object_z0_region,
+    length,
+    object_z0_normal,
+    object_z0_plane_coordinates,
+    plane_area_factor,
+    segment_distance,
+    translation,
+)
 
 
 def _uv(x, y):

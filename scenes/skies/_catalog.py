@@ -2,7 +2,7 @@
 
 Data: ``scenes/data/bsc5.dat``, the Bright Star Catalogue, 5th revised edition (D. Hoffleit and
 W. H. Warren Jr. 1991; astronomical data centre catalogue V/50), fixed-width, one star a line
-(columns in /work/shared/data/README.md and :func:`read_bsc5`).
+(the columns: CDS catalogue V/50 ReadMe, and :func:`read_bsc5`).
 
 **Frame**: equatorial J2000. The catalogue's +z is the north celestial pole and phi is the
 right ascension: theta = pi/2 - declination, phi = RA (so phi = 0 is the vernal equinox, +x).

@@ -34,13 +34,13 @@ pytest.importorskip("torchdiffeq")
 torch_module = __import__("torch")
 torch_module.set_num_threads(1)
 
-from geodesic.rays._backend import to_numpy, trace  # noqa: E402
 from geodesic.ode import IntegratorSettings  # noqa: E402
-from geodesic.rendering._render_spacetime import _camera_beams, render_spacetime  # noqa: E402
-from geodesic.rendering._render_wormhole import render_wormhole  # noqa: E402
 from geodesic.ode._status import Status  # noqa: E402
+from geodesic.rays._backend import to_numpy, trace  # noqa: E402
 from geodesic.rays._stops import DiskStop, Stops  # noqa: E402
 from geodesic.rays._trace import RENDER_TRACE_SETTINGS, TraceSettings  # noqa: E402
+from geodesic.rendering._render_spacetime import _camera_beams, render_spacetime  # noqa: E402
+from geodesic.rendering._render_wormhole import render_wormhole  # noqa: E402
 from scenes._loader import load  # noqa: E402
 
 TIGHT = TraceSettings(integrator=IntegratorSettings(method="dop853", rtol=1e-10, atol=1e-12),

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 import metrics
+from geodesic.ode._status import Status
 from geodesic.rendering._film import read_exr
 from geodesic.rendering._render import render
-from geodesic.ode._status import Status
 from scenes._loader import load
 from scenes.cli import main
 from scenes.skies._constant import ConstantSky

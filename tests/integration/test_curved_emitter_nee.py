@@ -21,12 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_curved_nee import _block_z, _sphere_z
 
 import geodesic
 import scenes
 from geodesic import Status
-
-from test_curved_nee import _block_z, _sphere_z
 
 SUN = {"type": "sphere", "center": [6.0, 14.0, 10.0], "radius": 3.0,
        "bsdf": {"type": "lambertian", "reflectance": [0.0, 0.0, 0.0]},

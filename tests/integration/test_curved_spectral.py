@@ -31,8 +31,12 @@ import scenes
 from geodesic import Status
 from geodesic.rendering._spectral import film_rgb
 from geodesic.rendering._spectral_paths import path_wavelengths
-from scenes._spectrum import (blackbody_luminance, planck, reflectance_coefficients,
-                              sigmoid_polynomial)
+from scenes._spectrum import (
+    blackbody_luminance,
+    planck,
+    reflectance_coefficients,
+    sigmoid_polynomial,
+)
 
 CAMERA_R, SPHERE_R, TEMPERATURE = 12.0, 4.0, 6000.0
 REFLECTANCE = (0.2, 0.5, 0.8)

@@ -14,7 +14,6 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
-
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -82,8 +81,8 @@ def test_every_scene_reference_snippet_builds_its_plugin(tmp_path):
     from geodesic import write_exr
     from scenes._build import build_plugin
     from scenes._context import _Context
-    from scenes._schema import SHAPE_ENTRY_KEYS
     from scenes._registry import KINDS, lookup, names
+    from scenes._schema import SHAPE_ENTRY_KEYS
 
     scenes.load_plugins()
     # names starting with "_" are test-only plugins that tests/unit/test_loader.py registers

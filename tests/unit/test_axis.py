@@ -23,11 +23,11 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import metrics
-from geodesic.rays._beams import Beams, observer_beams
-from geodesic.ode._status import Status
-from geodesic.rays._stops import Stops
 from geodesic import TraceSettings, trace
-from metrics.kerr_mino import AFFINE, PHI, T, THETA, U, mino_rhs, mino_state_from_ray
+from geodesic.ode._status import Status
+from geodesic.rays._beams import Beams, observer_beams
+from geodesic.rays._stops import Stops
+from metrics.kerr_mino import AFFINE, PHI, THETA, T, U, mino_rhs, mino_state_from_ray
 
 #: 1e-7 rad: the lensing map's contract (docs/architecture.md, "EXR channels"); the tight default
 #: tolerances (rtol 1e-10) leave ~1e-9 rad, the escape-sphere correction at r = 1e4 ~1e-12

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import metrics
+from geodesic import RENDER_TRACE_SETTINGS, TraceSettings, trace
 from geodesic.rays._axis_beams import near_axis
 from geodesic.rays._beams import observer_beams
 from geodesic.rays._stops import Stops
-from geodesic import RENDER_TRACE_SETTINGS, TraceSettings, trace
 
 PSI = np.radians(np.linspace(32.0, 70.0, 12))  # sky rays (Synge: shadow edge 27.69 deg at r = 10)
 

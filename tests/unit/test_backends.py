@@ -26,11 +26,11 @@ torch_module = __import__("torch")
 torch_module.set_num_threads(1)
 
 import metrics  # noqa: E402
+from geodesic.ode import IntegratorSettings  # noqa: E402
+from geodesic.ode._status import Status  # noqa: E402
 from geodesic.rays._backend import JaxBackend, to_numpy, trace  # noqa: E402
 from geodesic.rays._backend_torch import TorchBackend, observer_beams_torch  # noqa: E402
 from geodesic.rays._beams import observer_beams  # noqa: E402
-from geodesic.ode import IntegratorSettings  # noqa: E402
-from geodesic.ode._status import Status  # noqa: E402
 from geodesic.rays._stops import Stops  # noqa: E402
 from geodesic.rays._trace import TraceSettings  # noqa: E402
 

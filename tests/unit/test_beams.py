@@ -2,16 +2,16 @@
 regression vectors of an independent DNGR A.2 implementation for a ZAMO (FIDO) camera.
 G = c = M = 1."""
 
-import numpy as np
 import jax.numpy as jnp
+import numpy as np
 import pytest
 
 import metrics
+from geodesic import TraceSettings, trace
+from geodesic.ode._status import Status
 from geodesic.rays._beams import Beams, observer_beams
 from geodesic.rays._sky_map import ellipse_from_jacobian
-from geodesic.ode._status import Status
 from geodesic.rays._stops import Stops
-from geodesic import TraceSettings, trace
 
 STOPS = Stops(r_escape=1e4)
 

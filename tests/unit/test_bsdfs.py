@@ -20,8 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the
 from _chi2 import chi2_test  # noqa: E402
 
 from scenes import _registry  # noqa: E402
-from scenes.bsdfs import (BlinnPhong, Dichromatic, Dielectric, Lambertian, Microfacet,  # noqa: E402
-                          Mirror, Phong)
+from scenes.bsdfs import BlinnPhong, Dichromatic, Dielectric, Lambertian, Microfacet, Mirror, Phong  # noqa: E402
 from scenes.bsdfs._dichromatic import interface_albedo_table  # noqa: E402
 from scenes.bsdfs._fresnel import fresnel_dielectric, fresnel_dielectric_sp  # noqa: E402
 

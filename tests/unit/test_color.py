@@ -10,8 +10,13 @@ import numpy as np
 import pytest
 
 from scenes import _color
-from scenes._color import (blackbody_rgb, blackbody_rgb_fast, luminance, parse_temperature,
-                           radiance_from_spec)
+from scenes._color import (
+    blackbody_rgb,
+    blackbody_rgb_fast,
+    luminance,
+    parse_temperature,
+    radiance_from_spec,
+)
 
 # ITU-R BT.709 / sRGB linear RGB -> XYZ (IEC 61966-2-1 to four digits), written out here so
 # that the check of the chromaticities does not go through colour-science.

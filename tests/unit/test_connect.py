@@ -16,14 +16,25 @@ import pytest
 from scipy import integrate
 
 import metrics
-from geodesic.rendering._connect import (angular_diameter_distance, connect, connection_stops, trace_launch,
-                               launch_beams, straight_line_guess)
-from geodesic.runtime._padding import padded_call
-from geodesic.rendering._light_sampling import disk_density, in_support, power_heuristic, sample_disk
-from geodesic.rays._stops import Stops, world_position
-from geodesic.rendering._surfaces import observer_tetrad
 from geodesic.ode import IntegratorSettings
+from geodesic.rays._stops import Stops, world_position
 from geodesic.rays._trace import RENDER_TRACE_SETTINGS
+from geodesic.rendering._connect import (
+    angular_diameter_distance,
+    connect,
+    connection_stops,
+    launch_beams,
+    straight_line_guess,
+    trace_launch,
+)
+from geodesic.rendering._light_sampling import (
+    disk_density,
+    in_support,
+    power_heuristic,
+    sample_disk,
+)
+from geodesic.rendering._surfaces import observer_tetrad
+from geodesic.runtime._padding import padded_call
 
 #: the renderer's trace settings (its Mino-time flow, deviations outside the step control),
 #: in this process, at tolerances 2000x tighter than its rtol 2e-8: the straight-line limit

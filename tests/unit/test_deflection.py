@@ -1,18 +1,18 @@
 """Schwarzschild light deflection through geodesic.trace and its sky map, against Darwin's
 exact formula and the weak-field series (Darwin 1959). G = c = M = 1."""
 
-import numpy as np
 import jax.numpy as jnp
+import numpy as np
 import scipy.optimize
 import scipy.special
 
 import metrics
-from geodesic.rays._beams import Beams
-from geodesic.ode import IntegratorSettings
-from geodesic.rays._sky_map import sky_angles
-from geodesic.ode._status import Status
-from geodesic.rays._stops import Stops
 from geodesic import TraceSettings, trace
+from geodesic.ode import IntegratorSettings
+from geodesic.ode._status import Status
+from geodesic.rays._beams import Beams
+from geodesic.rays._sky_map import sky_angles
+from geodesic.rays._stops import Stops
 
 B_CRIT = 3 * np.sqrt(3)
 

@@ -17,7 +17,6 @@ from scipy import integrate
 import metrics
 from scenes._color import TABLE_RELATIVE_ACCURACY, blackbody_rgb, luminance
 from scenes._registry import lookup, parameters
-from scenes.disks._base import parse_inner_radius
 from scenes.disks import (
     BlackbodyDisk,
     PageThorneDisk,
@@ -31,6 +30,7 @@ from scenes.disks import (
     zamo_relative_speed,
     zero_angular_momentum_redshift,
 )
+from scenes.disks._base import parse_inner_radius
 
 ISCO = {0.0: 6.0, 0.6: 3.829069418813151, 0.999: 1.181765}  # BPT72 2.21 (0.6 to full precision)
 

@@ -13,14 +13,14 @@ import jax.numpy as jnp
 import numpy as np
 
 import scenes
+from geodesic.ode import IntegratorSettings
+from geodesic.rays._stops import SHAPE_STATUS_BASE, Stops, world_position
+from geodesic.rays._trace import RENDER_TRACE_SETTINGS
 from geodesic.rendering._connect import launch_beams, straight_line_to, trace_launch
 from geodesic.rendering._emitter_connect import connect_to_emitter, tangent_plane_jacobian
 from geodesic.rendering._next_event import side_normal
-from geodesic.ode import IntegratorSettings
-from geodesic.runtime._padding import padded_call
-from geodesic.rays._stops import SHAPE_STATUS_BASE, Stops, world_position
 from geodesic.rendering._surfaces import observer_tetrad
-from geodesic.rays._trace import RENDER_TRACE_SETTINGS
+from geodesic.runtime._padding import padded_call
 
 #: tight tolerances (in this process): the flat limit is asked for to 1e-8
 SETTINGS = dataclasses.replace(RENDER_TRACE_SETTINGS, threads=1, parallel="threads",

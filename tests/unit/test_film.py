@@ -11,7 +11,13 @@ from PIL import Image
 
 from geodesic.rendering import _film
 from geodesic.rendering._film import read_exr, write_exr
-from geodesic.rendering._preview import aces_filmic, linear_to_srgb, srgb_to_linear, tonemap, write_png
+from geodesic.rendering._preview import (
+    aces_filmic,
+    linear_to_srgb,
+    srgb_to_linear,
+    tonemap,
+    write_png,
+)
 
 
 def _channels(height=3, width=5, seed=0):

@@ -4,16 +4,16 @@ G = c = M = 1. Every test compares against an independent number: a conserved qu
 start, a straight line, or the same ray integrated in another chart.
 """
 
-import numpy as np
 import jax.numpy as jnp
+import numpy as np
 import pytest
 
 import metrics
-from geodesic.rays._beams import observer_beams, Beams
-from geodesic.ode._status import Status
-from geodesic.rays._stops import Stops
-from geodesic.ode import IntegratorSettings
 from geodesic import TraceSettings, trace
+from geodesic.ode import IntegratorSettings
+from geodesic.ode._status import Status
+from geodesic.rays._beams import Beams, observer_beams
+from geodesic.rays._stops import Stops
 
 RAYS = TraceSettings(beams=False)
 

@@ -18,10 +18,10 @@ import pytest
 import scipy.integrate
 import scipy.special
 
-from geodesic.ode._events import Event
 from geodesic.ode import IntegratorSettings, integrate, trace_batched
-from geodesic.ode._settings import RUNNING
+from geodesic.ode._events import Event
 from geodesic.ode._rk_tableaus import DOP853, DOPRI5
+from geodesic.ode._settings import RUNNING
 from geodesic.ode._status import Status
 
 # --- test problems (batched, autonomous) ---------------------------------------------------

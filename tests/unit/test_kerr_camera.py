@@ -13,8 +13,13 @@ import pytest
 from metrics import Kerr, photon_orbit_radius, spherical_photon_orbit
 from scenes import load
 from scenes._registry import names
-from scenes.cameras._camera_frames import aberrate, dngr_camera_basis, doppler_factor, \
-    relative_speed, sky_direction
+from scenes.cameras._camera_frames import (
+    aberrate,
+    dngr_camera_basis,
+    doppler_factor,
+    relative_speed,
+    sky_direction,
+)
 from scenes.cameras._kerr_camera import KerrCamera
 
 # regression rows of an independent DNGR A.1 implementation:

@@ -11,13 +11,21 @@ import numpy as np
 import pytest
 
 import metrics
-from geodesic.rays._beams import observer_beams
-from geodesic.ode import IntegratorSettings
-from geodesic.rays._stops import Stops
 from geodesic import TraceSettings, trace
-from metrics.kerr_mino import (AFFINE, DTHETA, DU, MINO_SIZE, mino_hamiltonian, mino_rhs,
-                                mino_rhs_with_tangents, mino_state_from_ray,
-                                ray_from_mino_state)
+from geodesic.ode import IntegratorSettings
+from geodesic.rays._beams import observer_beams
+from geodesic.rays._stops import Stops
+from metrics.kerr_mino import (
+    AFFINE,
+    DTHETA,
+    DU,
+    MINO_SIZE,
+    mino_hamiltonian,
+    mino_rhs,
+    mino_rhs_with_tangents,
+    mino_state_from_ray,
+    ray_from_mino_state,
+)
 
 SPIN = 0.9
 

@@ -14,7 +14,13 @@ import numpy as np
 import pytest
 
 import scenes._loader as loader
-from geodesic.rendering._base import AbstractBSDF, AbstractCamera, AbstractEmitter, AbstractShape, AbstractSky
+from geodesic.rendering._base import (
+    AbstractBSDF,
+    AbstractCamera,
+    AbstractEmitter,
+    AbstractShape,
+    AbstractSky,
+)
 from metrics import pytree_dataclass
 from scenes import _plugins
 from scenes._errors import SceneError

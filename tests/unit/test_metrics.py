@@ -19,7 +19,6 @@ import pytest
 import scipy.optimize
 
 import metrics
-from metrics import _autodiff
 from metrics import (
     AbstractMetric,
     Kerr,
@@ -27,6 +26,7 @@ from metrics import (
     Minkowski,
     MinkowskiSpherical,
     Schwarzschild,
+    _autodiff,
 )
 
 

@@ -15,12 +15,12 @@ import jax
 import numpy as np
 import pytest
 
-from geodesic.rays._backend import JaxBackend
-from geodesic.rays._backend import trace as trace_on
+from geodesic import TraceSettings, trace
 from geodesic.ode import IntegratorSettings
 from geodesic.ode._status import Status
+from geodesic.rays._backend import JaxBackend
+from geodesic.rays._backend import trace as trace_on
 from geodesic.rays._stops import Stops
-from geodesic import TraceSettings, trace
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
 from _equatorial import equatorial_beams  # noqa: E402

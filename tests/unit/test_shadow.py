@@ -1,15 +1,15 @@
 """Shadows by bisection on the ray status (HORIZON vs SKY): Synge's static-camera shadow of
 Schwarzschild and Bardeen's critical curve of Kerr (Synge 1966; Bardeen 1973). G = c = M = 1."""
 
-import numpy as np
 import jax.numpy as jnp
+import numpy as np
 import scipy.optimize
 
 import metrics
-from geodesic.rays._beams import Beams, observer_beams
-from geodesic.ode._status import Status
-from geodesic.rays._stops import Stops
 from geodesic import TraceSettings, trace
+from geodesic.ode._status import Status
+from geodesic.rays._beams import Beams, observer_beams
+from geodesic.rays._stops import Stops
 
 RAYS = TraceSettings(beams=False)
 

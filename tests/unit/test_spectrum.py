@@ -8,12 +8,26 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from geodesic.rendering._spectral import (LAMBDA_MAX, LAMBDA_MIN, cmf, film_rgb, hero_wavelengths,
-                                wavelength_pdf)
+from geodesic.rendering._spectral import (
+    LAMBDA_MAX,
+    LAMBDA_MIN,
+    cmf,
+    film_rgb,
+    hero_wavelengths,
+    wavelength_pdf,
+)
 from scenes._color import blackbody_rgb
-from scenes._spectrum import (blackbody_luminance, blackbody_spectrum, d65, emitter_coefficients,
-                              emitter_spectrum, film_rgb_of_spectrum, planck,
-                              reflectance_coefficients, sigmoid_polynomial)
+from scenes._spectrum import (
+    blackbody_luminance,
+    blackbody_spectrum,
+    d65,
+    emitter_coefficients,
+    emitter_spectrum,
+    film_rgb_of_spectrum,
+    planck,
+    reflectance_coefficients,
+    sigmoid_polynomial,
+)
 
 # mitsuba.cornell_box()'s reflectances, a saturated magenta and a near-white
 _REFLECTANCES = [(0.885809, 0.698859, 0.666422), (0.105421, 0.37798, 0.076425),

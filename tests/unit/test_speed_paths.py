@@ -64,9 +64,9 @@ def test_threads_give_bitwise_the_results_of_one_thread():
     # every field bitwise equal (parts share the compiled program; a ray's result does not
     # depend on its neighbours), and the progress callback reaches the total
     import metrics
+    from geodesic import TraceSettings, trace
     from geodesic.rays._beams import observer_beams
     from geodesic.rays._stops import Stops
-    from geodesic import TraceSettings, trace
 
     metric = metrics.Schwarzschild()
     psi = np.radians(np.linspace(20.0, 40.0, 40))

@@ -12,10 +12,18 @@ import pytest
 
 from scenes._registry import lookup
 from scenes.skies import CatalogSky, StarSky, ballesteros_temperature, read_bsc5
-from scenes.skies._ewa import (direction_from_angles, filter_integral, footprint_from_jacobian,
-                               tangent_basis)
-from scenes.skies._stars import (build_star_index, candidate_counts, euclidean_magnitudes,
-                                 star_beam_radiance)
+from scenes.skies._ewa import (
+    direction_from_angles,
+    filter_integral,
+    footprint_from_jacobian,
+    tangent_basis,
+)
+from scenes.skies._stars import (
+    build_star_index,
+    candidate_counts,
+    euclidean_magnitudes,
+    star_beam_radiance,
+)
 
 PIXEL = 5e-4  # pixel pitch (rad)
 

@@ -16,8 +16,8 @@ import pytest
 
 import geodesic
 import scenes
-from scenes.cameras import FlatEquirectangularCamera, PinholeCamera, ThinLensCamera
 from scenes.bsdfs._sampling import square_to_concentric_disk as concentric_disc
+from scenes.cameras import FlatEquirectangularCamera, PinholeCamera, ThinLensCamera
 from scenes.cameras._thin_lens import LENS_DIMENSION
 
 FOV = math.radians(50.0)

@@ -17,10 +17,10 @@ import jax
 import numpy as np
 import pytest
 
-from geodesic.runtime import _compile_clock, _parallel, _workers
-from geodesic.rays._stops import LevelSet, Stops
 from geodesic import TraceSettings, trace
+from geodesic.rays._stops import LevelSet, Stops
 from geodesic.rays._trace import trace_part
+from geodesic.runtime import _compile_clock, _parallel, _workers
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
 from _equatorial import equatorial_beams  # noqa: E402

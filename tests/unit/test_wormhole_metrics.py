@@ -13,8 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from geodesic.ode._events import Event
 from geodesic.ode import IntegratorSettings, integrate
+from geodesic.ode._events import Event
 from metrics import AbstractMetric
 from metrics._wormhole import LENSING_WIDTH_PER_MASS, DnegWormhole, EllisWormhole
 
