@@ -69,8 +69,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--spin", type=float, default=0.9)
-    parser.add_argument("--torch-threads", type=int, default=1,
-                        help="torch intra-op threads (default 1: see the module docstring)")
+    parser.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        help="torch intra-op threads (default 1: see the module docstring)",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(args.torch_threads)
     metric = metrics.Kerr(spin=args.spin)
@@ -86,8 +90,10 @@ def main(argv=None):
         print(f"{label:20s} {seconds:8.2f} s  {1e6 * seconds / n:9.1f} us/ray")
     steps_jax = hits["jax"].steps.astype(float)
     steps_torch = hits["torch"].steps.astype(float)
-    print(f"steps per ray: jax mean {steps_jax.mean():.0f} max {steps_jax.max():.0f}; "
-          f"torch (shared) mean {steps_torch.mean():.0f} max {steps_torch.max():.0f}")
+    print(
+        f"steps per ray: jax mean {steps_jax.mean():.0f} max {steps_jax.max():.0f}; "
+        f"torch (shared) mean {steps_torch.mean():.0f} max {steps_torch.max():.0f}"
+    )
     same = np.mean(hits["jax"].status == hits["torch"].status)
     print(f"statuses agree on {100 * same:.2f}% of rays")
     print(f"ratio torch / jax (compiled): {timings['torch'] / timings['jax']:.1f}")

@@ -42,15 +42,23 @@ def main() -> None:
     parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--spp", type=int, default=64)
     args = parser.parse_args()
-    scene = scenes.load("cornell_box", overrides=[f"camera.width={args.size}",
-                                                  f"camera.height={args.size}",
-                                                  f"render.spp={args.spp}"])
+    scene = scenes.load(
+        "cornell_box",
+        overrides=[
+            f"camera.width={args.size}",
+            f"camera.height={args.size}",
+            f"render.spp={args.spp}",
+        ],
+    )
     baseline = _primary_ray_baseline(scene)
     image = render(scene)
     meta = image.metadata
     trace_seconds = meta["render_seconds"] - meta["compile_seconds"]
     result = {
-        "scene": "cornell_box", "size": args.size, "spp": args.spp, "paths": meta["paths"],
+        "scene": "cornell_box",
+        "size": args.size,
+        "spp": args.spp,
+        "paths": meta["paths"],
         "compile_seconds": round(meta["compile_seconds"], 2),
         "render_seconds_without_compile": round(trace_seconds, 2),
         "paths_per_second": round(meta["paths"] / trace_seconds),

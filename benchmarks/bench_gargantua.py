@@ -35,8 +35,10 @@ from scenes import load  # noqa: E402
 try:
     from geodesic.runtime import worker_pids  # noqa: E402
 except ImportError:  # an engine without worker processes (a same-run baseline)
+
     def worker_pids():
         return []
+
 
 from _proc import proc_field  # noqa: E402  (benchmarks/ is the script's folder)
 
@@ -49,20 +51,32 @@ def parse_size(text):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH",
-                        help="frame size (default 1280x720)")
+    parser.add_argument(
+        "--size",
+        type=parse_size,
+        default=(1280, 720),
+        metavar="WxH",
+        help="frame size (default 1280x720)",
+    )
     parser.add_argument("--spp", type=int, default=1)
     parser.add_argument("--preset", default="gargantua")
     parser.add_argument("--no-beams", action="store_true", help="point-sampled sky instead")
-    parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY.PATH=VALUE", help="extra scene overrides")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="extra scene overrides",
+    )
     opts = parser.parse_args()
     width, height = opts.size
     common = [f"render.spp={opts.spp}", f"render.beams={str(not opts.no_beams).lower()}"]
     common += opts.overrides
 
-    scene = load(opts.preset, overrides=common + [f"camera.width={width}",
-                                                   f"camera.height={height}"])
+    scene = load(
+        opts.preset, overrides=common + [f"camera.width={width}", f"camera.height={height}"]
+    )
     t0 = time.perf_counter()
     first = render(scene)
     t_first = time.perf_counter() - t0
@@ -75,17 +89,27 @@ def main():
     hist = ", ".join(f"{s}:{c}" for s, c in zip(status, counts))
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     workers = [proc_field(pid, "VmHWM") for pid in worker_pids()]
-    print(f"{opts.preset}: {width}x{height}, {opts.spp} spp, beams {not opts.no_beams}, "
-          f"{jax.device_count()} {jax.default_backend()} device(s)")
-    print(f"first frame (compile + frame): {t_first:6.2f} s -> compile {t_compile:.2f} s "
-          f"(jax's compile events: {first.metadata.get('compile_seconds', float('nan')):.2f} s)")
+    print(
+        f"{opts.preset}: {width}x{height}, {opts.spp} spp, beams {not opts.no_beams}, "
+        f"{jax.device_count()} {jax.default_backend()} device(s)"
+    )
+    print(
+        f"first frame (compile + frame): {t_first:6.2f} s -> compile {t_compile:.2f} s "
+        f"(jax's compile events: {first.metadata.get('compile_seconds', float('nan')):.2f} s)"
+    )
     print(f"frame wall time:              {t_run:8.2f} s  ({t_run / 60:.2f} min; target < 2 min)")
     print(f"per beam:                     {1e6 * t_run / n:8.1f} us  ({n} beams)")
-    print(f"steps per pixel (mean, all segments): {image.channels['steps'].mean():.0f}; "
-          f"status {hist}")
-    print(f"peak memory (maxrss):         {rss:8.0f} MiB" + (
-        ", workers' " + " + ".join(f"{w:.0f}" for w in workers if w is not None) + " MiB"
-        if workers else ""))
+    print(
+        f"steps per pixel (mean, all segments): {image.channels['steps'].mean():.0f}; status {hist}"
+    )
+    print(
+        f"peak memory (maxrss):         {rss:8.0f} MiB"
+        + (
+            ", workers' " + " + ".join(f"{w:.0f}" for w in workers if w is not None) + " MiB"
+            if workers
+            else ""
+        )
+    )
 
 
 if __name__ == "__main__":

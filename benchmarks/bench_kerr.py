@@ -87,15 +87,21 @@ def compare(hits, ref, rows, bound=1e-6):
     angle = np.where(cos > 0.99, 2 * np.arcsin(np.minimum(chord / 2, 1.0)), np.arccos(cos))
     angle, footprint = angle[both], np.asarray(ref.beam_major)[both]
     over = angle > bound
-    out = dict(angle=float(angle.max()) if both.any() else 0.0,
-               mismatches=int(np.sum(status != status_ref)), sky=int(both.sum()),
-               over=int(over.sum()),
-               over_footprint=float(footprint[over].min()) if over.any() else float("nan"),
-               relative=float(np.max(angle / footprint)) if both.any() else 0.0, beam=0.0)
+    out = dict(
+        angle=float(angle.max()) if both.any() else 0.0,
+        mismatches=int(np.sum(status != status_ref)),
+        sky=int(both.sum()),
+        over=int(over.sum()),
+        over_footprint=float(footprint[over].min()) if over.any() else float("nan"),
+        relative=float(np.max(angle / footprint)) if both.any() else 0.0,
+        beam=0.0,
+    )
     if np.any(np.asarray(hits.beam_major)[rows][both] != 0):
         # sky rays only: horizon rays carry zero axes (0/0)
-        rel = [np.abs(np.asarray(getattr(hits, k))[rows][both] / np.asarray(getattr(ref, k))[both]
-                      - 1) for k in ("beam_major", "beam_minor")]
+        rel = [
+            np.abs(np.asarray(getattr(hits, k))[rows][both] / np.asarray(getattr(ref, k))[both] - 1)
+            for k in ("beam_major", "beam_minor")
+        ]
         out["beam"] = float(np.nanmax(np.concatenate(rel)))
     return out
 
@@ -110,15 +116,21 @@ def timed_trace(metric, beams, stops, settings):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=512)
-    parser.add_argument("--rtol", type=float, default=None,
-                        help="default: the render settings' (RENDER_TRACE_SETTINGS)")
-    parser.add_argument("--locate", action="store_true",
-                        help="locate the sky and horizon crossings (root search)")
+    parser.add_argument(
+        "--rtol",
+        type=float,
+        default=None,
+        help="default: the render settings' (RENDER_TRACE_SETTINGS)",
+    )
+    parser.add_argument(
+        "--locate", action="store_true", help="locate the sky and horizon crossings (root search)"
+    )
     parser.add_argument("--flow", default=None, help="auto | mino | hamiltonian")
     parser.add_argument("--method", default=None, help="dopri5 | dop853")
     parser.add_argument("--deviation-weight", type=float, default=None)
-    parser.add_argument("--max-step-fraction", type=float, default=-1.0,
-                        help="negative: the default; 0: no cap")
+    parser.add_argument(
+        "--max-step-fraction", type=float, default=-1.0, help="negative: the default; 0: no cap"
+    )
     parser.add_argument("--event-tol", type=float, default=None)
     parser.add_argument("--slots", type=int, default=1024)
     parser.add_argument("--chunk", type=int, default=None)
@@ -126,13 +138,25 @@ def main():
     parser.add_argument("--ref-rtol", type=float, default=1e-12)
     parser.add_argument("--no-beams", action="store_true")
     parser.add_argument("--no-reference", action="store_true")
-    parser.add_argument("--parallel", default=None, choices=("threads", "processes"),
-                        help="how the parts run (default: the render settings')")
-    parser.add_argument("--threads", type=int, default=None,
-                        help="parts traced at once (default: the render settings')")
-    parser.add_argument("--refine-footprint", type=float, default=None,
-                        help="retrace sky beams with a wider footprint (rad) at a tighter "
-                             "tolerance (TraceSettings.refine_footprint; beams only)")
+    parser.add_argument(
+        "--parallel",
+        default=None,
+        choices=("threads", "processes"),
+        help="how the parts run (default: the render settings')",
+    )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="parts traced at once (default: the render settings')",
+    )
+    parser.add_argument(
+        "--refine-footprint",
+        type=float,
+        default=None,
+        help="retrace sky beams with a wider footprint (rad) at a tighter "
+        "tolerance (TraceSettings.refine_footprint; beams only)",
+    )
     opts = parser.parse_args()
 
     metric = metrics.Kerr(spin=0.9)
@@ -173,13 +197,15 @@ def main():
     sample = jax.tree_util.tree_map(lambda a: a[rows], beams)
     kinds = [("ray", False)] + ([] if opts.no_beams else [("beam", True)])
     ref = None
-    print(f"Kerr a=0.9, r=30, incl 80 deg, fov 30 deg, {opts.size}x{opts.size} = {n} pixels, "
-          f"r_escape 1000, flow {base.flow}, rtol {base.integrator.rtol:g}, atol "
-          f"{base.integrator.atol:g}, deviation weight {base.deviation_error_weight:g}, "
-          f"max step fraction {base.max_step_fraction}, slots {base.slots}, chunk "
-          f"{base.chunk}, sky/horizon located {base.locate_sky_and_horizon}, {base.threads} "
-          f"{base.parallel}, refine footprint {base.refine_footprint}, "
-          f"{jax.device_count()} device(s)")
+    print(
+        f"Kerr a=0.9, r=30, incl 80 deg, fov 30 deg, {opts.size}x{opts.size} = {n} pixels, "
+        f"r_escape 1000, flow {base.flow}, rtol {base.integrator.rtol:g}, atol "
+        f"{base.integrator.atol:g}, deviation weight {base.deviation_error_weight:g}, "
+        f"max step fraction {base.max_step_fraction}, slots {base.slots}, chunk "
+        f"{base.chunk}, sky/horizon located {base.locate_sky_and_horizon}, {base.threads} "
+        f"{base.parallel}, refine footprint {base.refine_footprint}, "
+        f"{jax.device_count()} device(s)"
+    )
     for name, with_beams in kinds:
         settings = TraceSettings(**{**base.__dict__, "beams": with_beams})
         # the first call compiles for this many rays (the on-device queue's length is part
@@ -190,29 +216,52 @@ def main():
         steps = np.asarray(hits.steps) + np.asarray(hits.rejected)
         status, counts = np.unique(np.asarray(hits.status), return_counts=True)
         hist = ", ".join(f"{int(s)}:{int(c)}" for s, c in zip(status, counts))
-        print(f"{name:5s}: first call {t_first:6.2f} s (compile + {warm}), then {t_wall:7.2f} s "
-              f"wall -> {1e6 * t_wall / n:8.1f} us per {name} ({1e6 * t_cpu / n:8.1f} us CPU); "
-              f"steps mean {steps.mean():.1f} max {steps.max()}; status {hist}", flush=True)
+        print(
+            f"{name:5s}: first call {t_first:6.2f} s (compile + {warm}), then {t_wall:7.2f} s "
+            f"wall -> {1e6 * t_wall / n:8.1f} us per {name} ({1e6 * t_cpu / n:8.1f} us CPU); "
+            f"steps mean {steps.mean():.1f} max {steps.max()}; status {hist}",
+            flush=True,
+        )
         if opts.no_reference:
             continue
         if ref is None:  # with beams for both: the rays' footprints on the sky
-            ref = trace(metric, sample, stops, TraceSettings(
-                integrator=IntegratorSettings(rtol=opts.ref_rtol, atol=opts.ref_rtol * 1e-2),
-                flow="hamiltonian", beams=True, deviation_error_weight=1.0))
+            ref = trace(
+                metric,
+                sample,
+                stops,
+                TraceSettings(
+                    integrator=IntegratorSettings(rtol=opts.ref_rtol, atol=opts.ref_rtol * 1e-2),
+                    flow="hamiltonian",
+                    beams=True,
+                    deviation_error_weight=1.0,
+                ),
+            )
         acc = compare(hits, ref, rows)
-        print(f"       vs Hamiltonian rtol {opts.ref_rtol:g} on {len(rows)} pixels: sky "
-              f"direction max error {acc['angle']:.2e} rad, {acc['over']} of {acc['sky']} sky "
-              f"rays over 1e-6 rad" + (f" (their footprints on the sky >= "
-                                        f"{acc['over_footprint']:.3g} rad)" if acc["over"] else "")
-              + f", max error / footprint {acc['relative']:.2e}, status mismatches "
-              f"{acc['mismatches']}"
-              + (f", beam axes max rel error {acc['beam']:.2e}" if with_beams else ""), flush=True)
+        print(
+            f"       vs Hamiltonian rtol {opts.ref_rtol:g} on {len(rows)} pixels: sky "
+            f"direction max error {acc['angle']:.2e} rad, {acc['over']} of {acc['sky']} sky "
+            f"rays over 1e-6 rad"
+            + (
+                f" (their footprints on the sky >= {acc['over_footprint']:.3g} rad)"
+                if acc["over"]
+                else ""
+            )
+            + f", max error / footprint {acc['relative']:.2e}, status mismatches "
+            f"{acc['mismatches']}"
+            + (f", beam axes max rel error {acc['beam']:.2e}" if with_beams else ""),
+            flush=True,
+        )
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     workers = [proc_field(pid, "VmHWM") for pid in worker_pids()]
     shutdown_workers()
-    print(f"peak memory (maxrss) {rss:.0f} MiB" + (
-        ", workers' " + " + ".join(f"{w:.0f}" for w in workers if w is not None) + " MiB"
-        if workers else ""))
+    print(
+        f"peak memory (maxrss) {rss:.0f} MiB"
+        + (
+            ", workers' " + " + ".join(f"{w:.0f}" for w in workers if w is not None) + " MiB"
+            if workers
+            else ""
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -45,11 +45,12 @@ def main():
     parser.add_argument("--height", type=int, default=1080)
     parser.add_argument("--frames", type=int, default=2, help="warm frames to time")
     parser.add_argument(
-        "--image-skies", action="store_true",
-        help="two generated 2048 x 1024 EXR panoramas instead of the procedural skies")
+        "--image-skies",
+        action="store_true",
+        help="two generated 2048 x 1024 EXR panoramas instead of the procedural skies",
+    )
     opts = parser.parse_args()
-    overrides = [f"camera.width={opts.width}", f"camera.height={opts.height}",
-                 "render.beams=true"]
+    overrides = [f"camera.width={opts.width}", f"camera.height={opts.height}", "render.beams=true"]
     with tempfile.TemporaryDirectory() as folder:
         tree = None
         if opts.image_skies:
@@ -60,16 +61,22 @@ def main():
                 write_exr(path, {c: rgb[..., i] for i, c in enumerate("RGB")}, {})
                 paths.append(str(path))
             tree = scenes.load("interstellar_wormhole").source
-            tree["sky"] = {"upper": {"type": "image", "path": paths[0]},
-                           "lower": {"type": "image", "path": paths[1]}}
+            tree["sky"] = {
+                "upper": {"type": "image", "path": paths[0]},
+                "lower": {"type": "image", "path": paths[1]},
+            }
         scene = scenes.load(tree or "interstellar_wormhole", overrides=overrides)
         sky_kind = "image" if opts.image_skies else "procedural (stars / grid)"
-        print(f"interstellar_wormhole {opts.width}x{opts.height}, beams, {sky_kind} skies, "
-              f"{jax.device_count()} {jax.devices()[0].platform} device(s)")
+        print(
+            f"interstellar_wormhole {opts.width}x{opts.height}, beams, {sky_kind} skies, "
+            f"{jax.device_count()} {jax.devices()[0].platform} device(s)"
+        )
         t0 = time.perf_counter()
         table, table_seconds = spherical_table_for(scene.spacetime, scene.camera)
-        print(f"table: {table_seconds:.2f} s ({table.n_nodes} nodes); "
-              f"{time.perf_counter() - t0:.2f} s with the call")
+        print(
+            f"table: {table_seconds:.2f} s ({table.n_nodes} nodes); "
+            f"{time.perf_counter() - t0:.2f} s with the call"
+        )
         t0 = time.perf_counter()
         image = geodesic.render(scene)
         print(f"first frame (compile + render): {time.perf_counter() - t0:.2f} s")
@@ -82,9 +89,11 @@ def main():
         hist = ", ".join(f"{int(s)}:{int(c)}" for s, c in zip(status, counts))
         n = opts.width * opts.height
         best = min(times)
-        print(f"per frame (table cached, compiled): best {best:.2f} s, mean "
-              f"{np.mean(times):.2f} s over {len(times)} -> {1e6 * best / n:.2f} us per pixel; "
-              f"status {hist}")
+        print(
+            f"per frame (table cached, compiled): best {best:.2f} s, mean "
+            f"{np.mean(times):.2f} s over {len(times)} -> {1e6 * best / n:.2f} us per pixel; "
+            f"status {hist}"
+        )
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak memory (maxrss) {rss:.0f} MiB")
 

@@ -115,8 +115,7 @@ class AbstractMetric(abc.ABC):
     def escaped(self, x_up, p_down, r_escape):
         """True where r > r_escape and the ray moves outward (dr/dlambda > 0), shape (*b,)."""
         xp = namespace(x_up)
-        return xp.logical_and(self.radius(x_up) > r_escape,
-                              self.radial_velocity(x_up, p_down) > 0)
+        return xp.logical_and(self.radius(x_up) > r_escape, self.radial_velocity(x_up, p_down) > 0)
 
     # ----------------------------------------------------------------------------- observers
     def static_tetrad(self, x_up):

@@ -47,8 +47,9 @@ def cartesian_from_spherical(x_sph):
     """(t, r, theta, phi) -> (t, x, y, z), shape (*b, 4)."""
     xp = namespace(x_sph)
     t, r, theta, phi = (x_sph[..., i] for i in range(4))
-    return vector(xp, [t, r * xp.sin(theta) * xp.cos(phi), r * xp.sin(theta) * xp.sin(phi),
-                       r * xp.cos(theta)])
+    return vector(
+        xp, [t, r * xp.sin(theta) * xp.cos(phi), r * xp.sin(theta) * xp.sin(phi), r * xp.cos(theta)]
+    )
 
 
 def spherical_from_cartesian(x_cart):
@@ -66,12 +67,15 @@ def cartesian_from_spherical_jacobian(x_sph):
     r, theta, phi = x_sph[..., 1], x_sph[..., 2], x_sph[..., 3]
     st, ct, sp, cp = xp.sin(theta), xp.cos(theta), xp.sin(phi), xp.cos(phi)
     zero, one = xp.zeros_like(r), xp.ones_like(r)
-    return matrix(xp, [
-        [one, zero, zero, zero],
-        [zero, st * cp, r * ct * cp, -r * st * sp],
-        [zero, st * sp, r * ct * sp, r * st * cp],
-        [zero, ct, -r * st, zero],
-    ])
+    return matrix(
+        xp,
+        [
+            [one, zero, zero, zero],
+            [zero, st * cp, r * ct * cp, -r * st * sp],
+            [zero, st * sp, r * ct * sp, r * st * cp],
+            [zero, ct, -r * st, zero],
+        ],
+    )
 
 
 # ------------------------------------------------------------------------------ Kerr-Schild
@@ -119,12 +123,15 @@ def kerr_schild_from_boyer_lindquist(x_bl, mass, spin, ingoing=True):
     big_t, big_phi = _horizon_logs(r, mass, spin)
     t_ks, phi_ks = t + sigma * big_t, phi + sigma * big_phi
     st = xp.sin(theta)
-    return vector(xp, [
-        t_ks,
-        st * (r * xp.cos(phi_ks) - sigma * a * xp.sin(phi_ks)),
-        st * (r * xp.sin(phi_ks) + sigma * a * xp.cos(phi_ks)),
-        r * xp.cos(theta),
-    ])
+    return vector(
+        xp,
+        [
+            t_ks,
+            st * (r * xp.cos(phi_ks) - sigma * a * xp.sin(phi_ks)),
+            st * (r * xp.sin(phi_ks) + sigma * a * xp.cos(phi_ks)),
+            r * xp.cos(theta),
+        ],
+    )
 
 
 def boyer_lindquist_from_kerr_schild(x_ks, mass, spin, ingoing=True):
@@ -157,9 +164,12 @@ def kerr_schild_from_boyer_lindquist_jacobian(x_bl, mass, spin, ingoing=True):
     dphi_ks_dr = sigma * a / delta
     zero, one = xp.zeros_like(r), xp.ones_like(r)
     # d(x, y)/d phi_KS = (-y, x); phi_KS depends on r and on phi_BL
-    return matrix(xp, [
-        [one, sigma * 2.0 * mass * r / delta, zero, zero],
-        [zero, st * cp - y * dphi_ks_dr, ct * (r * cp - sigma * a * sp), -y],
-        [zero, st * sp + x * dphi_ks_dr, ct * (r * sp + sigma * a * cp), x],
-        [zero, ct, -r * st, zero],
-    ])
+    return matrix(
+        xp,
+        [
+            [one, sigma * 2.0 * mass * r / delta, zero, zero],
+            [zero, st * cp - y * dphi_ks_dr, ct * (r * cp - sigma * a * sp), -y],
+            [zero, st * sp + x * dphi_ks_dr, ct * (r * sp + sigma * a * cp), x],
+            [zero, ct, -r * st, zero],
+        ],
+    )

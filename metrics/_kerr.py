@@ -55,8 +55,14 @@ def kerr_lapse_shift(r, theta, a, mass=1.0):
     sigma2 = (r**2 + a**2) ** 2 - a**2 * delta * xp.sin(theta) ** 2
     rho, sigma = xp.sqrt(rho2), xp.sqrt(sigma2)
     alpha = rho * xp.sqrt(xp.maximum(delta, 0.0)) / sigma
-    return KerrLapseShift(alpha=alpha, omega=2.0 * mass * a * r / sigma2,
-                          varpi=sigma * xp.sin(theta) / rho, rho=rho, delta=delta, sigma=sigma)
+    return KerrLapseShift(
+        alpha=alpha,
+        omega=2.0 * mass * a * r / sigma2,
+        varpi=sigma * xp.sin(theta) / rho,
+        rho=rho,
+        delta=delta,
+        sigma=sigma,
+    )
 
 
 @pytree_dataclass
@@ -114,10 +120,15 @@ class Kerr(AbstractMetric):
         g_tt = -(1.0 - 2.0 * m * r / rho2)
         g_tphi = -2.0 * m * a * r * s2 / rho2
         g_phiphi = (r**2 + a**2 + 2.0 * m * a**2 * r * s2 / rho2) * s2
-        return matrix(xp, [[g_tt, zero, zero, g_tphi],
-                           [zero, rho2 / delta, zero, zero],
-                           [zero, zero, rho2, zero],
-                           [g_tphi, zero, zero, g_phiphi]])
+        return matrix(
+            xp,
+            [
+                [g_tt, zero, zero, g_tphi],
+                [zero, rho2 / delta, zero, zero],
+                [zero, zero, rho2, zero],
+                [g_tphi, zero, zero, g_phiphi],
+            ],
+        )
 
     def g_uu(self, x_up):
         """Closed-form inverse (MTW 33.2 raised): g^tt = -Sigma^2/(rho^2 Delta),
@@ -137,10 +148,15 @@ class Kerr(AbstractMetric):
         g_tt = -sigma2 / (rho2 * delta)
         g_tphi = -2.0 * m * a * r / (rho2 * delta)
         g_phiphi = (delta_raw - a**2 * s2) / (rho2 * delta * s2)
-        return matrix(xp, [[g_tt, zero, zero, g_tphi],
-                           [zero, delta_raw / rho2, zero, zero],
-                           [zero, zero, 1.0 / rho2, zero],
-                           [g_tphi, zero, zero, g_phiphi]])
+        return matrix(
+            xp,
+            [
+                [g_tt, zero, zero, g_tphi],
+                [zero, delta_raw / rho2, zero, zero],
+                [zero, zero, 1.0 / rho2, zero],
+                [g_tphi, zero, zero, g_phiphi],
+            ],
+        )
 
     def dg_dd(self, x_up):
         """Closed-form d_r and d_theta of the Boyer-Lindquist components (d_t = d_phi = 0)."""
@@ -167,13 +183,28 @@ class Kerr(AbstractMetric):
         dth_tt = dth_mr
         dth_tphi = -4.0 * m * a * r * sc * (r**2 + a**2) / rho4
         dth_rr = d_rho2_theta / delta
-        dth_phiphi = (2.0 * sc * (r**2 + a**2)
-                      + 4.0 * m * a**2 * r * s2 * sc * (2.0 * rho2 + a**2 * s2) / rho4)
-        d_r = matrix(xp, [[dr_tt, zero, zero, dr_tphi], [zero, dr_rr, zero, zero],
-                          [zero, zero, d_rho2_r, zero], [dr_tphi, zero, zero, dr_phiphi]])
-        d_theta = matrix(xp, [[dth_tt, zero, zero, dth_tphi], [zero, dth_rr, zero, zero],
-                              [zero, zero, d_rho2_theta, zero],
-                              [dth_tphi, zero, zero, dth_phiphi]])
+        dth_phiphi = (
+            2.0 * sc * (r**2 + a**2)
+            + 4.0 * m * a**2 * r * s2 * sc * (2.0 * rho2 + a**2 * s2) / rho4
+        )
+        d_r = matrix(
+            xp,
+            [
+                [dr_tt, zero, zero, dr_tphi],
+                [zero, dr_rr, zero, zero],
+                [zero, zero, d_rho2_r, zero],
+                [dr_tphi, zero, zero, dr_phiphi],
+            ],
+        )
+        d_theta = matrix(
+            xp,
+            [
+                [dth_tt, zero, zero, dth_tphi],
+                [zero, dth_rr, zero, zero],
+                [zero, zero, d_rho2_theta, zero],
+                [dth_tphi, zero, zero, dth_phiphi],
+            ],
+        )
         return xp.stack([zero_matrix, d_r, d_theta, zero_matrix], axis=-3)
 
     def hamiltonian_rhs(self, x_up, p_down):
@@ -199,22 +230,27 @@ class Kerr(AbstractMetric):
         big_b = a * st * p_t + p_phi / st
         big_f = delta * p_r**2 + p_theta**2 - big_a**2 / delta + big_b**2
         h = big_f / (2.0 * rho2)
-        dx_up = vector(xp, [
-            (-big_a * (r**2 + a**2) / delta + big_b * a * st) / rho2,
-            delta * p_r / rho2,
-            p_theta / rho2,
-            (-big_a * a / delta + big_b / st) / rho2,
-        ])
-        d_r_f = (d_delta * p_r**2 - 4.0 * r * p_t * big_a / delta
-                 + big_a**2 * d_delta / delta**2)
+        dx_up = vector(
+            xp,
+            [
+                (-big_a * (r**2 + a**2) / delta + big_b * a * st) / rho2,
+                delta * p_r / rho2,
+                p_theta / rho2,
+                (-big_a * a / delta + big_b / st) / rho2,
+            ],
+        )
+        d_r_f = d_delta * p_r**2 - 4.0 * r * p_t * big_a / delta + big_a**2 * d_delta / delta**2
         d_theta_f = 2.0 * big_b * ct * (a * p_t - p_phi / st**2)
         zero = xp.zeros_like(r)
-        dp_down = vector(xp, [
-            zero,
-            -(d_r_f - 4.0 * r * h) / (2.0 * rho2),
-            -(d_theta_f + 4.0 * a**2 * st * ct * h) / (2.0 * rho2),
-            zero,
-        ])
+        dp_down = vector(
+            xp,
+            [
+                zero,
+                -(d_r_f - 4.0 * r * h) / (2.0 * rho2),
+                -(d_theta_f + 4.0 * a**2 * st * ct * h) / (2.0 * rho2),
+                zero,
+            ],
+        )
         return dx_up, dp_down
 
     def conserved(self, x_up, p_down):
@@ -229,5 +265,7 @@ class Kerr(AbstractMetric):
     def to_kerr_schild(self, x_up, p_down, ingoing=True):
         """(x, p) in the Cartesian Kerr-Schild chart: x_KS = map(x_BL), p_KS = J^{-T} p_BL."""
         jac = kerr_schild_from_boyer_lindquist_jacobian(x_up, self.mass, self.spin, ingoing)
-        return (kerr_schild_from_boyer_lindquist(x_up, self.mass, self.spin, ingoing),
-                carry_covector(jac, p_down))
+        return (
+            kerr_schild_from_boyer_lindquist(x_up, self.mass, self.spin, ingoing),
+            carry_covector(jac, p_down),
+        )

@@ -86,7 +86,7 @@ def circular_orbit(r, spin, prograde=True, mass=1.0):
     sqrt_m = math.sqrt(mass) if isinstance(mass, (int, float)) else xp.sqrt(mass)
     sqrt_r = xp.sqrt(xp.asarray(r))
     r32 = sqrt_r**3
-    denominator = r ** 0.75 * xp.sqrt(r32 - 3.0 * mass * sqrt_r + 2.0 * s * a * sqrt_m)
+    denominator = r**0.75 * xp.sqrt(r32 - 3.0 * mass * sqrt_r + 2.0 * s * a * sqrt_m)
     return CircularOrbit(
         omega=s * sqrt_m / (r32 + s * a * sqrt_m),
         u_t_up=(r32 + s * a * sqrt_m) / denominator,

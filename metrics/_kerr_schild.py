@@ -88,16 +88,28 @@ class KerrSchild(AbstractMetric):
         r = self.radius(x_up)
         r2_a2 = r**2 + a**2
         f = 2.0 * self.mass * r**3 / away_from_zero(xp, r**4 + (a * z) ** 2, DENOMINATOR_FLOOR)
-        l_down = vector(xp, [xp.ones_like(r),
-                             sigma * (r * x + sigma * a * y) / r2_a2,
-                             sigma * (r * y - sigma * a * x) / r2_a2,
-                             sigma * z / r])
+        l_down = vector(
+            xp,
+            [
+                xp.ones_like(r),
+                sigma * (r * x + sigma * a * y) / r2_a2,
+                sigma * (r * y - sigma * a * x) / r2_a2,
+                sigma * z / r,
+            ],
+        )
         return f, l_down
 
     def _flat(self, xp, f):
         zero, one = xp.zeros_like(f), xp.ones_like(f)
-        return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
-                           [zero, zero, one, zero], [zero, zero, zero, one]])
+        return matrix(
+            xp,
+            [
+                [-one, zero, zero, zero],
+                [zero, one, zero, zero],
+                [zero, zero, one, zero],
+                [zero, zero, zero, one],
+            ],
+        )
 
     def g_dd(self, x_up):
         xp = namespace(x_up)
@@ -124,8 +136,15 @@ class KerrSchild(AbstractMetric):
         quantities = kerr_lapse_shift(r, xp.acos(cos_theta), self.a, self.mass)
         alpha = xp.maximum(quantities.alpha, 1e-300)
         omega = quantities.omega
-        u_up = vector(xp, [1.0 / alpha, -omega * x_up[..., 2] / alpha,
-                           omega * x_up[..., 1] / alpha, xp.zeros_like(r)])
+        u_up = vector(
+            xp,
+            [
+                1.0 / alpha,
+                -omega * x_up[..., 2] / alpha,
+                omega * x_up[..., 1] / alpha,
+                xp.zeros_like(r),
+            ],
+        )
         return gram_schmidt_tetrad(self.g_dd(x_up), u_up)
 
     def conserved(self, x_up, p_down):
@@ -140,8 +159,10 @@ class KerrSchild(AbstractMetric):
         # sin(theta) = sqrt(x^2 + y^2) / sqrt(r^2 + a^2) is exact also near the axis
         sin_theta = xp.sqrt(x**2 + y**2) / xp.sqrt(r**2 + a**2)
         sin_safe = xp.maximum(sin_theta, 1e-60)
-        p_theta = (cos_theta * (x * p_down[..., 1] + y * p_down[..., 2]) / sin_safe
-                   - r * sin_theta * p_down[..., 3])
+        p_theta = (
+            cos_theta * (x * p_down[..., 1] + y * p_down[..., 2]) / sin_safe
+            - r * sin_theta * p_down[..., 3]
+        )
         energy, l_z = out["E"], out["L_z"]
         out["Q"] = p_theta**2 + cos_theta**2 * (l_z**2 / sin_safe**2 - a**2 * energy**2)
         return out

@@ -35,8 +35,15 @@ class Minkowski(AbstractMetric):
     def g_dd(self, x_up):
         xp = namespace(x_up)
         zero, one = xp.zeros_like(x_up[..., 0]), xp.ones_like(x_up[..., 0])
-        return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
-                           [zero, zero, one, zero], [zero, zero, zero, one]])
+        return matrix(
+            xp,
+            [
+                [-one, zero, zero, zero],
+                [zero, one, zero, zero],
+                [zero, zero, one, zero],
+                [zero, zero, zero, one],
+            ],
+        )
 
     def g_uu(self, x_up):
         return self.g_dd(x_up)
@@ -62,8 +69,7 @@ class Minkowski(AbstractMetric):
         position, momentum = x_up[..., 1:], p_down[..., 1:]
         angular = xp.linalg.cross(position, momentum)
         l_z = angular[..., 2]
-        return {"E": -p_down[..., 0], "L_z": l_z,
-                "Q": xp.sum(angular**2, axis=-1) - l_z**2}
+        return {"E": -p_down[..., 0], "L_z": l_z, "Q": xp.sum(angular**2, axis=-1) - l_z**2}
 
     def chart_maps(self):
         return {"spherical": self.to_spherical}
@@ -88,8 +94,15 @@ class MinkowskiSpherical(AbstractMetric):
         xp = namespace(x_up)
         r, theta = x_up[..., 1], x_up[..., 2]
         zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
-                           [zero, zero, r**2, zero], [zero, zero, zero, (r * xp.sin(theta)) ** 2]])
+        return matrix(
+            xp,
+            [
+                [-one, zero, zero, zero],
+                [zero, one, zero, zero],
+                [zero, zero, r**2, zero],
+                [zero, zero, zero, (r * xp.sin(theta)) ** 2],
+            ],
+        )
 
     def g_uu(self, x_up):
         xp = namespace(x_up)
@@ -97,9 +110,15 @@ class MinkowskiSpherical(AbstractMetric):
         r = away_from_zero(xp, r, SIN_FLOOR)
         sin_theta = away_from_zero(xp, sincos(theta)[0], SIN_FLOOR)
         zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
-                           [zero, zero, 1.0 / r**2, zero],
-                           [zero, zero, zero, 1.0 / (r * sin_theta) ** 2]])
+        return matrix(
+            xp,
+            [
+                [-one, zero, zero, zero],
+                [zero, one, zero, zero],
+                [zero, zero, 1.0 / r**2, zero],
+                [zero, zero, zero, 1.0 / (r * sin_theta) ** 2],
+            ],
+        )
 
     def hamiltonian_rhs(self, x_up, p_down):
         """Closed form of Hamilton's equations for
@@ -116,8 +135,9 @@ class MinkowskiSpherical(AbstractMetric):
         q = p_phi * inv_st
         zero = xp.zeros_like(r)
         dx_up = vector(xp, [-p_t, p_r, p_theta / r**2, q * inv_st / r**2])
-        dp_down = vector(xp, [zero, (p_theta**2 + q**2) / r**3,
-                              q**2 * cos_theta * inv_st / r**2, zero])
+        dp_down = vector(
+            xp, [zero, (p_theta**2 + q**2) / r**3, q**2 * cos_theta * inv_st / r**2, zero]
+        )
         return dx_up, dp_down
 
     def conserved(self, x_up, p_down):
@@ -131,5 +151,7 @@ class MinkowskiSpherical(AbstractMetric):
 
     def to_cartesian(self, x_up, p_down):
         """(x, p) in the "cartesian" chart of :class:`Minkowski` (singular on the axis)."""
-        return (cartesian_from_spherical(x_up),
-                carry_covector(cartesian_from_spherical_jacobian(x_up), p_down))
+        return (
+            cartesian_from_spherical(x_up),
+            carry_covector(cartesian_from_spherical_jacobian(x_up), p_down),
+        )

@@ -14,8 +14,15 @@ import math
 
 def metric_param(default, *, doc, min=None, max=None):
     """A float metric parameter (a pytree leaf) with loader metadata."""
-    metadata = {"kind": "float", "doc": doc, "unit": None, "min": min, "max": max,
-                "choices": None, "static": False}
+    metadata = {
+        "kind": "float",
+        "doc": doc,
+        "unit": None,
+        "min": min,
+        "max": max,
+        "choices": None,
+        "static": False,
+    }
     return dataclasses.field(default=default, metadata=metadata)
 
 

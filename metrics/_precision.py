@@ -41,6 +41,10 @@ def warn_if_float32(xp) -> None:
     if _warned or not array_api_compat.is_jax_namespace(xp) or float64_enabled():
         return
     _warned = True
-    warnings.warn("metrics is computing with jax arrays in float32 because jax's float64 is "
-                  "off; call metrics.enable_float64() (import geodesic does) before making "
-                  "arrays", PrecisionWarning, stacklevel=4)
+    warnings.warn(
+        "metrics is computing with jax arrays in float32 because jax's float64 is "
+        "off; call metrics.enable_float64() (import geodesic does) before making "
+        "arrays",
+        PrecisionWarning,
+        stacklevel=4,
+    )

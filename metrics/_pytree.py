@@ -48,8 +48,10 @@ def pytree_dataclass(cls: type[_T]) -> type[_T]:
         return children, (cls, tuple(getattr(obj, name) for name in meta_fields))
 
     def flatten(obj):
-        return ([getattr(obj, name) for name in data_fields],
-                (cls, tuple(getattr(obj, name) for name in meta_fields)))
+        return (
+            [getattr(obj, name) for name in data_fields],
+            (cls, tuple(getattr(obj, name) for name in meta_fields)),
+        )
 
     def unflatten(aux, children):
         obj = object.__new__(cls)

@@ -65,10 +65,15 @@ class Schwarzschild(AbstractMetric):
         r, theta = x_up[..., 1], x_up[..., 2]
         f = self._f(xp, r)
         zero = xp.zeros_like(r)
-        return matrix(xp, [[-f, zero, zero, zero],
-                           [zero, 1.0 / away_from_zero(xp, f, DENOMINATOR_FLOOR), zero, zero],
-                           [zero, zero, r**2, zero],
-                           [zero, zero, zero, (r * xp.sin(theta)) ** 2]])
+        return matrix(
+            xp,
+            [
+                [-f, zero, zero, zero],
+                [zero, 1.0 / away_from_zero(xp, f, DENOMINATOR_FLOOR), zero, zero],
+                [zero, zero, r**2, zero],
+                [zero, zero, zero, (r * xp.sin(theta)) ** 2],
+            ],
+        )
 
     def g_uu(self, x_up):
         xp = namespace(x_up)
@@ -77,10 +82,15 @@ class Schwarzschild(AbstractMetric):
         r_safe = away_from_zero(xp, r, SIN_FLOOR)
         sin_theta = away_from_zero(xp, sincos(theta)[0], SIN_FLOOR)
         zero = xp.zeros_like(r)
-        return matrix(xp, [[-1.0 / away_from_zero(xp, f, DENOMINATOR_FLOOR), zero, zero, zero],
-                           [zero, f, zero, zero],
-                           [zero, zero, 1.0 / r_safe**2, zero],
-                           [zero, zero, zero, 1.0 / (r_safe * sin_theta) ** 2]])
+        return matrix(
+            xp,
+            [
+                [-1.0 / away_from_zero(xp, f, DENOMINATOR_FLOOR), zero, zero, zero],
+                [zero, f, zero, zero],
+                [zero, zero, 1.0 / r_safe**2, zero],
+                [zero, zero, zero, 1.0 / (r_safe * sin_theta) ** 2],
+            ],
+        )
 
     def dg_dd(self, x_up):
         xp = namespace(x_up)
@@ -91,12 +101,18 @@ class Schwarzschild(AbstractMetric):
         r_safe = away_from_zero(xp, r, DENOMINATOR_FLOOR)
         zero = xp.zeros_like(r)
         zero_matrix = matrix(xp, [[zero] * 4] * 4)
-        d_r = matrix(xp, [[-2.0 * m / r_safe**2, zero, zero, zero],
-                          [zero, -2.0 * m / r_minus_2m**2, zero, zero],
-                          [zero, zero, 2.0 * r, zero],
-                          [zero, zero, zero, 2.0 * r * st**2]])
-        d_theta = matrix(xp, [[zero] * 4, [zero] * 4, [zero] * 4,
-                              [zero, zero, zero, 2.0 * r**2 * st * ct]])
+        d_r = matrix(
+            xp,
+            [
+                [-2.0 * m / r_safe**2, zero, zero, zero],
+                [zero, -2.0 * m / r_minus_2m**2, zero, zero],
+                [zero, zero, 2.0 * r, zero],
+                [zero, zero, zero, 2.0 * r * st**2],
+            ],
+        )
+        d_theta = matrix(
+            xp, [[zero] * 4, [zero] * 4, [zero] * 4, [zero, zero, zero, 2.0 * r**2 * st * ct]]
+        )
         return xp.stack([zero_matrix, d_r, d_theta, zero_matrix], axis=-3)
 
     def hamiltonian_rhs(self, x_up, p_down):
@@ -116,8 +132,9 @@ class Schwarzschild(AbstractMetric):
         # p_phi^2 / (r^2 sin^3) the jvp's 1 / denominator^2 underflows (1e-356) to 0 * inf
         q = p_phi * inv_st
         dx_up = vector(xp, [-p_t / f, f * p_r, p_theta / r**2, q * inv_st / r**2])
-        dp_r = -0.5 * (p_t**2 * df_dr / f**2 + df_dr * p_r**2
-                       - 2.0 * p_theta**2 / r**3 - 2.0 * q**2 / r**3)
+        dp_r = -0.5 * (
+            p_t**2 * df_dr / f**2 + df_dr * p_r**2 - 2.0 * p_theta**2 / r**3 - 2.0 * q**2 / r**3
+        )
         dp_theta = q**2 * ct * inv_st / r**2
         zero = xp.zeros_like(r)
         return dx_up, vector(xp, [zero, dp_r, dp_theta, zero])
@@ -134,5 +151,7 @@ class Schwarzschild(AbstractMetric):
     def to_kerr_schild(self, x_up, p_down, ingoing=True):
         """(x, p) in the Cartesian Kerr-Schild chart of ``KerrSchild(mass, spin=0)``."""
         jac = kerr_schild_from_boyer_lindquist_jacobian(x_up, self.mass, 0.0, ingoing)
-        return (kerr_schild_from_boyer_lindquist(x_up, self.mass, 0.0, ingoing),
-                carry_covector(jac, p_down))
+        return (
+            kerr_schild_from_boyer_lindquist(x_up, self.mass, 0.0, ingoing),
+            carry_covector(jac, p_down),
+        )

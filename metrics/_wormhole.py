@@ -89,17 +89,30 @@ class AbstractSphericalWormhole(AbstractMetric):
         r, _ = self.radius_and_slope(x_up[..., 1])
         theta = x_up[..., 2]
         zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
-                           [zero, zero, r**2, zero], [zero, zero, zero, (r * xp.sin(theta)) ** 2]])
+        return matrix(
+            xp,
+            [
+                [-one, zero, zero, zero],
+                [zero, one, zero, zero],
+                [zero, zero, r**2, zero],
+                [zero, zero, zero, (r * xp.sin(theta)) ** 2],
+            ],
+        )
 
     def g_uu(self, x_up):
         xp = namespace(x_up)
         r, _ = self.radius_and_slope(x_up[..., 1])
         sin_theta = away_from_zero(xp, sincos(x_up[..., 2])[0], SIN_FLOOR)
         zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(xp, [[-one, zero, zero, zero], [zero, one, zero, zero],
-                           [zero, zero, 1.0 / r**2, zero],
-                           [zero, zero, zero, 1.0 / (r * sin_theta) ** 2]])
+        return matrix(
+            xp,
+            [
+                [-one, zero, zero, zero],
+                [zero, one, zero, zero],
+                [zero, zero, 1.0 / r**2, zero],
+                [zero, zero, zero, 1.0 / (r * sin_theta) ** 2],
+            ],
+        )
 
     def hamiltonian_rhs(self, x_up, p_down):
         """JVFT15 (A.7a-e) for any p_t (A.7 is the case p_t = -1, lambda = t):
@@ -120,8 +133,9 @@ class AbstractSphericalWormhole(AbstractMetric):
         b2_total = p_theta**2 + q**2
         dx_up = vector(xp, [-p_t, p_l, p_theta / r**2, q * inv_sin / r**2])
         zero = xp.zeros_like(r)
-        dp_down = vector(xp, [zero, b2_total * slope / r**3, q**2 * cos_theta * inv_sin / r**2,
-                              zero])
+        dp_down = vector(
+            xp, [zero, b2_total * slope / r**3, q**2 * cos_theta * inv_sin / r**2, zero]
+        )
         return dx_up, dp_down
 
     # --------------------------------------------------------------------------- stop tests
@@ -159,8 +173,11 @@ class AbstractSphericalWormhole(AbstractMetric):
         """E = -p_t, L_z = b = p_phi and B2 = p_theta^2 + p_phi^2 / sin^2 theta."""
         xp = namespace(x_up, p_down)
         sin_theta = away_from_zero(xp, xp.sin(x_up[..., 2]), SIN_FLOOR)
-        return {"E": -p_down[..., 0], "L_z": p_down[..., 3],
-                "B2": p_down[..., 2] ** 2 + (p_down[..., 3] / sin_theta) ** 2}
+        return {
+            "E": -p_down[..., 0],
+            "L_z": p_down[..., 3],
+            "B2": p_down[..., 2] ** 2 + (p_down[..., 3] / sin_theta) ** 2,
+        }
 
     def apparent_disc_radius(self, l_camera):
         """Angular radius psi_edge = arcsin(rho / r(l_c)) of the wormhole's disc seen by a static
@@ -169,6 +186,7 @@ class AbstractSphericalWormhole(AbstractMetric):
         r_c, _ = self.radius_and_slope(l_camera)
         xp = namespace(r_c)
         return xp.asin(xp.minimum(self.throat_radius / r_c, 1.0))
+
 
 def _check_positive(name, value, allow_zero=False):
     v = float(value)
@@ -193,15 +211,16 @@ class DnegWormhole(AbstractSphericalWormhole):
     """
 
     throat_radius: float = metric_param(1.0, doc="throat radius rho", min=0.0)
-    half_length: float = metric_param(0.005, doc="half-length a of the cylindrical interior",
-                                      min=0.0)
-    lensing_mass: float = metric_param(0.05 / LENSING_WIDTH_PER_MASS,
-                                       doc="lensing mass M (W = 1.42953 M)", min=0.0)
+    half_length: float = metric_param(
+        0.005, doc="half-length a of the cylindrical interior", min=0.0
+    )
+    lensing_mass: float = metric_param(
+        0.05 / LENSING_WIDTH_PER_MASS, doc="lensing mass M (W = 1.42953 M)", min=0.0
+    )
 
     @classmethod
     def create(cls, throat_radius=1.0, half_length=0.005, lensing_mass=0.05 / 1.42953):
-        out = cls(throat_radius=throat_radius, half_length=half_length,
-                  lensing_mass=lensing_mass)
+        out = cls(throat_radius=throat_radius, half_length=half_length, lensing_mass=lensing_mass)
         out.validate()
         return out
 
@@ -238,8 +257,11 @@ class DnegWormhole(AbstractSphericalWormhole):
         # overflow of x^2)
         x_abs = xp.abs(x)
         x_big = xp.maximum(x_abs, 1.0)
-        half_log = xp.where(x_abs > 1.0, xp.log(x_big) + 0.5 * xp.log1p(1.0 / x_big / x_big),
-                            0.5 * xp.log1p(xp.minimum(x_abs, 1.0) ** 2))
+        half_log = xp.where(
+            x_abs > 1.0,
+            xp.log(x_big) + 0.5 * xp.log1p(1.0 / x_big / x_big),
+            0.5 * xp.log1p(xp.minimum(x_abs, 1.0) ** 2),
+        )
         arctan_x = xp.atan(x)
         r_dneg = self.throat_radius + (2.0 / math.pi) * v * arctan_x - self.lensing_mass * half_log
         slope_dneg = sign * (2.0 / math.pi) * arctan_x
@@ -248,8 +270,10 @@ class DnegWormhole(AbstractSphericalWormhole):
         r_out = xp.where(thin, self.throat_radius + v, r_dneg)
         slope_out = xp.where(thin, sign, slope_dneg)
         cylinder = piece == 0
-        return (xp.where(cylinder, self.throat_radius + 0.0 * l, r_out),
-                xp.where(cylinder, 0.0 * l, slope_out))
+        return (
+            xp.where(cylinder, self.throat_radius + 0.0 * l, r_out),
+            xp.where(cylinder, 0.0 * l, slope_out),
+        )
 
 
 @pytree_dataclass
@@ -264,8 +288,7 @@ class EllisWormhole(AbstractSphericalWormhole):
     """
 
     throat_radius: float = metric_param(1.0, doc="throat radius rho", min=0.0)
-    half_length: float = metric_param(0.0, doc="half-length a of a cylindrical interior",
-                                      min=0.0)
+    half_length: float = metric_param(0.0, doc="half-length a of a cylindrical interior", min=0.0)
 
     @classmethod
     def create(cls, throat_radius=1.0, half_length=0.0):
@@ -283,5 +306,7 @@ class EllisWormhole(AbstractSphericalWormhole):
         v = sign * l - self.half_length
         r = xp.sqrt(self.throat_radius**2 + v**2)
         cylinder = piece == 0
-        return (xp.where(cylinder, self.throat_radius + 0.0 * l, r),
-                xp.where(cylinder, 0.0 * l, sign * v / r))
+        return (
+            xp.where(cylinder, self.throat_radius + 0.0 * l, r),
+            xp.where(cylinder, 0.0 * l, sign * v / r),
+        )

@@ -43,8 +43,9 @@ def gradient_of_sum(fn, x):
     autograd (the outer gradient with respect to metric parameters)."""
     n = x.shape[-1]
     eye = torch.eye(n, dtype=x.dtype, device=x.device)
-    columns = [torch.func.jvp(fn, (x,), (torch.broadcast_to(eye[k], x.shape),))[1]
-               for k in range(n)]
+    columns = [
+        torch.func.jvp(fn, (x,), (torch.broadcast_to(eye[k], x.shape),))[1] for k in range(n)
+    ]
     return torch.stack(columns, dim=-1)
 
 

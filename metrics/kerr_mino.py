@@ -100,26 +100,30 @@ def mino_rhs(y, mass, a):
     inv_u2 = 1.0 / away_from_zero(xp, u2, DENOMINATOR_FLOOR)
     inv_s2 = 1.0 / (st * st)
     zero = xp.zeros_like(u)
-    return vector(xp, [
-        (inv_u2 + a * a) * p_over_delta - a * (a * energy * st * st - l_z),
-        du,
-        dtheta,
-        a * (p_scaled + du) * inv_delta - a * energy + l_z * inv_s2,  # psi: see above
-        u * (2.0 * b * p_scaled - k * (1.0 - 3.0 * mass * u + 2.0 * a * a * u2)),
-        ct * (l_z * l_z * inv_s2 / st - a * a * energy * energy * st),
-        zero,
-        zero,
-        zero,
-        inv_u2 + (a * ct) ** 2,
-    ])
+    return vector(
+        xp,
+        [
+            (inv_u2 + a * a) * p_over_delta - a * (a * energy * st * st - l_z),
+            du,
+            dtheta,
+            a * (p_scaled + du) * inv_delta - a * energy + l_z * inv_s2,  # psi: see above
+            u * (2.0 * b * p_scaled - k * (1.0 - 3.0 * mass * u + 2.0 * a * a * u2)),
+            ct * (l_z * l_z * inv_s2 / st - a * a * energy * energy * st),
+            zero,
+            zero,
+            zero,
+            inv_u2 + (a * ct) ** 2,
+        ],
+    )
 
 
 def mino_position(y, mass, a):
     """x_up (*b, 4) = (t, 1/u, theta, phi = psi + a F) of Mino-time states y (*b, 10)."""
     xp = namespace(y)
     u = away_from_zero(xp, y[..., U], DENOMINATOR_FLOOR)
-    return vector(xp, [y[..., T], 1.0 / u, y[..., THETA], y[..., PHI] + horizon_phase(
-        y[..., U], mass, a)])
+    return vector(
+        xp, [y[..., T], 1.0 / u, y[..., THETA], y[..., PHI] + horizon_phase(y[..., U], mass, a)]
+    )
 
 
 def mino_state_from_ray(x_up, p_down, mass, a, affine=None):
@@ -127,16 +131,16 @@ def mino_state_from_ray(x_up, p_down, mass, a, affine=None):
     parameter 0 unless ``affine`` (*b,) is given."""
     xp = namespace(x_up, p_down)
     r, theta = x_up[..., 1], x_up[..., 2]
-    energy, p_r, p_theta, l_z = (-p_down[..., 0], p_down[..., 1], p_down[..., 2],
-                                 p_down[..., 3])
+    energy, p_r, p_theta, l_z = (-p_down[..., 0], p_down[..., 1], p_down[..., 2], p_down[..., 3])
     st = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
     u = 1.0 / away_from_zero(xp, r, DENOMINATOR_FLOOR)
     delta_scaled = 1.0 - 2.0 * mass * u + a * a * u * u
     k = p_theta**2 + (l_z / st - a * energy * st) ** 2
     lam = xp.zeros_like(r) if affine is None else affine
     psi = x_up[..., 3] - horizon_phase(u, mass, a)
-    return vector(xp, [x_up[..., 0], u, theta, psi, -delta_scaled * p_r, p_theta,
-                       energy, l_z, k, lam])
+    return vector(
+        xp, [x_up[..., 0], u, theta, psi, -delta_scaled * p_r, p_theta, energy, l_z, k, lam]
+    )
 
 
 def ray_from_mino_state(y, mass, a):
@@ -195,22 +199,29 @@ def mino_rhs_with_tangents(y, tangents, mass, a):
     radial_force = 2.0 * b * p_scaled - k * g_u
     polar_h = l_z * l_z * inv_s2 * inv_s - a2 * energy * energy * st
     zero = xp.zeros_like(u_raw)
-    f = vector(xp, [
-        (inv_u2 + a2) * p_over_delta - a * (a * energy * st * st - l_z),
-        du,
-        dtheta,
-        a * (p_scaled + du) * inv_delta - a * energy + l_z * inv_s2,
-        u_raw * radial_force,
-        ct * polar_h,
-        zero,
-        zero,
-        zero,
-        inv_u2 + a2 * ct * ct,
-    ])
+    f = vector(
+        xp,
+        [
+            (inv_u2 + a2) * p_over_delta - a * (a * energy * st * st - l_z),
+            du,
+            dtheta,
+            a * (p_scaled + du) * inv_delta - a * energy + l_z * inv_s2,
+            u_raw * radial_force,
+            ct * polar_h,
+            zero,
+            zero,
+            zero,
+            inv_u2 + a2 * ct * ct,
+        ],
+    )
     out = []
     for tangent in tangents:
-        d_u, d_theta, d_du, d_dtheta = (tangent[..., U], tangent[..., THETA], tangent[..., DU],
-                                        tangent[..., DTHETA])
+        d_u, d_theta, d_du, d_dtheta = (
+            tangent[..., U],
+            tangent[..., THETA],
+            tangent[..., DU],
+            tangent[..., DTHETA],
+        )
         d_e, d_l, d_k = tangent[..., E], tangent[..., L], tangent[..., K]
         d_b = a * (a * d_e - d_l)
         d_p = d_e + d_b * u2 + 2.0 * b * u_raw * d_u
@@ -219,21 +230,32 @@ def mino_rhs_with_tangents(y, tangents, mass, a):
         d_inv_u2 = -2.0 * inv_u2 * inv_u * d_u
         d_inv_s2 = -2.0 * inv_s2 * inv_s * ct * d_theta
         d_g = (4.0 * a2 * u_raw - 3.0 * mass) * d_u
-        d_h = (2.0 * l_z * d_l * inv_s2 * inv_s - 3.0 * l_z * l_z * inv_s2 * inv_s2 * ct * d_theta
-               - a2 * (2.0 * energy * d_e * st + energy * energy * ct * d_theta))
-        out.append(vector(xp, [
-            d_inv_u2 * p_over_delta + (inv_u2 + a2) * d_pod
-            - a * (a * d_e * st * st + 2.0 * a * energy * st * ct * d_theta - d_l),
-            d_du,
-            d_dtheta,
-            a * (d_pod + (d_du - du * inv_delta * d_delta) * inv_delta) - a * d_e
-            + d_l * inv_s2 + l_z * d_inv_s2,
-            d_u * radial_force + u_raw * (2.0 * d_b * p_scaled + 2.0 * b * d_p - d_k * g_u
-                                          - k * d_g),
-            -st * d_theta * polar_h + ct * d_h,
-            zero,
-            zero,
-            zero,
-            d_inv_u2 - 2.0 * a2 * ct * st * d_theta,
-        ]))
+        d_h = (
+            2.0 * l_z * d_l * inv_s2 * inv_s
+            - 3.0 * l_z * l_z * inv_s2 * inv_s2 * ct * d_theta
+            - a2 * (2.0 * energy * d_e * st + energy * energy * ct * d_theta)
+        )
+        out.append(
+            vector(
+                xp,
+                [
+                    d_inv_u2 * p_over_delta
+                    + (inv_u2 + a2) * d_pod
+                    - a * (a * d_e * st * st + 2.0 * a * energy * st * ct * d_theta - d_l),
+                    d_du,
+                    d_dtheta,
+                    a * (d_pod + (d_du - du * inv_delta * d_delta) * inv_delta)
+                    - a * d_e
+                    + d_l * inv_s2
+                    + l_z * d_inv_s2,
+                    d_u * radial_force
+                    + u_raw * (2.0 * d_b * p_scaled + 2.0 * b * d_p - d_k * g_u - k * d_g),
+                    -st * d_theta * polar_h + ct * d_h,
+                    zero,
+                    zero,
+                    zero,
+                    d_inv_u2 - 2.0 * a2 * ct * st * d_theta,
+                ],
+            )
+        )
     return f, out

@@ -36,6 +36,7 @@ from ._registry import lookup, names, parameters
 
 # --- the kinds that hold tables, and the dispatch --------------------------------------------
 
+
 def _read_rgb_or_texture(value, meta, ctx, path):
     """An ``rgb`` as by :func:`_read_rgb`, or a texture table (scenes/textures): its keys read
     by the kinds of the texture's own parameters (``file``: a path relative to the scene
@@ -47,14 +48,24 @@ def _read_rgb_or_texture(value, meta, ctx, path):
 
     known_types = ", ".join(f'"{name}"' for name in sorted(TEXTURE_TYPES))
     if "type" not in value:
-        raise ctx.error(path + ("type",), expected=f"a texture type ({known_types})",
-                        reason='missing required key "type" of a texture table')
+        raise ctx.error(
+            path + ("type",),
+            expected=f"a texture type ({known_types})",
+            reason='missing required key "type" of a texture table',
+        )
     type_name = value["type"]
     if not isinstance(type_name, str) or type_name not in TEXTURE_TYPES:
-        reason = (_suggest(type_name, TEXTURE_TYPES) or "unknown texture type"
-                  if isinstance(type_name, str) else f"a {_type_word(type_name)}")
-        raise ctx.error(path + ("type",), expected=f"a texture type ({known_types})",
-                        found=type_name, reason=reason)
+        reason = (
+            _suggest(type_name, TEXTURE_TYPES) or "unknown texture type"
+            if isinstance(type_name, str)
+            else f"a {_type_word(type_name)}"
+        )
+        raise ctx.error(
+            path + ("type",),
+            expected=f"a texture type ({known_types})",
+            found=type_name,
+            reason=reason,
+        )
     cls = TEXTURE_TYPES[type_name]
     fields = {field.name: field for field in parameters(cls)}
     known = ("type",) + tuple(fields)
@@ -74,8 +85,11 @@ def _read_rgb_or_texture(value, meta, ctx, path):
             if default is not None:
                 source[name] = default
         else:
-            raise ctx.error(path + (name,), expected=describe(field_meta),
-                            reason=f'missing required key "{name}" of a "{type_name}" texture')
+            raise ctx.error(
+                path + (name,),
+                expected=describe(field_meta),
+                reason=f'missing required key "{name}" of a "{type_name}" texture',
+            )
     try:
         texture = cls.from_params(**kwargs)
     except (ValueError, TypeError, OSError) as error:
@@ -84,13 +98,19 @@ def _read_rgb_or_texture(value, meta, ctx, path):
     where = path + ("scale",) if "scale" in value else path
     found = value.get("scale", value)
     if high is not None and largest > high:
-        raise ctx.error(where, expected=describe(meta), found=found,
-                        reason=f"the texture reaches {largest:g}, above the maximum "
-                        f"{_number_text(high)}")
+        raise ctx.error(
+            where,
+            expected=describe(meta),
+            found=found,
+            reason=f"the texture reaches {largest:g}, above the maximum {_number_text(high)}",
+        )
     if low is not None and smallest < low:
-        raise ctx.error(where, expected=describe(meta), found=found,
-                        reason=f"the texture reaches {smallest:g}, below the minimum "
-                        f"{_number_text(low)}")
+        raise ctx.error(
+            where,
+            expected=describe(meta),
+            found=found,
+            reason=f"the texture reaches {smallest:g}, below the minimum {_number_text(low)}",
+        )
     return texture, source
 
 
@@ -100,9 +120,12 @@ def _read_bsdf_ref(value, ctx, path):
             defined = sorted(ctx.bsdfs)
             hint = _suggest(value, defined)
             listing = ", ".join(f'"{n}"' for n in defined) if defined else "none are defined"
-            raise ctx.error(path, expected=f"the name of a [bsdfs] entry ({listing}) or an inline "
-                            "bsdf table", found=value,
-                            reason=hint or "no bsdf of that name")
+            raise ctx.error(
+                path,
+                expected=f"the name of a [bsdfs] entry ({listing}) or an inline bsdf table",
+                found=value,
+                reason=hint or "no bsdf of that name",
+            )
         return ctx.bsdfs[value], value
     if isinstance(value, dict):
         return build_plugin("bsdf", value, path, ctx)
@@ -135,8 +158,11 @@ def read_param(value, meta, ctx, path):
     if kind == "choice":
         choices = tuple(meta.get("choices") or ())
         if not isinstance(value, str) or value not in choices:
-            reason = (_suggest(value, choices) or "not one of them") if isinstance(value, str) \
+            reason = (
+                (_suggest(value, choices) or "not one of them")
+                if isinstance(value, str)
                 else f"a {_type_word(value)}"
+            )
             raise ctx.error(path, expected=describe(meta), found=value, reason=reason)
         return value, value
     if kind == "number_or_choice":
@@ -156,8 +182,12 @@ def read_param(value, meta, ctx, path):
         if isinstance(value, str):
             choices = tuple(meta.get("choices") or ())
             if value not in choices:
-                raise ctx.error(path, expected=describe(meta), found=value,
-                                reason=_suggest(value, choices) or "not one of them")
+                raise ctx.error(
+                    path,
+                    expected=describe(meta),
+                    found=value,
+                    reason=_suggest(value, choices) or "not one of them",
+                )
             return value, value
         if not isinstance(value, list):
             raise _wrong_type(ctx, path, meta, value)
@@ -185,6 +215,7 @@ def read_param(value, meta, ctx, path):
 
 
 # --- defaults as plain data ------------------------------------------------------------------
+
 
 def _plain(value):
     """A default as TOML-able data, or None where it has no such form."""
@@ -214,29 +245,42 @@ def _default_source(field):
 
 
 def _has_default(field) -> bool:
-    return (field.default is not dataclasses.MISSING
-            or field.default_factory is not dataclasses.MISSING)
+    return (
+        field.default is not dataclasses.MISSING or field.default_factory is not dataclasses.MISSING
+    )
 
 
 # --- plugins and tables ----------------------------------------------------------------------
+
 
 def _plugin_class(kind, table, path, ctx):
     known = names(kind)
     expected = f"a {kind} table with a type ({', '.join(known) or 'none registered'})"
     _check_table(ctx, path, table, expected)
     if "type" not in table:
-        raise ctx.error(path + ("type",), expected=f"a {kind} type ({', '.join(known)})",
-                        reason='missing required key "type"')
+        raise ctx.error(
+            path + ("type",),
+            expected=f"a {kind} type ({', '.join(known)})",
+            reason='missing required key "type"',
+        )
     type_name = table["type"]
     if not isinstance(type_name, str):
-        raise ctx.error(path + ("type",), expected=f"a {kind} type name ({', '.join(known)})",
-                        found=type_name, reason=f"a {_type_word(type_name)}")
+        raise ctx.error(
+            path + ("type",),
+            expected=f"a {kind} type name ({', '.join(known)})",
+            found=type_name,
+            reason=f"a {_type_word(type_name)}",
+        )
     try:
         return lookup(kind, type_name)
     except KeyError:
         hint = _suggest(type_name, known)
-        raise ctx.error(path + ("type",), expected=f"a {kind} type ({', '.join(known) or 'none'})",
-                        found=type_name, reason=hint or f"unknown {kind} type") from None
+        raise ctx.error(
+            path + ("type",),
+            expected=f"a {kind} type ({', '.join(known) or 'none'})",
+            found=type_name,
+            reason=hint or f"unknown {kind} type",
+        ) from None
 
 
 def build_plugin(kind, table, path, ctx, extra_keys=()):
@@ -252,9 +296,12 @@ def build_plugin(kind, table, path, ctx, extra_keys=()):
             hint = getattr(cls, "moved_key_hint", None)
             moved = hint(key) if hint is not None else None
             if moved:
-                raise ctx.error(path + (key,), found=str(key), reason=moved,
-                                expected=f'a key of a "{cls.type_name}" {kind} '
-                                f"({', '.join(known)})")
+                raise ctx.error(
+                    path + (key,),
+                    found=str(key),
+                    reason=moved,
+                    expected=f'a key of a "{cls.type_name}" {kind} ({", ".join(known)})',
+                )
             raise _unknown_key(ctx, path, key, known, f'a "{cls.type_name}" {kind}')
     kwargs, source = {}, {"type": table["type"]}
     for name, field in fields.items():
@@ -266,8 +313,11 @@ def build_plugin(kind, table, path, ctx, extra_keys=()):
             if default is not None:
                 source[name] = default
         else:
-            raise ctx.error(where, expected=describe(field.metadata),
-                            reason=f'missing required key "{name}" of a "{cls.type_name}" {kind}')
+            raise ctx.error(
+                where,
+                expected=describe(field.metadata),
+                reason=f'missing required key "{name}" of a "{cls.type_name}" {kind}',
+            )
     factory = getattr(cls, "from_params", cls)
     try:
         instance = factory(**kwargs)

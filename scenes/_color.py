@@ -55,8 +55,11 @@ TABLE_RELATIVE_ACCURACY = 2e-6
 
 def luminance(rgb):
     """Rec.709 luminance of linear RGB (*b, 3) -> (*b,) (numpy or jax arrays)."""
-    return (LUMINANCE_WEIGHTS[0] * rgb[..., 0] + LUMINANCE_WEIGHTS[1] * rgb[..., 1]
-            + LUMINANCE_WEIGHTS[2] * rgb[..., 2])
+    return (
+        LUMINANCE_WEIGHTS[0] * rgb[..., 0]
+        + LUMINANCE_WEIGHTS[1] * rgb[..., 1]
+        + LUMINANCE_WEIGHTS[2] * rgb[..., 2]
+    )
 
 
 @functools.lru_cache(maxsize=1)
@@ -76,8 +79,10 @@ def _blackbody_rgb_unnormalised(temperature_k: float) -> np.ndarray:
     colour, cmfs, rec709 = _colour_tables()
     spectrum = colour.sd_blackbody(temperature_k, cmfs.shape)
     xyz = colour.sd_to_XYZ(spectrum, cmfs, colour.sd_ones(cmfs.shape), method="Integration")
-    return np.asarray(colour.XYZ_to_RGB(xyz, rec709, illuminant=None,
-                                        chromatic_adaptation_transform=None), dtype=np.float64)
+    return np.asarray(
+        colour.XYZ_to_RGB(xyz, rec709, illuminant=None, chromatic_adaptation_transform=None),
+        dtype=np.float64,
+    )
 
 
 def _white_balance_temperature(white_balance) -> float | None:
@@ -106,8 +111,9 @@ def _finish(rgb, gains, clip_negative: bool, xp):
     return rgb / luminance(rgb)[..., None]
 
 
-def blackbody_rgb(temperature_k, normalize: str = "luminance", *, white_balance=None,
-                  clip_negative: bool = False) -> np.ndarray:
+def blackbody_rgb(
+    temperature_k, normalize: str = "luminance", *, white_balance=None, clip_negative: bool = False
+) -> np.ndarray:
     """Linear Rec.709 colour of a blackbody at ``temperature_k`` (K), exact, shape (3,).
 
     **Arguments:**
@@ -206,21 +212,27 @@ def parse_temperature(value, *, what: str = "temperature") -> float:
     try:
         return parse_quantity(value, "temperature")
     except UnitError as error:
-        raise ValueError(f'{what}: expected a positive number of kelvin (4500) or a string such '
-                         f'as "4500 K"; got {value!r} ({error.reason})') from None
+        raise ValueError(
+            f'{what}: expected a positive number of kelvin (4500) or a string such '
+            f'as "4500 K"; got {value!r} ({error.reason})'
+        ) from None
 
 
-_RADIANCE_EXPECTED = ('expected three non-negative numbers [r, g, b], one non-negative number '
-                      '(grey), or a table {type = "blackbody", temperature = 4500 (K, or '
-                      '"4500 K"), scale = 1.0}')
+_RADIANCE_EXPECTED = (
+    'expected three non-negative numbers [r, g, b], one non-negative number '
+    '(grey), or a table {type = "blackbody", temperature = 4500 (K, or '
+    '"4500 K"), scale = 1.0}'
+)
 _BLACKBODY_KEYS = ("type", "temperature", "scale", "white_balance")
 
 
 def _non_negative_number(value, what: str) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(
-            value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{what}: expected a non-negative number; got "
-                         f"{type(value).__name__} {value!r}")
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise ValueError(
+            f"{what}: expected a non-negative number; got {type(value).__name__} {value!r}"
+        )
     number = float(value)
     if not (math.isfinite(number) and number >= 0):
         raise ValueError(f"{what}: expected a non-negative finite number; got {value!r}")
@@ -244,29 +256,39 @@ def radiance_from_spec(value, *, what: str = "radiance") -> np.ndarray:
     if isinstance(value, Mapping):
         kind = value.get("type")
         if kind != "blackbody":
-            raise ValueError(f'{what}: a radiance table must have type = "blackbody"; '
-                             f"got type = {kind!r}")
+            raise ValueError(
+                f'{what}: a radiance table must have type = "blackbody"; got type = {kind!r}'
+            )
         unknown = sorted(set(value) - set(_BLACKBODY_KEYS))
         if unknown:
-            raise ValueError(f"{what}: unknown key(s) {unknown} in a blackbody table; "
-                             f"expected only {list(_BLACKBODY_KEYS)}")
+            raise ValueError(
+                f"{what}: unknown key(s) {unknown} in a blackbody table; "
+                f"expected only {list(_BLACKBODY_KEYS)}"
+            )
         if "temperature" not in value:
-            raise ValueError(f'{what}: a blackbody table needs temperature = 4500 (K, or '
-                             f'"4500 K"); got keys {sorted(value)}')
+            raise ValueError(
+                f'{what}: a blackbody table needs temperature = 4500 (K, or '
+                f'"4500 K"); got keys {sorted(value)}'
+            )
         temperature_k = parse_temperature(value["temperature"], what=f"{what}.temperature")
         scale = _non_negative_number(value.get("scale", 1.0), f"{what}.scale")
-        rgb = blackbody_rgb(temperature_k, white_balance=value.get("white_balance"),
-                            clip_negative=True)
+        rgb = blackbody_rgb(
+            temperature_k, white_balance=value.get("white_balance"), clip_negative=True
+        )
         return scale * rgb
     if isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{what}: {_RADIANCE_EXPECTED}; got the boolean {value!r}")
     if isinstance(value, (int, float, np.integer, np.floating)):
         return np.full(3, _non_negative_number(value, what))
     if isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes)):
-        items = list(np.asarray(value, dtype=object).reshape(-1)) if isinstance(
-            value, np.ndarray) else list(value)
+        items = (
+            list(np.asarray(value, dtype=object).reshape(-1))
+            if isinstance(value, np.ndarray)
+            else list(value)
+        )
         if len(items) != 3 or (isinstance(value, np.ndarray) and value.ndim != 1):
             raise ValueError(f"{what}: {_RADIANCE_EXPECTED}; got {len(items)} values {value!r}")
-        return np.array([_non_negative_number(item, f"{what}[{index}]")
-                         for index, item in enumerate(items)])
+        return np.array(
+            [_non_negative_number(item, f"{what}[{index}]") for index, item in enumerate(items)]
+        )
     raise ValueError(f"{what}: {_RADIANCE_EXPECTED}; got {type(value).__name__} {value!r}")

@@ -20,6 +20,7 @@ _NOTHING = object()
 
 # --- where errors are --------------------------------------------------------------------------
 
+
 def _found_text(value) -> str:
     try:
         text = dump_value(value)
@@ -40,16 +41,23 @@ class _Context:
 
     def origin(self, path) -> str | None:
         """The override that set the value at ``path`` (or a table above it), if any."""
-        return next((text for where, text in self.origins.items()
-                     if tuple(path[:len(where)]) == where), None)
+        return next(
+            (text for where, text in self.origins.items() if tuple(path[: len(where)]) == where),
+            None,
+        )
 
     def error(self, path, *, expected=None, found=_NOTHING, reason=None) -> SceneError:
         origin = self.origin(path)
         if origin is not None:
             reason = (f"{reason}; " if reason else "") + f"set by override {origin!r}"
-        return SceneError(file=self.file, line=None if origin else line_of(self.lines, path),
-                          key_path=format_key_path(path) or None, expected=expected,
-                          found=None if found is _NOTHING else _found_text(found), reason=reason)
+        return SceneError(
+            file=self.file,
+            line=None if origin else line_of(self.lines, path),
+            key_path=format_key_path(path) or None,
+            expected=expected,
+            found=None if found is _NOTHING else _found_text(found),
+            reason=reason,
+        )
 
 
 def _suggest(word, candidates) -> str | None:
@@ -58,11 +66,16 @@ def _suggest(word, candidates) -> str | None:
 
 
 def _unknown_key(ctx, path, key, known, what) -> SceneError:
-    return ctx.error(path + (key,), expected=f"a key of {what} ({', '.join(known)})",
-                     found=str(key), reason=_suggest(key, known) or "unknown key")
+    return ctx.error(
+        path + (key,),
+        expected=f"a key of {what} ({', '.join(known)})",
+        found=str(key),
+        reason=_suggest(key, known) or "unknown key",
+    )
 
 
 # --- what was found --------------------------------------------------------------------------
+
 
 def _type_word(value) -> str:
     if isinstance(value, bool):

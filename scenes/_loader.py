@@ -72,6 +72,7 @@ from ._toml_lines import dumps, key_lines
 
 # --- the entry point -------------------------------------------------------------------------
 
+
 def load(scene, overrides: Iterable[str] = ()) -> Scene:
     """Build a :class:`geodesic.Scene` from a scene file, a preset name, or a dict.
 
@@ -97,8 +98,9 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
         tree, origins = apply_overrides(tree, overrides, known_keys=known_keys)
     except SceneError as error:
         raise dataclasses.replace(error, file=file) from None
-    ctx = _Context(file=file, base_dir=base_dir, lines=key_lines(text) if text else {},
-                   origins=origins)
+    ctx = _Context(
+        file=file, base_dir=base_dir, lines=key_lines(text) if text else {}, origins=origins
+    )
     for key in tree:
         if key not in TOP_KEYS:
             raise _unknown_key(ctx, (), key, TOP_KEYS, "a scene")
@@ -106,14 +108,20 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
     bsdf_sources = _read_bsdfs(tree.get("bsdfs"), ctx)  # first: any table may refer to them
     spacetime, source["spacetime"] = _read_spacetime(tree.get("spacetime"), ctx)
     if "camera" not in tree:
-        raise ctx.error(("camera",), expected=describe(_meta("table:camera")),
-                        reason="missing required table [camera]")
+        raise ctx.error(
+            ("camera",),
+            expected=describe(_meta("table:camera")),
+            reason="missing required table [camera]",
+        )
     camera, source["camera"] = _read_camera(tree["camera"], spacetime, ctx)
     disk = None
     if tree.get("disk") is not None:
         if isinstance(spacetime, Minkowski):
-            raise ctx.error(("disk",), reason="an accretion disk needs a black-hole spacetime "
-                            '([spacetime] type = "kerr" or "schwarzschild")')
+            raise ctx.error(
+                ("disk",),
+                reason="an accretion disk needs a black-hole spacetime "
+                '([spacetime] type = "kerr" or "schwarzschild")',
+            )
         disk, source["disk"] = build_plugin("disk", tree["disk"], ("disk",), ctx)
         disk = disk.for_spacetime(spacetime)
     sky_table = tree.get("sky")
@@ -122,20 +130,32 @@ def load(scene, overrides: Iterable[str] = ()) -> Scene:
         sky, sky_lower, source["sky"] = _read_wormhole_skies(sky_table, ctx)
     else:
         if isinstance(sky_table, dict) and any(key in sky_table for key in WORMHOLE_SKY_KEYS):
-            raise ctx.error(("sky",), expected="a sky table with a type",
-                            reason="[sky.upper], [sky.lower] and mirror_lower need a wormhole "
-                            '([spacetime] type = "dneg_wormhole" or "ellis_wormhole")')
-        sky, source["sky"] = build_plugin("sky", copy.deepcopy(DEFAULT_SKY) if sky_table is None
-                                          else sky_table, ("sky",), ctx)
+            raise ctx.error(
+                ("sky",),
+                expected="a sky table with a type",
+                reason="[sky.upper], [sky.lower] and mirror_lower need a wormhole "
+                '([spacetime] type = "dneg_wormhole" or "ellis_wormhole")',
+            )
+        sky, source["sky"] = build_plugin(
+            "sky", copy.deepcopy(DEFAULT_SKY) if sky_table is None else sky_table, ("sky",), ctx
+        )
     settings, source["render"] = _read_render(tree.get("render"), ctx)
     if bsdf_sources:
         source["bsdfs"] = bsdf_sources
     objects, shape_sources = _read_shapes(tree.get("shapes"), ctx, spacetime)
     if shape_sources:
         source["shapes"] = shape_sources
-    scene = Scene(camera=camera, objects=objects, sky=sky, settings=settings, spacetime=spacetime,
-                  disk=disk, sky_lower=sky_lower, source=source,
-                  path=None if file is None else str(file))
+    scene = Scene(
+        camera=camera,
+        objects=objects,
+        sky=sky,
+        settings=settings,
+        spacetime=spacetime,
+        disk=disk,
+        sky_lower=sky_lower,
+        source=source,
+        path=None if file is None else str(file),
+    )
     check_scene(scene, ctx)  # the rules across sections (scenes/_rules.py)
     if settings.color == "spectral":
         scene = dataclasses.replace(scene, spectral=_spectral_scene(scene, ctx))
@@ -165,6 +185,7 @@ def _spectral_scene(scene, ctx):
 
 # --- the sections ----------------------------------------------------------------------------
 
+
 def _read_spacetime(table, ctx):
     path = ("spacetime",)
     table = DEFAULT_SPACETIME if table is None else table
@@ -179,10 +200,14 @@ def _read_camera(table, spacetime, ctx):
     if isinstance(table, dict) and table.get("type") in ("kerr", "wormhole"):
         from .cameras._camera import old_spelling
 
-        raise ctx.error(path + ("type",), found=table["type"],
-                        expected="a camera projection type (" + ", ".join(
-                            f'"{name}"' for name in names("camera") if not name.startswith("_"))
-                        + ")", reason=old_spelling(table))
+        raise ctx.error(
+            path + ("type",),
+            found=table["type"],
+            expected="a camera projection type ("
+            + ", ".join(f'"{name}"' for name in names("camera") if not name.startswith("_"))
+            + ")",
+            reason=old_spelling(table),
+        )
     spec, source = build_plugin("camera", table, path, ctx)
     if not hasattr(spec, "for_spacetime"):
         return spec, source
@@ -201,12 +226,14 @@ def _read_camera(table, spacetime, ctx):
                 break
         if error.key == ("type",):
             found = source["type"]
-        raise ctx.error(where, expected=error.expected, found=found,
-                        reason=error.reason) from None
+        raise ctx.error(where, expected=error.expected, found=found, reason=error.reason) from None
     filled = spec.source_defaults(spacetime)
     order = ["type"] + [field.name for field in parameters(type(spec))]
-    source = {key: source[key] if key in source else filled[key] for key in order
-              if key in source or key in filled}
+    source = {
+        key: source[key] if key in source else filled[key]
+        for key in order
+        if key in source or key in filled
+    }
     return camera, source
 
 
@@ -257,7 +284,8 @@ def _read_render(table, ctx):
     for field in dataclasses.fields(RenderSettings):
         if field.name in table:
             kwargs[field.name], source[field.name] = read_param(
-                table[field.name], metas[field.name], ctx, path + (field.name,))
+                table[field.name], metas[field.name], ctx, path + (field.name,)
+            )
         else:
             source[field.name] = _plain(field.default)
     try:
@@ -287,17 +315,23 @@ def _read_shape_frame(value, spacetime, shape, ctx, path):
     if value == "static":
         return 0.0, value
     if flat or isinstance(spacetime, AbstractSphericalWormhole):
-        raise ctx.error(path, expected='"static" in flat space and in wormholes', found=value,
-                        reason="surfaces there are at rest (moving shapes are not supported "
-                        "yet)")
+        raise ctx.error(
+            path,
+            expected='"static" in flat space and in wormholes',
+            found=value,
+            reason="surfaces there are at rest (moving shapes are not supported yet)",
+        )
     if value == "orbit":
         center, _ = shape.bounding_sphere()
         r = float(np.linalg.norm(np.asarray(center, dtype=np.float64)))
         mass = float(getattr(spacetime, "mass", 1.0))
         spin = float(getattr(spacetime, "a", getattr(spacetime, "spin", 0.0)))
         return float(mass**0.5 / (r**1.5 + spin * mass**0.5)), value
-    if isinstance(value, dict) and set(value) == {"angular_velocity"} and _is_number(
-            value["angular_velocity"]):
+    if (
+        isinstance(value, dict)
+        and set(value) == {"angular_velocity"}
+        and _is_number(value["angular_velocity"])
+    ):
         return float(value["angular_velocity"]), value
     raise ctx.error(path, expected=expected, found=value)
 
@@ -306,8 +340,12 @@ def _read_shapes(entries, ctx, spacetime):
     path = ("shapes",)
     entries = [] if entries is None else entries
     if not isinstance(entries, list):
-        raise ctx.error(path, expected="an array of tables ([[shapes]])", found=entries,
-                        reason=f"a {_type_word(entries)}")
+        raise ctx.error(
+            path,
+            expected="an array of tables ([[shapes]])",
+            found=entries,
+            reason=f"a {_type_word(entries)}",
+        )
     objects, sources, seen = [], [], {}
     for index, entry in enumerate(entries):
         where = path + (index,)
@@ -315,29 +353,44 @@ def _read_shapes(entries, ctx, spacetime):
         name = entry.get("name")
         if name is not None:
             if not isinstance(name, str) or not name or name.isdigit():
-                raise ctx.error(where + ("name",), found=name,
-                                expected="a non-empty string that is not a number")
+                raise ctx.error(
+                    where + ("name",),
+                    found=name,
+                    expected="a non-empty string that is not a number",
+                )
             if name in seen:
-                raise ctx.error(where + ("name",), expected="a name no other shape has", found=name,
-                                reason=f"shapes[{seen[name]}] has it too")
+                raise ctx.error(
+                    where + ("name",),
+                    expected="a name no other shape has",
+                    found=name,
+                    reason=f"shapes[{seen[name]}] has it too",
+                )
             seen[name] = index
         shape, source = build_plugin("shape", entry, where, ctx, extra_keys=SHAPE_ENTRY_KEYS)
         if name is not None:
-            source = {"type": source["type"], "name": name,
-                      **{k: v for k, v in source.items() if k != "type"}}
+            source = {
+                "type": source["type"],
+                "name": name,
+                **{k: v for k, v in source.items() if k != "type"},
+            }
         if "bsdf" in entry:
             bsdf, source["bsdf"] = _read_bsdf_ref(entry["bsdf"], ctx, where + ("bsdf",))
         else:
             bsdf, source["bsdf"] = build_plugin("bsdf", dict(DEFAULT_BSDF), where + ("bsdf",), ctx)
         emitter = None
         if "emitter" in entry:
-            emitter, source["emitter"] = build_plugin("emitter", entry["emitter"],
-                                                      where + ("emitter",), ctx)
+            emitter, source["emitter"] = build_plugin(
+                "emitter", entry["emitter"], where + ("emitter",), ctx
+            )
         omega = 0.0
         if "frame" in entry:
-            omega, source["frame"] = _read_shape_frame(entry["frame"], spacetime, shape, ctx,
-                                                       where + ("frame",))
-        objects.append(SceneObject(shape, bsdf, emitter, name=name or format_key_path(where),
-                                   angular_velocity=omega))
+            omega, source["frame"] = _read_shape_frame(
+                entry["frame"], spacetime, shape, ctx, where + ("frame",)
+            )
+        objects.append(
+            SceneObject(
+                shape, bsdf, emitter, name=name or format_key_path(where), angular_velocity=omega
+            )
+        )
         sources.append(source)
     return tuple(objects), sources

@@ -52,14 +52,22 @@ def parse_value(text: str):
 def parse_override(override: str) -> tuple[list[str], object]:
     """Split ``"a.b.2.c=value"`` into (["a", "b", "2", "c"], parsed value)."""
     if not isinstance(override, str) or "=" not in override:
-        raise SceneError(key_path=None, expected='an override "key.path=value"',
-                         found=repr(override), reason="no '=' in it")
+        raise SceneError(
+            key_path=None,
+            expected='an override "key.path=value"',
+            found=repr(override),
+            reason="no '=' in it",
+        )
     key_text, value_text = override.split("=", 1)
     key_text = re.sub(r"\[(\d+)\]", r".\1", key_text.strip())
     keys = [key.strip() for key in key_text.split(".")]
     if not key_text or any(not key for key in keys):
-        raise SceneError(key_path=key_text or None, expected='an override "key.path=value"',
-                         found=repr(override), reason="empty key in the key path")
+        raise SceneError(
+            key_path=key_text or None,
+            expected='an override "key.path=value"',
+            found=repr(override),
+            reason="empty key in the key path",
+        )
     return keys, parse_value(value_text)
 
 
@@ -67,14 +75,17 @@ def _unknown_key_error(override, path, key, known, node) -> SceneError:
     candidates = sorted(set(known if known is not ANY_KEY else ()) | set(node))
     close = difflib.get_close_matches(key, candidates, n=1)
     hint = f'did you mean "{close[0]}"?' if close else "not in the file and not a known key"
-    return SceneError(key_path=format_key_path(path + (key,)),
-                      expected="one of the keys " + ", ".join(candidates) if candidates
-                      else "no keys here",
-                      found=f'"{key}"', reason=f"override {override!r}: {hint}")
+    return SceneError(
+        key_path=format_key_path(path + (key,)),
+        expected="one of the keys " + ", ".join(candidates) if candidates else "no keys here",
+        found=f'"{key}"',
+        reason=f"override {override!r}: {hint}",
+    )
 
 
-def apply_override(tree: dict, override: str, *, known_keys: KnownKeys | None = None
-                   ) -> tuple[tuple, object]:
+def apply_override(
+    tree: dict, override: str, *, known_keys: KnownKeys | None = None
+) -> tuple[tuple, object]:
     """Apply one override to ``tree`` in place; returns (resolved key path, value).
 
     The resolved path has indices for array elements (``("shapes", 1, "radius")``), whatever
@@ -94,8 +105,12 @@ def apply_override(tree: dict, override: str, *, known_keys: KnownKeys | None = 
                 expected = f"an index 0..{len(node) - 1}" if node else "no elements (empty array)"
                 if names:
                     expected += " or a name (" + ", ".join(names) + ")"
-                raise SceneError(key_path=format_key_path(path), expected=expected,
-                                 found=f'"{key}"', reason=f"override {override!r}")
+                raise SceneError(
+                    key_path=format_key_path(path),
+                    expected=expected,
+                    found=f'"{key}"',
+                    reason=f"override {override!r}",
+                )
             if last:
                 node[index] = value
             else:
@@ -103,10 +118,12 @@ def apply_override(tree: dict, override: str, *, known_keys: KnownKeys | None = 
             path += (index,)
             continue
         if not isinstance(node, dict):
-            raise SceneError(key_path=format_key_path(path), expected="a table to set keys in",
-                             found=dump_value(node),
-                             reason=f"override {override!r} goes inside a value that is not "
-                             "a table")
+            raise SceneError(
+                key_path=format_key_path(path),
+                expected="a table to set keys in",
+                found=dump_value(node),
+                reason=f"override {override!r} goes inside a value that is not a table",
+            )
         if key not in node:
             known = known_keys(path, tree)
             if known is not ANY_KEY and key not in known:
@@ -131,8 +148,9 @@ def _list_index(items: list, key: str) -> int | None:
     return None
 
 
-def apply_overrides(tree: dict, overrides: Iterable[str], *, known_keys: KnownKeys | None = None
-                    ) -> tuple[dict, dict[tuple, str]]:
+def apply_overrides(
+    tree: dict, overrides: Iterable[str], *, known_keys: KnownKeys | None = None
+) -> tuple[dict, dict[tuple, str]]:
     """Apply ``overrides`` in order to a copy of ``tree``.
 
     **Arguments:**

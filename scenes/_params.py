@@ -26,14 +26,22 @@ from ._units import Coordinates, UnitError, parse_coordinate, parse_quantity, un
 
 
 def _meta(kind, doc="", *, unit=None, min=None, max=None, choices=None, static=True):
-    return {"kind": kind, "doc": doc, "unit": unit, "min": min, "max": max, "choices": choices,
-            "static": static}
+    return {
+        "kind": kind,
+        "doc": doc,
+        "unit": unit,
+        "min": min,
+        "max": max,
+        "choices": choices,
+        "static": static,
+    }
 
 
 _TRANSFORM_OPS = ("translate", "rotate", "scale", "matrix", "look_at")
 
 
 # --- what is expected ------------------------------------------------------------------------
+
 
 def _number_text(x) -> str:
     return f"{x:g}"
@@ -63,22 +71,28 @@ def describe(meta) -> str:
     if kind == "str":
         return "a string"
     if kind == "rgb":
-        rng = _range_text({"min": 0.0 if meta.get("min") is None else meta["min"],
-                           "max": meta.get("max")})
+        rng = _range_text(
+            {"min": 0.0 if meta.get("min") is None else meta["min"], "max": meta.get("max")}
+        )
         return f"an RGB colour (3 numbers, or 1 number for grey) each{rng}"
     if kind == "vec3":
         return "a 3-vector [x, y, z] of numbers"
     if kind == "vec3_or_choice":
-        return (" or ".join(f'"{c}"' for c in meta.get("choices") or ())
-                + " or a 3-vector [x, y, z] of numbers")
+        return (
+            " or ".join(f'"{c}"' for c in meta.get("choices") or ())
+            + " or a 3-vector [x, y, z] of numbers"
+        )
     if kind == "coordinates":
-        return ("a position [a, b, c] in the spacetime's chart: numbers (lengths, angles in "
-                'radians) or strings with a unit, like "90 deg"')
+        return (
+            "a position [a, b, c] in the spacetime's chart: numbers (lengths, angles in "
+            'radians) or strings with a unit, like "90 deg"'
+        )
     if kind == "angle":
         unit = meta.get("unit") or "rad"
         factor = unit_factor(unit, "angle")
-        shown = {key: None if meta.get(key) is None else meta[key] / factor
-                 for key in ("min", "max")}
+        shown = {
+            key: None if meta.get(key) is None else meta[key] / factor for key in ("min", "max")
+        }
         return f'an angle{_range_text(shown, unit)} (a number in {unit} or a string like "40 deg")'
     if kind == "temperature":
         # every temperature is finite and above 0 K (scenes/_units.py), whatever its min
@@ -86,24 +100,34 @@ def describe(meta) -> str:
         range_text = _range_text(bounds, "K") or " above 0 K"
         return f'a temperature{range_text} (a number in K or a string like "4500 K")'
     if kind == "transform":
-        return ("a list of transform operations ({translate = [x, y, z]}, {rotate = {axis = "
-                '[x, y, z], angle = "90 deg"}}, {scale = [sx, sy, sz] or s}, {matrix = '
-                "[[4 numbers] x 4]}, {look_at = {origin = .., target = .., up = ..}})")
+        return (
+            "a list of transform operations ({translate = [x, y, z]}, {rotate = {axis = "
+            '[x, y, z], angle = "90 deg"}}, {scale = [sx, sy, sz] or s}, {matrix = '
+            "[[4 numbers] x 4]}, {look_at = {origin = .., target = .., up = ..}})"
+        )
     if kind == "path":
         return "the path of an existing file (relative to the scene file)"
     if kind == "radiance":
         rng = "" if meta.get("max") is None else f" <= {_number_text(meta['max'])}"
-        return (f"a radiance (3 non-negative numbers{rng}, 1 number for grey, or "
-                '{type = "blackbody", temperature = "4500 K", scale = 1})')
+        return (
+            f"a radiance (3 non-negative numbers{rng}, 1 number for grey, or "
+            '{type = "blackbody", temperature = "4500 K", scale = 1})'
+        )
     if kind == "rgb_or_texture":
-        return (describe({**meta, "kind": "rgb"}) + ', or a texture table ({type = "bitmap", '
-                'file = "map.png", scale = 1} or {type = "checkerboard", color0 = [..], '
-                "color1 = [..], frequency = 8})")
+        return (
+            describe({**meta, "kind": "rgb"}) + ', or a texture table ({type = "bitmap", '
+            'file = "map.png", scale = 1} or {type = "checkerboard", color0 = [..], '
+            "color1 = [..], frequency = 8})"
+        )
     if kind == "choice":
         return "one of " + ", ".join(f'"{c}"' for c in meta.get("choices") or ())
     if kind == "number_or_choice":
-        return ("a number" + _range_text(meta) + ", a numeric string, or "
-                + " or ".join(f'"{c}"' for c in meta.get("choices") or ()))
+        return (
+            "a number"
+            + _range_text(meta)
+            + ", a numeric string, or "
+            + " or ".join(f'"{c}"' for c in meta.get("choices") or ())
+        )
     if kind.startswith("table:"):
         plugin_kind = kind.split(":", 1)[1]
         return f"a {plugin_kind} table with a type ({', '.join(names(plugin_kind)) or 'none'})"
@@ -113,6 +137,7 @@ def describe(meta) -> str:
 
 
 # --- reading values by kind ------------------------------------------------------------------
+
 
 def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
@@ -133,24 +158,30 @@ def _check_range(ctx, path, meta, x, found, *, expected=None):
 def _read_numbers(value, count, ctx, path, expected):
     """A list of ``count`` finite numbers -> list of floats."""
     if not isinstance(value, list):
-        raise ctx.error(path, expected=expected, found=value,
-                        reason=f"a {_type_word(value)}, not a list")
+        raise ctx.error(
+            path, expected=expected, found=value, reason=f"a {_type_word(value)}, not a list"
+        )
     if len(value) != count:
-        raise ctx.error(path, expected=expected, found=value,
-                        reason=f"{len(value)} element{'' if len(value) == 1 else 's'}, "
-                        f"need {count}")
+        raise ctx.error(
+            path,
+            expected=expected,
+            found=value,
+            reason=f"{len(value)} element{'' if len(value) == 1 else 's'}, need {count}",
+        )
     for index, item in enumerate(value):
         if not _is_number(item):
-            raise ctx.error(path + (index,), expected="a number", found=item,
-                            reason=f"a {_type_word(item)}")
+            raise ctx.error(
+                path + (index,), expected="a number", found=item, reason=f"a {_type_word(item)}"
+            )
         if not math.isfinite(item):
             raise ctx.error(path + (index,), expected="a finite number", found=item)
     return [float(item) for item in value]
 
 
 def _wrong_type(ctx, path, meta, value, expected=None):
-    return ctx.error(path, expected=expected or describe(meta), found=value,
-                     reason=f"a {_type_word(value)}")
+    return ctx.error(
+        path, expected=expected or describe(meta), found=value, reason=f"a {_type_word(value)}"
+    )
 
 
 def _array(values, meta):
@@ -168,8 +199,14 @@ def _read_rgb(value, meta, ctx, path):
     bounds = {"min": 0.0 if meta.get("min") is None else meta["min"], "max": meta.get("max")}
     for index, x in enumerate(values):
         where = path + (index,) if isinstance(value, list) else path
-        _check_range(ctx, where, bounds, x, value[index] if isinstance(value, list) else value,
-                     expected=expected)
+        _check_range(
+            ctx,
+            where,
+            bounds,
+            x,
+            value[index] if isinstance(value, list) else value,
+            expected=expected,
+        )
     return _array(values, meta), value
 
 
@@ -188,18 +225,27 @@ def _read_coordinates(value, meta, ctx, path):
     per element); a :class:`scenes._units.Coordinates` that remembers each element's dimension."""
     expected = describe(meta)
     if not isinstance(value, list):
-        raise ctx.error(path, expected=expected, found=value,
-                        reason=f"a {_type_word(value)}, not a list")
+        raise ctx.error(
+            path, expected=expected, found=value, reason=f"a {_type_word(value)}, not a list"
+        )
     if len(value) != 3:
-        raise ctx.error(path, expected=expected, found=value,
-                        reason=f"{len(value)} element{'' if len(value) == 1 else 's'}, need 3")
+        raise ctx.error(
+            path,
+            expected=expected,
+            found=value,
+            reason=f"{len(value)} element{'' if len(value) == 1 else 's'}, need 3",
+        )
     numbers, dimensions = [], []
     for index, item in enumerate(value):
         try:
             x, dimension = parse_coordinate(item)
         except UnitError as error:
-            raise ctx.error(path + (index,), expected="a number or a quantity with a unit "
-                            '(like "90 deg")', found=item, reason=error.reason) from None
+            raise ctx.error(
+                path + (index,),
+                expected="a number or a quantity with a unit (like \"90 deg\")",
+                found=item,
+                reason=error.reason,
+            ) from None
         if not math.isfinite(x):
             raise ctx.error(path + (index,), expected="a finite number", found=item)
         numbers.append(x)
@@ -218,11 +264,13 @@ def _read_transform(value, meta, ctx, path):
     for index, op in enumerate(ops):
         where = path + (index,) if isinstance(value, list) else path
         if not isinstance(op, dict) or len(op) != 1:
-            raise ctx.error(where,
-                            expected="a table with exactly one of " + ", ".join(_TRANSFORM_OPS),
-                            found=op, reason=f"a {_type_word(op)}" if not isinstance(op, dict)
-                            else f"{len(op)} keys")
-        (name, arg), = op.items()
+            raise ctx.error(
+                where,
+                expected="a table with exactly one of " + ", ".join(_TRANSFORM_OPS),
+                found=op,
+                reason=f"a {_type_word(op)}" if not isinstance(op, dict) else f"{len(op)} keys",
+            )
+        ((name, arg),) = op.items()
         if name not in _TRANSFORM_OPS:
             raise _unknown_key(ctx, where, name, _TRANSFORM_OPS, "a transform operation")
         where = where + (name,)
@@ -232,25 +280,57 @@ def _read_transform(value, meta, ctx, path):
             if _is_number(arg):
                 converted.append({name: float(arg)})
             else:
-                converted.append({name: _read_numbers(arg, 3, ctx, where,
-                                                      "a 3-vector [sx, sy, sz] or one number")})
+                converted.append(
+                    {
+                        name: _read_numbers(
+                            arg, 3, ctx, where, "a 3-vector [sx, sy, sz] or one number"
+                        )
+                    }
+                )
         elif name == "matrix":
             if not isinstance(arg, list) or len(arg) != 4:
                 raise ctx.error(where, expected="4 rows of 4 numbers", found=arg)
-            converted.append({name: [_read_numbers(row, 4, ctx, where + (r,), "a row of 4 numbers")
-                                     for r, row in enumerate(arg)]})
+            converted.append(
+                {
+                    name: [
+                        _read_numbers(row, 4, ctx, where + (r,), "a row of 4 numbers")
+                        for r, row in enumerate(arg)
+                    ]
+                }
+            )
         elif name == "rotate":
             keys = ("axis", "angle")
-            converted.append({name: _read_subtable(
-                arg, keys, ctx, where, "a rotation {axis = [x, y, z], angle = \"90 deg\"}",
-                axis=lambda v, p: _read_numbers(v, 3, ctx, p, "a 3-vector axis [x, y, z]"),
-                angle=lambda v, p: _read_quantity(v, _meta("angle", unit="deg"), ctx, p,
-                                                  "angle", "deg"))})
+            converted.append(
+                {
+                    name: _read_subtable(
+                        arg,
+                        keys,
+                        ctx,
+                        where,
+                        "a rotation {axis = [x, y, z], angle = \"90 deg\"}",
+                        axis=lambda v, p: _read_numbers(v, 3, ctx, p, "a 3-vector axis [x, y, z]"),
+                        angle=lambda v, p: _read_quantity(
+                            v, _meta("angle", unit="deg"), ctx, p, "angle", "deg"
+                        ),
+                    )
+                }
+            )
         else:  # look_at
             vec = lambda v, p: _read_numbers(v, 3, ctx, p, "a 3-vector [x, y, z]")  # noqa: E731
-            converted.append({name: _read_subtable(
-                arg, ("origin", "target", "up"), ctx, where, "{origin = .., target = .., up = ..}",
-                origin=vec, target=vec, up=vec)})
+            converted.append(
+                {
+                    name: _read_subtable(
+                        arg,
+                        ("origin", "target", "up"),
+                        ctx,
+                        where,
+                        "{origin = .., target = .., up = ..}",
+                        origin=vec,
+                        target=vec,
+                        up=vec,
+                    )
+                }
+            )
     try:
         matrix = np.asarray(build_transform(converted), dtype=np.float64)
     except (ValueError, TypeError) as error:
@@ -281,8 +361,9 @@ def _read_path(value, meta, ctx, path):
     base_dir = Path.cwd() if ctx.origin(path) is not None else ctx.base_dir
     resolved = (base_dir / Path(value).expanduser()).resolve()
     if not resolved.is_file():
-        raise ctx.error(path, expected=describe(meta), found=value,
-                        reason=f"no such file: {resolved}")
+        raise ctx.error(
+            path, expected=describe(meta), found=value, reason=f"no such file: {resolved}"
+        )
     return str(resolved), str(resolved)
 
 
@@ -297,13 +378,25 @@ def _read_radiance(value, meta, ctx, path):
         if key not in keys:
             raise _unknown_key(ctx, path, key, keys, "a blackbody")
     if value.get("type") != "blackbody":
-        raise ctx.error(path + ("type",), expected='"blackbody"', found=value.get("type"),
-                        reason="the only radiance table type")
+        raise ctx.error(
+            path + ("type",),
+            expected='"blackbody"',
+            found=value.get("type"),
+            reason="the only radiance table type",
+        )
     if "temperature" not in value:
         raise ctx.error(path + ("temperature",), expected=expected, reason='missing "temperature"')
-    spec = {"type": "blackbody",
-            "temperature": _read_quantity(value["temperature"], _meta("temperature", min=0.0), ctx,
-                                          path + ("temperature",), "temperature", "K")}
+    spec = {
+        "type": "blackbody",
+        "temperature": _read_quantity(
+            value["temperature"],
+            _meta("temperature", min=0.0),
+            ctx,
+            path + ("temperature",),
+            "temperature",
+            "K",
+        ),
+    }
     if "scale" in value:
         scale = value["scale"]
         if not _is_number(scale):

@@ -19,6 +19,7 @@ from ._errors import SceneError
 
 # --- presets ---------------------------------------------------------------------------------
 
+
 def presets_dir() -> Path:
     """The folder of the preset scene files (package data ``scenes/presets/*.toml``)."""
     return Path(__file__).resolve().parent / "presets"
@@ -50,6 +51,7 @@ def preset_file(name) -> Path | None:
 
 # --- the scene argument ----------------------------------------------------------------------
 
+
 def _parse_toml(text: str, file: str) -> dict:
     try:
         return tomllib.loads(text)
@@ -57,8 +59,9 @@ def _parse_toml(text: str, file: str) -> dict:
         message = str(error)
         match = re.search(r"\(at line (\d+), column (\d+)\)", message)
         line = int(match.group(1)) if match else None
-        reason = (message[:match.start()].strip() + f" (column {match.group(2)})" if match
-                  else message)
+        reason = (
+            message[: match.start()].strip() + f" (column {match.group(2)})" if match else message
+        )
         raise SceneError(file=file, line=line, reason=f"invalid TOML: {reason}") from None
 
 
@@ -79,15 +82,19 @@ def _read_scene(scene):
     if isinstance(scene, Mapping):
         return _plain_tree(scene), None, None, Path.cwd()
     if not isinstance(scene, (str, os.PathLike)):
-        raise SceneError(expected="a scene file path, a preset name or a dict",
-                         found=type(scene).__name__, reason="cannot load this")
+        raise SceneError(
+            expected="a scene file path, a preset name or a dict",
+            found=type(scene).__name__,
+            reason="cannot load this",
+        )
     file = Path(scene)
     if not file.is_file():
         file = preset_file(scene) or file
     if not file.is_file():
         presets = ", ".join(name for name, _ in list_presets()) or "none"
-        raise SceneError(file=str(scene),
-                         reason=f"no such scene file or preset (presets: {presets})")
+        raise SceneError(
+            file=str(scene), reason=f"no such scene file or preset (presets: {presets})"
+        )
     shown = str(scene) if file == Path(scene) else str(file)
     try:
         text = file.read_text(encoding="utf-8")

@@ -39,12 +39,27 @@ _REGISTRY: dict[str, dict[str, type]] = {}
 KINDS = ("spacetime", "camera", "shape", "bsdf", "emitter", "sky", "disk")
 
 
-def param(default: Any = _MISSING, *, kind: str, doc: str, unit: str | None = None,
-          min: float | None = None, max: float | None = None,
-          choices: tuple[str, ...] | None = None, static: bool = False):
+def param(
+    default: Any = _MISSING,
+    *,
+    kind: str,
+    doc: str,
+    unit: str | None = None,
+    min: float | None = None,
+    max: float | None = None,
+    choices: tuple[str, ...] | None = None,
+    static: bool = False,
+):
     """A plugin parameter: a dataclass field carrying what the loader needs to read it."""
-    metadata = {"kind": kind, "doc": doc, "unit": unit, "min": min, "max": max,
-                "choices": choices, "static": static}
+    metadata = {
+        "kind": kind,
+        "doc": doc,
+        "unit": unit,
+        "min": min,
+        "max": max,
+        "choices": choices,
+        "static": static,
+    }
     if default is _MISSING:
         return dataclasses.field(metadata=metadata)
     if isinstance(default, (list, dict)):

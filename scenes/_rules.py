@@ -49,18 +49,26 @@ _CURVED_ONLY = "curved spacetimes only (black holes, wormholes); flat space trac
 _WORMHOLES_ONLY = "wormhole spacetimes only"
 _DISK_ONLY = "disk crossings around a black hole only"
 _NO_BOUNCES = "path-traced scenes only: the wormhole renderer writes no bounce.k channels"
-_CURVED_NEE_ONLY = ("black holes only (next-event estimation toward the disk and the "
-                    "emitting shapes); the flat path tracer always combines NEE with BSDF "
-                    "sampling")
+_CURVED_NEE_ONLY = (
+    "black holes only (next-event estimation toward the disk and the "
+    "emitting shapes); the flat path tracer always combines NEE with BSDF "
+    "sampling"
+)
 _IGNORED_RENDER_KEYS = {
-    "flat": (("beams", _CURVED_ONLY), ("beam_radius_pixels", _CURVED_ONLY),
-             ("escape_radius", _CURVED_ONLY), ("max_crossings", _DISK_ONLY),
-             ("wormhole_fast_path", _WORMHOLES_ONLY),
-             ("light_sampling", _CURVED_NEE_ONLY)),
+    "flat": (
+        ("beams", _CURVED_ONLY),
+        ("beam_radius_pixels", _CURVED_ONLY),
+        ("escape_radius", _CURVED_ONLY),
+        ("max_crossings", _DISK_ONLY),
+        ("wormhole_fast_path", _WORMHOLES_ONLY),
+        ("light_sampling", _CURVED_NEE_ONLY),
+    ),
     "black_hole": (("wormhole_fast_path", _WORMHOLES_ONLY),),
-    "wormhole": (("max_crossings", _DISK_ONLY + ": a wormhole has no disk"),
-                 ("bounce_channels", _NO_BOUNCES),
-                 ("light_sampling", _CURVED_NEE_ONLY + ": a wormhole has no disk")),
+    "wormhole": (
+        ("max_crossings", _DISK_ONLY + ": a wormhole has no disk"),
+        ("bounce_channels", _NO_BOUNCES),
+        ("light_sampling", _CURVED_NEE_ONLY + ": a wormhole has no disk"),
+    ),
 }
 
 
@@ -69,7 +77,7 @@ def _g(x) -> str:
 
 
 def _kind(spacetime) -> str:
-    """"flat", "black_hole", "wormhole" or "curved" (the camera's classification)."""
+    """ "flat", "black_hole", "wormhole" or "curved" (the camera's classification)."""
     setting = spacetime_setting(spacetime)
     return "curved" if setting == "other" else setting
 
@@ -83,22 +91,27 @@ def _differs(value, default) -> bool:
     if isinstance(value, str) or isinstance(default, str) or value is None or default is None:
         return value != default
     try:
-        return not np.array_equal(np.asarray(value, dtype=np.float64),
-                                  np.asarray(default, dtype=np.float64))
+        return not np.array_equal(
+            np.asarray(value, dtype=np.float64), np.asarray(default, dtype=np.float64)
+        )
     except (TypeError, ValueError):
         return value != default
 
 
 # --- the camera ----------------------------------------------------------------------------
 
+
 def _check_black_hole_mass(scene, ctx):
     mass = float(getattr(scene.spacetime, "mass", 1.0))
     if mass != 1.0:
-        raise ctx.error(("spacetime", "mass"), found=scene.source["spacetime"].get("mass", mass),
-                        expected="1 (lengths near a black hole are in M: G = c = M = 1)",
-                        reason="the camera places its beams as if M = 1, so they would not be "
-                        "light rays of this metric: set mass = 1 and give every length (r in "
-                        "camera.position, disk radii, shapes) in units of M")
+        raise ctx.error(
+            ("spacetime", "mass"),
+            found=scene.source["spacetime"].get("mass", mass),
+            expected="1 (lengths near a black hole are in M: G = c = M = 1)",
+            reason="the camera places its beams as if M = 1, so they would not be "
+            "light rays of this metric: set mass = 1 and give every length (r in "
+            "camera.position, disk radii, shapes) in units of M",
+        )
 
 
 def _kerr_speed(r, theta, a, frame):
@@ -127,40 +140,53 @@ def _check_black_hole_camera(scene, ctx):
     r_plus = float(metric.horizon_radius())
     found = scene.source.get("camera", {}).get("position", [r, theta, float(camera.phi)])
     if r <= r_plus:
-        raise ctx.error(("camera", "position"), found=found,
-                        expected=f"r > r_+ = {_g(r_plus)} M, outside the event horizon "
-                        f"(a/M = {_g(spin)}), in position = [r, theta, phi]",
-                        reason=f"the camera is inside the horizon of this hole, r_+ = M (1 + "
-                        f"sqrt(1 - a^2)) = {_g(r_plus)} M, where its ZAMO frame does not exist "
-                        f"(every observer falls inward), r = {_g(r)} M: place it at r > {_g(r_plus)} M")
+        raise ctx.error(
+            ("camera", "position"),
+            found=found,
+            expected=f"r > r_+ = {_g(r_plus)} M, outside the event horizon "
+            f"(a/M = {_g(spin)}), in position = [r, theta, phi]",
+            reason=f"the camera is inside the horizon of this hole, r_+ = M (1 + "
+            f"sqrt(1 - a^2)) = {_g(r_plus)} M, where its ZAMO frame does not exist "
+            f"(every observer falls inward), r = {_g(r)} M: place it at r > {_g(r_plus)} M",
+        )
     frame = str(camera.frame)
     where = f"r = {_g(r)} M, theta = {_g(math.degrees(theta))} deg"
     if frame == "static":
         r_ergo = 1.0 + math.sqrt(max(1.0 - (spin * math.cos(theta)) ** 2, 0.0))
         if r <= r_ergo:
-            raise ctx.error(("camera", "frame"), found=frame,
-                            expected=f'frame "zamo" at {where}',
-                            reason="static observers do not exist inside the ergoregion "
-                            f"(r <= M (1 + sqrt(1 - a^2 cos^2 theta)) = {_g(r_ergo)} M here, "
-                            'where g_tt >= 0): use frame = "zamo", or move the camera out to '
-                            f"r > {_g(r_ergo)} M")
+            raise ctx.error(
+                ("camera", "frame"),
+                found=frame,
+                expected=f'frame "zamo" at {where}',
+                reason="static observers do not exist inside the ergoregion "
+                f"(r <= M (1 + sqrt(1 - a^2 cos^2 theta)) = {_g(r_ergo)} M here, "
+                'where g_tt >= 0): use frame = "zamo", or move the camera out to '
+                f"r > {_g(r_ergo)} M",
+            )
     elif frame == "circular-orbit" and _kerr_speed(r, theta, spin, frame) >= 1.0:
-        raise ctx.error(("camera", "frame"), found=frame,
-                        expected=f'frame "zamo" at {where}',
-                        reason="no circular orbit exists here: it would move at or above the "
-                        "speed of light relative to the ZAMO (on the equator: inside the prograde "
-                        f"photon orbit, r_ph = {_g(photon_orbit_radius(spin))} M): use frame = "
-                        '"zamo", or move the camera out')
+        raise ctx.error(
+            ("camera", "frame"),
+            found=frame,
+            expected=f'frame "zamo" at {where}',
+            reason="no circular orbit exists here: it would move at or above the "
+            "speed of light relative to the ZAMO (on the equator: inside the prograde "
+            f"photon orbit, r_ph = {_g(photon_orbit_radius(spin))} M): use frame = "
+            '"zamo", or move the camera out',
+        )
 
 
 # --- disk, shapes, render --------------------------------------------------------------------
 
+
 def _check_disk(scene, ctx, kind):
     if scene.disk is not None and kind != "black_hole":
-        raise ctx.error(("disk",), reason='an accretion disk needs a black-hole spacetime '
-                        '([spacetime] type = "kerr" or "schwarzschild"); a '
-                        f'"{_spacetime_name(scene)}" spacetime has none, and the renderer would '
-                        "drop it: remove [disk]")
+        raise ctx.error(
+            ("disk",),
+            reason='an accretion disk needs a black-hole spacetime '
+            '([spacetime] type = "kerr" or "schwarzschild"); a '
+            f'"{_spacetime_name(scene)}" spacetime has none, and the renderer would '
+            "drop it: remove [disk]",
+        )
 
 
 def _bounding_sphere(obj, index, ctx):
@@ -174,10 +200,13 @@ def _bounding_sphere(obj, index, ctx):
         radius = float(radius)
     except (NotImplementedError, TypeError, ValueError) as error:
         # AbstractShape's default bounding_sphere raises TypeError: no level-set interface
-        raise ctx.error(("shapes", index), expected="a shape with a bounding sphere",
-                        reason=f'a "{type_name}" shape cannot be placed in a curved spacetime '
-                        f"(bounding_sphere(): {error or type(error).__name__}): remove it, or "
-                        "use a sphere, rectangle, disk or box") from None
+        raise ctx.error(
+            ("shapes", index),
+            expected="a shape with a bounding sphere",
+            reason=f'a "{type_name}" shape cannot be placed in a curved spacetime '
+            f"(bounding_sphere(): {error or type(error).__name__}): remove it, or "
+            "use a sphere, rectangle, disk or box",
+        ) from None
     return center, radius, type_name
 
 
@@ -204,57 +233,79 @@ def _check_shapes(scene, ctx, kind):
     limit = SHAPE_MIN_RADIUS * mass
     for index, obj in enumerate(scene.objects):
         center, radius, type_name = _bounding_sphere(obj, index, ctx)
-        expected = (f"a shape whose surface stays outside r = {_g(SHAPE_MIN_RADIUS)} M (its "
-                    f"bounding sphere outside r = {_g(SHAPE_MIN_RADIUS)} M, or, for a shell "
-                    f"around the hole, its distance_bound from r = 0 above "
-                    f"{_g(SHAPE_MIN_RADIUS)} M)")
+        expected = (
+            f"a shape whose surface stays outside r = {_g(SHAPE_MIN_RADIUS)} M (its "
+            f"bounding sphere outside r = {_g(SHAPE_MIN_RADIUS)} M, or, for a shell "
+            f"around the hole, its distance_bound from r = 0 above "
+            f"{_g(SHAPE_MIN_RADIUS)} M)"
+        )
         if not math.isfinite(radius) or not np.all(np.isfinite(center)):
-            raise ctx.error(("shapes", index), expected=expected,
-                            reason=f'an unbounded "{type_name}" shape reaches the horizon of a '
-                            "curved spacetime: use a bounded shape (rectangle, disk, sphere, "
-                            f"box) outside r = {_g(SHAPE_MIN_RADIUS)} M")
+            raise ctx.error(
+                ("shapes", index),
+                expected=expected,
+                reason=f'an unbounded "{type_name}" shape reaches the horizon of a '
+                "curved spacetime: use a bounded shape (rectangle, disk, sphere, "
+                f"box) outside r = {_g(SHAPE_MIN_RADIUS)} M",
+            )
         distance = float(np.linalg.norm(center))
         # the nearest the surface may come to the hole: outside the bounding sphere, or (a
         # shell around the hole) the shape's own lower bound on its distance from r = 0
         reach = max(distance - radius, _distance_from_hole(obj.shape), 0.0)
         if reach <= limit:
-            raise ctx.error(("shapes", index), expected=expected,
-                            reason=f"the shape reaches r = {_g(reach / mass)} M (bounding sphere: "
-                            f"centre at r = {_g(distance / mass)} M, radius {_g(radius / mass)} M) "
-                            f"and must stay outside r = {_g(SHAPE_MIN_RADIUS)} M: off the horizon "
-                            "and out of the ergoregion, where the static observers whose frame a "
-                            "surface scatters in do not exist; move it out or make it smaller")
+            raise ctx.error(
+                ("shapes", index),
+                expected=expected,
+                reason=f"the shape reaches r = {_g(reach / mass)} M (bounding sphere: "
+                f"centre at r = {_g(distance / mass)} M, radius {_g(radius / mass)} M) "
+                f"and must stay outside r = {_g(SHAPE_MIN_RADIUS)} M: off the horizon "
+                "and out of the ergoregion, where the static observers whose frame a "
+                "surface scatters in do not exist; move it out or make it smaller",
+            )
     _check_shape_frames(scene, ctx)
     if scene.settings.backend != "jax":
-        raise ctx.error(("render", "backend"), found=scene.settings.backend,
-                        expected='"jax" in a curved scene with [[shapes]]',
-                        reason="shapes in a curved spacetime are traced on jax only for now: "
-                        'set render.backend = "jax", or remove the [[shapes]]')
+        raise ctx.error(
+            ("render", "backend"),
+            found=scene.settings.backend,
+            expected='"jax" in a curved scene with [[shapes]]',
+            reason="shapes in a curved spacetime are traced on jax only for now: "
+            'set render.backend = "jax", or remove the [[shapes]]',
+        )
 
 
 def _check_shape_frames(scene, ctx):
     """A rotating rest frame u ~ d_t + Omega d_phi must be timelike on the whole surface
     (g_tt + 2 Omega g_tphi + Omega^2 g_phiphi < 0), checked on a 32 x 32 grid of the shape's
     area samples: beyond that the surface would move faster than light."""
-    grid = (np.stack(np.meshgrid(np.linspace(0.0, 1.0, 32), np.linspace(0.0, 1.0, 32)),
-                     axis=-1).reshape(-1, 2) * (1 - 1e-9))
+    grid = np.stack(
+        np.meshgrid(np.linspace(0.0, 1.0, 32), np.linspace(0.0, 1.0, 32)), axis=-1
+    ).reshape(-1, 2) * (1 - 1e-9)
     for index, obj in enumerate(scene.objects):
         omega = float(obj.angular_velocity)
         if omega == 0.0:
             continue
         world = np.asarray(obj.shape.sample_area(grid)[0], dtype=np.float64)
         r = np.linalg.norm(world, axis=-1)
-        x_up = np.stack([np.zeros_like(r), r, np.arccos(np.clip(world[:, 2] / r, -1, 1)),
-                         np.arctan2(world[:, 1], world[:, 0])], axis=-1)
+        x_up = np.stack(
+            [
+                np.zeros_like(r),
+                r,
+                np.arccos(np.clip(world[:, 2] / r, -1, 1)),
+                np.arctan2(world[:, 1], world[:, 0]),
+            ],
+            axis=-1,
+        )
         g_dd = np.asarray(scene.spacetime.g_dd(x_up))
         norm2 = g_dd[:, 0, 0] + 2 * omega * g_dd[:, 0, 3] + omega**2 * g_dd[:, 3, 3]
         if np.any(norm2 >= 0):
             worst = int(np.argmax(norm2))
-            raise ctx.error(("shapes", index, "frame"), found=omega,
-                            expected="a rest frame slower than light over the whole surface",
-                            reason=f"rotating at d phi/dt = {_g(omega)} the surface at r = "
-                            f"{_g(r[worst])} M would move faster than light: use a smaller "
-                            "angular velocity or a smaller shape")
+            raise ctx.error(
+                ("shapes", index, "frame"),
+                found=omega,
+                expected="a rest frame slower than light over the whole surface",
+                reason=f"rotating at d phi/dt = {_g(omega)} the surface at r = "
+                f"{_g(r[worst])} M would move faster than light: use a smaller "
+                "angular velocity or a smaller shape",
+            )
 
 
 def _check_wormhole_shapes(scene, ctx):
@@ -265,16 +316,21 @@ def _check_wormhole_shapes(scene, ctx):
         center, radius, type_name = _bounding_sphere(obj, index, ctx)
         reach = max(float(np.linalg.norm(center)) - radius, _distance_from_hole(obj.shape), 0.0)
         if not math.isfinite(radius) or reach <= throat:
-            raise ctx.error(("shapes", index),
-                            expected=f"a bounded shape whose surface stays outside the throat "
-                            f"(areal radius r > {_g(throat)}, in the upper universe l > 0)",
-                            reason=f'the "{type_name}" shape reaches r = {_g(reach)} (the throat '
-                            f"is at r = {_g(throat)}): move it out or make it smaller")
+            raise ctx.error(
+                ("shapes", index),
+                expected=f"a bounded shape whose surface stays outside the throat "
+                f"(areal radius r > {_g(throat)}, in the upper universe l > 0)",
+                reason=f'the "{type_name}" shape reaches r = {_g(reach)} (the throat '
+                f"is at r = {_g(throat)}): move it out or make it smaller",
+            )
     if scene.settings.backend != "jax":
-        raise ctx.error(("render", "backend"), found=scene.settings.backend,
-                        expected='"jax" in a curved scene with [[shapes]]',
-                        reason="shapes in a curved spacetime are traced on jax only for now: "
-                        'set render.backend = "jax", or remove the [[shapes]]')
+        raise ctx.error(
+            ("render", "backend"),
+            found=scene.settings.backend,
+            expected='"jax" in a curved scene with [[shapes]]',
+            reason="shapes in a curved spacetime are traced on jax only for now: "
+            'set render.backend = "jax", or remove the [[shapes]]',
+        )
 
 
 def _check_render(scene, ctx, kind):
@@ -282,28 +338,37 @@ def _check_render(scene, ctx, kind):
     if kind == "black_hole" and scene.settings.light_sampling == "nee":
         emitters = any(obj.emitter is not None for obj in scene.objects)
         if scene.disk is None and not emitters:
-            raise ctx.error(("render", "light_sampling"), found="nee",
-                            expected='"bsdf" in a scene without a [disk] or an emitting shape',
-                            reason="next-event estimation samples the accretion disk and the "
-                            "shapes' emitters: add one, or set "
-                            'render.light_sampling = "bsdf"')
+            raise ctx.error(
+                ("render", "light_sampling"),
+                found="nee",
+                expected='"bsdf" in a scene without a [disk] or an emitting shape',
+                reason="next-event estimation samples the accretion disk and the "
+                "shapes' emitters: add one, or set "
+                'render.light_sampling = "bsdf"',
+            )
         if scene.settings.color == "spectral":
-            raise ctx.error(("render", "light_sampling"), found="nee",
-                            expected='"bsdf" with render.color = "spectral"',
-                            reason="next-event estimation in curved space is RGB only for "
-                            'now: set render.light_sampling = "bsdf", or render.color = '
-                            '"rgb"')
+            raise ctx.error(
+                ("render", "light_sampling"),
+                found="nee",
+                expected='"bsdf" with render.color = "spectral"',
+                reason="next-event estimation in curved space is RGB only for "
+                'now: set render.light_sampling = "bsdf", or render.color = '
+                '"rgb"',
+            )
     for key, applies in _IGNORED_RENDER_KEYS.get(kind, ()):
         if kind == "wormhole" and scene.objects and key == "bounce_channels":
             continue  # with shapes a wormhole scene is path traced: it has bounces
         value = getattr(scene.settings, key, None)
         default = getattr(defaults, key, None)
         if _differs(value, default):
-            raise ctx.error(("render", key), found=value,
-                            expected=f"its default {dump_value(default)} for [spacetime] "
-                            f'type = "{_spacetime_name(scene)}"',
-                            reason=f"render.{key} applies to {applies}: this value would be "
-                            f"ignored; remove render.{key}")
+            raise ctx.error(
+                ("render", key),
+                found=value,
+                expected=f"its default {dump_value(default)} for [spacetime] "
+                f'type = "{_spacetime_name(scene)}"',
+                reason=f"render.{key} applies to {applies}: this value would be "
+                f"ignored; remove render.{key}",
+            )
 
 
 def _check_spectral(scene, ctx, kind):
@@ -311,14 +376,20 @@ def _check_spectral(scene, ctx, kind):
     a wormhole's two skies and the disk have no spectra."""
     if scene.settings.color == "spectral":
         if kind == "wormhole":
-            raise ctx.error(("render", "color"), found="spectral",
-                            expected='"rgb" in a wormhole spacetime',
-                            reason="spectral transport is built for flat scenes and black holes "
-                            "(two skies are not upsampled)")
+            raise ctx.error(
+                ("render", "color"),
+                found="spectral",
+                expected='"rgb" in a wormhole spacetime',
+                reason="spectral transport is built for flat scenes and black holes "
+                "(two skies are not upsampled)",
+            )
         if scene.disk is not None:
-            raise ctx.error(("render", "color"), found="spectral",
-                            expected='"rgb" in a scene with a [disk]',
-                            reason="the accretion disk has no spectral shading yet")
+            raise ctx.error(
+                ("render", "color"),
+                found="spectral",
+                expected='"rgb" in a scene with a [disk]',
+                reason="the accretion disk has no spectral shading yet",
+            )
 
 
 def check_scene(scene, ctx) -> None:

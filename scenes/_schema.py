@@ -30,14 +30,24 @@ RENDER_PARAMS = {
     "seed": _meta("int", "RNG seed", min=0, max=2**32 - 1),
     "tile_size": _meta("int", "pixels per tile edge", min=1),
     "bounce_channels": _meta("bool", "also write the bounce.k channels"),
-    "backend": _meta("choice", "integrator backend of curved renders (flat scenes: no effect)",
-                     choices=("jax", "torch")),
-    "light_sampling": _meta("choice", "curved scenes: bsdf (BSDF sampling only) or nee (also "
-                            "next-event estimation toward the disk and emitting shapes, "
-                            "MIS-combined); flat scenes always use NEE + MIS",
-                            choices=("bsdf", "nee")),
-    "color": _meta("choice", "colour transport: rgb (three channels, the default, faster) or "
-                   "spectral (hero wavelengths; flat scenes)", choices=("rgb", "spectral")),
+    "backend": _meta(
+        "choice",
+        "integrator backend of curved renders (flat scenes: no effect)",
+        choices=("jax", "torch"),
+    ),
+    "light_sampling": _meta(
+        "choice",
+        "curved scenes: bsdf (BSDF sampling only) or nee (also "
+        "next-event estimation toward the disk and emitting shapes, "
+        "MIS-combined); flat scenes always use NEE + MIS",
+        choices=("bsdf", "nee"),
+    ),
+    "color": _meta(
+        "choice",
+        "colour transport: rgb (three channels, the default, faster) or "
+        "spectral (hero wavelengths; flat scenes)",
+        choices=("rgb", "spectral"),
+    ),
 }
 
 
@@ -54,18 +64,27 @@ def _render_metas():
 
 # --- the schema, for overrides ---------------------------------------------------------------
 
+
 def _child_schema(schema, key, node):
     """The schema of ``node[key]`` given the schema of ``node``."""
     form = schema[0]
     if form == "top":
-        if key == "sky" and isinstance(node, dict) and isinstance(node.get("sky"), dict) \
-                and ("upper" in node["sky"] or "lower" in node["sky"]):
+        if (
+            key == "sky"
+            and isinstance(node, dict)
+            and isinstance(node.get("sky"), dict)
+            and ("upper" in node["sky"] or "lower" in node["sky"])
+        ):
             return ("wormhole_sky",)
-        return {"camera": ("plugin", "camera", ()), "sky": ("plugin", "sky", ("mirror_lower",)),
-                "disk": ("plugin", "disk", ()),
-                "spacetime": ("plugin", "spacetime", ()), "render": ("render",),
-                "bsdfs": ("named", "bsdf"),
-                "shapes": ("list", ("plugin", "shape", SHAPE_ENTRY_KEYS))}.get(key, ("opaque",))
+        return {
+            "camera": ("plugin", "camera", ()),
+            "sky": ("plugin", "sky", ("mirror_lower",)),
+            "disk": ("plugin", "disk", ()),
+            "spacetime": ("plugin", "spacetime", ()),
+            "render": ("render",),
+            "bsdfs": ("named", "bsdf"),
+            "shapes": ("list", ("plugin", "shape", SHAPE_ENTRY_KEYS)),
+        }.get(key, ("opaque",))
     if form == "named":
         return ("plugin", schema[1], ())
     if form == "wormhole_sky":

@@ -60,15 +60,18 @@ class DnegWormholeParameters:
     """
 
     throat_radius: float = param(1.0, kind="float", doc="throat radius rho", min=0.0)
-    length: float = param(_FILM_LENGTH, kind="float",
-                          doc="a, the half-length of the cylindrical interior", min=0.0)
+    length: float = param(
+        _FILM_LENGTH, kind="float", doc="a, the half-length of the cylindrical interior", min=0.0
+    )
     lensing_mass: float = param(None, kind="float", doc="lensing mass M (or give W)", min=0.0)
-    lensing_width: float = param(None, kind="float",
-                                 doc="lensing width W = 1.42953 M (default 0.05)", min=0.0)
+    lensing_width: float = param(
+        None, kind="float", doc="lensing width W = 1.42953 M (default 0.05)", min=0.0
+    )
 
     @classmethod
-    def from_params(cls, throat_radius=1.0, length=_FILM_LENGTH, lensing_mass=None,
-                    lensing_width=None):
+    def from_params(
+        cls, throat_radius=1.0, length=_FILM_LENGTH, lensing_mass=None, lensing_width=None
+    ):
         if lensing_mass is not None and lensing_width is not None:
             raise ValueError("give lensing_mass or lensing_width, not both")
         if lensing_mass is not None:
@@ -89,10 +92,8 @@ class EllisWormholeParameters:
     """
 
     throat_radius: float = param(1.0, kind="float", doc="throat radius rho", min=0.0)
-    length: float = param(0.0, kind="float", doc="a, half-length of an optional cylinder",
-                          min=0.0)
+    length: float = param(0.0, kind="float", doc="a, half-length of an optional cylinder", min=0.0)
 
     @classmethod
     def from_params(cls, throat_radius=1.0, length=0.0):
         return metrics.EllisWormhole.create(throat_radius, length)
-

@@ -70,8 +70,10 @@ def radiance_spectrum(value, *, what: str) -> RadianceSpectrum:
     if isinstance(value, Mapping):
         balance = value.get("white_balance")
         if balance not in (None, False):
-            raise ValueError(f"{what}: a white-balanced blackbody is an RGB gain with no "
-                             "spectrum; spectral mode needs white_balance = false")
+            raise ValueError(
+                f"{what}: a white-balanced blackbody is an RGB gain with no "
+                "spectrum; spectral mode needs white_balance = false"
+            )
         temperature = _spectrum_temperature(value["temperature"], what)
         return blackbody_spectrum(temperature, float(value.get("scale", 1.0)))
     rgb = radiance_from_spec(value, what=what)
@@ -81,9 +83,14 @@ def radiance_spectrum(value, *, what: str) -> RadianceSpectrum:
 
 def blackbody_spectrum(temperature_k: float, scale: float) -> RadianceSpectrum:
     """Planck's law at ``temperature_k`` with Rec.709 luminance ``scale`` at rest."""
-    return RadianceSpectrum((jnp.asarray(temperature_k), jnp.asarray(scale),
-                             jnp.asarray(_spectrum.blackbody_luminance(temperature_k))),
-                            "blackbody")
+    return RadianceSpectrum(
+        (
+            jnp.asarray(temperature_k),
+            jnp.asarray(scale),
+            jnp.asarray(_spectrum.blackbody_luminance(temperature_k)),
+        ),
+        "blackbody",
+    )
 
 
 def _spectrum_temperature(value, what):
@@ -115,8 +122,9 @@ class SampledSky(AbstractSky):
     radiance: object
 
     def incoming(self, direction):
-        return jnp.broadcast_to(self.radiance, jnp.shape(direction)[:-1]
-                                + jnp.shape(self.radiance)[-1:])
+        return jnp.broadcast_to(
+            self.radiance, jnp.shape(direction)[:-1] + jnp.shape(self.radiance)[-1:]
+        )
 
     def incoming_beam(self, theta, phi, major, minor, angle, magnification=None):
         return jnp.broadcast_to(self.radiance, jnp.shape(theta) + jnp.shape(self.radiance)[-1:])
@@ -173,8 +181,10 @@ class SpectralScene(AbstractSpectralScene):
                 resolved_bsdfs[key] = self._bsdf_at(obj.bsdf, index, wavelengths)
             emitter = None
             if obj.emitter is not None:
-                emitter = SampledEmitter(self.emitters[index].at(wavelengths),
-                                         bool(getattr(obj.emitter, "two_sided", False)))
+                emitter = SampledEmitter(
+                    self.emitters[index].at(wavelengths),
+                    bool(getattr(obj.emitter, "two_sided", False)),
+                )
             out.append(dataclasses.replace(obj, bsdf=resolved_bsdfs[key], emitter=emitter))
         return tuple(out)
 
@@ -184,8 +194,9 @@ class SpectralScene(AbstractSpectralScene):
             return GreyBSDF(bsdf, int(wavelengths.shape[-1]))
         resolved = copy.copy(bsdf)
         for name, coefficients in zip(names, self.bsdf_coefficients[index]):
-            object.__setattr__(resolved, name,
-                               _spectrum.sigmoid_polynomial(coefficients, wavelengths))
+            object.__setattr__(
+                resolved, name, _spectrum.sigmoid_polynomial(coefficients, wavelengths)
+            )
         return resolved
 
 
@@ -221,7 +232,9 @@ def build_spectral_scene(scene, wavelengths: int) -> SpectralScene:
                     raise SpectralSceneError(
                         _bsdf_path(source_shapes, index, field.name),
                         "a textured reflectance is not upsampled to spectra; spectral mode "
-                        'needs an rgb here (or render.color = "rgb")', found="a texture")
+                        'needs an rgb here (or render.color = "rgb")',
+                        found="a texture",
+                    )
                 rgb = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
                 names.append(field.name)
                 values.append(jnp.asarray(_spectrum.reflectance_coefficients(rgb)))
@@ -230,9 +243,11 @@ def build_spectral_scene(scene, wavelengths: int) -> SpectralScene:
         emitters.append(_emitter_spectrum(obj.emitter, source_shapes, index))
     sky_type = type(scene.sky).__name__
     if getattr(type(scene.sky), "type_name", None) != "constant":
-        raise SpectralSceneError(("sky", "type"), "spectral mode upsamples only a constant "
-                                 "sky's radiance", found=getattr(scene.sky, "type_name",
-                                                                 sky_type))
+        raise SpectralSceneError(
+            ("sky", "type"),
+            "spectral mode upsamples only a constant sky's radiance",
+            found=getattr(scene.sky, "type_name", sky_type),
+        )
     sky_source = scene.source.get("sky", {}).get("radiance", np.asarray(scene.sky.radiance))
     sky = radiance_spectrum(_plain(sky_source), what="sky.radiance")
     return SpectralScene(tuple(coefficients), tuple(emitters), sky, tuple(fields), wavelengths)
@@ -250,13 +265,20 @@ def _emitter_spectrum(emitter, source_shapes, index):
     if name == "blackbody":
         return blackbody_spectrum(float(emitter.temperature), float(emitter.scale))
     if name == "area":
-        written = source_shapes[index].get("emitter", {}).get("radiance") if index < len(
-            source_shapes) else None
+        written = (
+            source_shapes[index].get("emitter", {}).get("radiance")
+            if index < len(source_shapes)
+            else None
+        )
         try:
-            return radiance_spectrum(_plain(written if written is not None
-                                            else np.asarray(emitter.radiance)),
-                                     what="radiance")
+            return radiance_spectrum(
+                _plain(written if written is not None else np.asarray(emitter.radiance)),
+                what="radiance",
+            )
         except ValueError as error:
             raise SpectralSceneError(path + ("radiance",), str(error)) from None
-    raise SpectralSceneError(path + ("type",), "spectral mode knows the spectra of the area "
-                             "and blackbody emitters only", found=name)
+    raise SpectralSceneError(
+        path + ("type",),
+        "spectral mode knows the spectra of the area and blackbody emitters only",
+        found=name,
+    )

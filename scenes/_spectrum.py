@@ -59,8 +59,18 @@ _K = 1.380649e-23
 
 #: CIE D65 relative spectral power, 785-830 nm by 5 nm (CIE 15:2004 Table T.1), beyond the
 #: 300-780 nm of colour-science's table.
-_D65_785_830 = (63.8434, 64.3040, 61.8779, 59.4519, 55.7054, 51.9590, 54.6998, 57.4406,
-                58.8765, 60.3125)
+_D65_785_830 = (
+    63.8434,
+    64.3040,
+    61.8779,
+    59.4519,
+    55.7054,
+    51.9590,
+    54.6998,
+    57.4406,
+    58.8765,
+    60.3125,
+)
 
 
 def _colour():
@@ -79,8 +89,9 @@ def d65_table() -> tuple[np.ndarray, np.ndarray]:
     colour = _colour()
     d65 = colour.SDS_ILLUMINANTS["D65"]
     nodes = np.arange(300.0, 831.0, 5.0)
-    values = np.concatenate([np.asarray(d65[np.arange(300.0, 781.0, 5.0)], dtype=np.float64),
-                             np.asarray(_D65_785_830)])
+    values = np.concatenate(
+        [np.asarray(d65[np.arange(300.0, 781.0, 5.0)], dtype=np.float64), np.asarray(_D65_785_830)]
+    )
     wavelengths, xyz = cmf_table()
     norm = np.interp(wavelengths, nodes, values) @ xyz[:, 1]
     return nodes, values / norm
@@ -89,8 +100,9 @@ def d65_table() -> tuple[np.ndarray, np.ndarray]:
 def d65(wavelengths):
     """The film-normalised D65 (nm^-1) at ``wavelengths`` (*b,) nm, 0 outside 300-830 nm."""
     nodes, values = d65_table()
-    return jnp.interp(jnp.asarray(wavelengths, dtype=jnp.float64), nodes, values, left=0.0,
-                      right=0.0)
+    return jnp.interp(
+        jnp.asarray(wavelengths, dtype=jnp.float64), nodes, values, left=0.0, right=0.0
+    )
 
 
 def sigmoid_polynomial(coefficients, wavelengths):
@@ -103,8 +115,9 @@ def sigmoid_polynomial(coefficients, wavelengths):
     x = (c0 * lam + c1) * lam + c2
     finite = jnp.isfinite(x)
     safe = jnp.where(finite, x, 0.0)
-    return jnp.where(finite, 0.5 + safe / (2.0 * jnp.sqrt(1.0 + safe * safe)),
-                     jnp.where(x > 0, 1.0, 0.0))
+    return jnp.where(
+        finite, 0.5 + safe / (2.0 * jnp.sqrt(1.0 + safe * safe)), jnp.where(x > 0, 1.0, 0.0)
+    )
 
 
 def _inverse_sigmoid(y: float) -> float:
@@ -168,7 +181,7 @@ def planck(wavelengths, temperature_k):
     ok = (lam > 0) & (t > 0)
     lam_m = jnp.where(ok, lam, 1.0) * 1e-9
     x = _H * _C / (lam_m * _K * jnp.where(ok, t, 1.0))
-    b = 2.0 * _H * _C ** 2 / lam_m ** 5 / jnp.expm1(jnp.minimum(x, 700.0)) * 1e-9
+    b = 2.0 * _H * _C**2 / lam_m**5 / jnp.expm1(jnp.minimum(x, 700.0)) * 1e-9
     return jnp.where(ok & (x < 700.0), b, 0.0)
 
 

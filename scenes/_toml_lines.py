@@ -32,7 +32,7 @@ class _Scanner:
         self.array_tables: dict[KeyPath, int] = {}  # resolved [[path]] -> last index
 
     def peek(self, n: int = 1) -> str:
-        return self.text[self.pos:self.pos + n]
+        return self.text[self.pos : self.pos + n]
 
     def advance(self, n: int = 1) -> None:
         self.line += self.text.count("\n", self.pos, self.pos + n)
@@ -71,7 +71,7 @@ class _Scanner:
             if end < 0:
                 raise _Stop
             end += 3
-            while self.text[end:end + 1] == quote:  # up to two quotes may end the content
+            while self.text[end : end + 1] == quote:  # up to two quotes may end the content
                 end += 1
             self.advance(end - self.pos)
             return self.text[start:end]
@@ -85,7 +85,7 @@ class _Scanner:
                 continue
             self.advance()
             if char == quote:
-                return self.text[start:self.pos]
+                return self.text[start : self.pos]
         raise _Stop
 
     def _escaped(self, index: int) -> bool:
@@ -225,8 +225,15 @@ def line_of(lines: dict[KeyPath, int], path: KeyPath) -> int | None:
 # --- writing ---------------------------------------------------------------------------------
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
-            "\r": "\\r"}
+_ESCAPES = {
+    '"': '\\"',
+    "\\": "\\\\",
+    "\b": "\\b",
+    "\t": "\\t",
+    "\n": "\\n",
+    "\f": "\\f",
+    "\r": "\\r",
+}
 
 
 def _plain(value):
@@ -288,8 +295,11 @@ def _is_table_array(value) -> bool:
 
 
 def _dump_table(path: list[str], table: dict, out: list[str], header: str | None) -> None:
-    simple = {k: v for k, v in table.items()
-              if v is not None and not isinstance(v, dict) and not _is_table_array(v)}
+    simple = {
+        k: v
+        for k, v in table.items()
+        if v is not None and not isinstance(v, dict) and not _is_table_array(v)
+    }
     nested = {k: v for k, v in table.items() if isinstance(v, dict)}
     arrays = {k: v for k, v in table.items() if _is_table_array(v)}
     if header is not None and (simple or not (nested or arrays)):

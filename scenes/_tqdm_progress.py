@@ -15,8 +15,15 @@ class TqdmProgress(AbstractProgressMeter):
         self._bar = None
 
     def start(self, total, unit):
-        self._bar = tqdm(total=total, unit=unit.rstrip("s"), unit_scale=True, file=sys.stderr,
-                         desc=self._description, dynamic_ncols=True, smoothing=0.1)
+        self._bar = tqdm(
+            total=total,
+            unit=unit.rstrip("s"),
+            unit_scale=True,
+            file=sys.stderr,
+            desc=self._description,
+            dynamic_ncols=True,
+            smoothing=0.1,
+        )
 
     def update(self, done):
         if self._bar is not None:

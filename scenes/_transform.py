@@ -54,23 +54,28 @@ def _number(value, index: int, key: str, what: str) -> float:
 
 def _vec3(value, index: int, key: str, what: str) -> np.ndarray:
     if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise ValueError(f"{_where(index, key)}: expected {what} as a list of 3 numbers, "
-                         f"found {value!r}")
+        raise ValueError(
+            f"{_where(index, key)}: expected {what} as a list of 3 numbers, found {value!r}"
+        )
     items = list(value)
     if len(items) != 3 or not all(_is_number(v) for v in items):
-        raise ValueError(f"{_where(index, key)}: expected {what} as a list of 3 numbers, "
-                         f"found {value!r}")
+        raise ValueError(
+            f"{_where(index, key)}: expected {what} as a list of 3 numbers, found {value!r}"
+        )
     v = np.array(items, dtype=np.float64)
     if not np.all(np.isfinite(v)):
-        raise ValueError(f"{_where(index, key)}: expected finite numbers for {what}, "
-                         f"found {value!r}")
+        raise ValueError(
+            f"{_where(index, key)}: expected finite numbers for {what}, found {value!r}"
+        )
     return v
 
 
 def _table(value, index: int, key: str, required: tuple[str, ...]) -> Mapping:
     if not isinstance(value, Mapping):
-        raise ValueError(f"{_where(index, key)}: expected a table with keys "
-                         f"{', '.join(required)}, found {value!r}")
+        raise ValueError(
+            f"{_where(index, key)}: expected a table with keys "
+            f"{', '.join(required)}, found {value!r}"
+        )
     missing = [k for k in required if k not in value]
     unknown = [k for k in value if k not in required]
     if missing or unknown:
@@ -79,8 +84,10 @@ def _table(value, index: int, key: str, required: tuple[str, ...]) -> Mapping:
             parts.append(f"missing {', '.join(map(repr, missing))}")
         if unknown:
             parts.append(f"unknown {', '.join(map(repr, unknown))}")
-        raise ValueError(f"{_where(index, key)}: expected a table with keys "
-                         f"{', '.join(required)} ({'; '.join(parts)}), found {dict(value)!r}")
+        raise ValueError(
+            f"{_where(index, key)}: expected a table with keys "
+            f"{', '.join(required)} ({'; '.join(parts)}), found {dict(value)!r}"
+        )
     return value
 
 
@@ -137,23 +144,29 @@ def look_at(origin, target, up) -> np.ndarray:
 
 def _op_matrix(op, index: int) -> np.ndarray:
     if not isinstance(op, Mapping) or len(op) != 1:
-        raise ValueError(f"transform operation {index}: expected a table with exactly one of the "
-                         f"keys {', '.join(_KEYS)}, found {op!r}")
-    (key, value), = op.items()
+        raise ValueError(
+            f"transform operation {index}: expected a table with exactly one of the "
+            f"keys {', '.join(_KEYS)}, found {op!r}"
+        )
+    ((key, value),) = op.items()
     if key not in _KEYS:
-        raise ValueError(f"transform operation {index}: unknown key {key!r}; expected one of "
-                         f"{', '.join(_KEYS)}")
+        raise ValueError(
+            f"transform operation {index}: unknown key {key!r}; expected one of {', '.join(_KEYS)}"
+        )
     if key == "translate":
         return translate(_vec3(value, index, key, "the offset [x, y, z]"))
     if key == "rotate":
         table = _table(value, index, key, ("axis", "angle"))
         axis = _vec3(table["axis"], index, key, "axis")
         if not np.linalg.norm(axis) > 0.0:
-            raise ValueError(f"{_where(index, key)}: the rotation axis must be non-zero, "
-                             f"found {table['axis']!r}")
+            raise ValueError(
+                f"{_where(index, key)}: the rotation axis must be non-zero, found {table['axis']!r}"
+            )
         if isinstance(table["angle"], str):
-            raise ValueError(f"{_where(index, key)}: expected the angle as a number in radians "
-                             f"(units are converted by the scene loader), found {table['angle']!r}")
+            raise ValueError(
+                f"{_where(index, key)}: expected the angle as a number in radians "
+                f"(units are converted by the scene loader), found {table['angle']!r}"
+            )
         return rotate(axis, _number(table["angle"], index, key, "angle in radians"))
     if key == "scale":
         if _is_number(value):
@@ -161,25 +174,34 @@ def _op_matrix(op, index: int) -> np.ndarray:
         else:
             factors = _vec3(value, index, key, "the scale factors [sx, sy, sz] (or one number)")
         if np.any(factors == 0.0):
-            raise ValueError(f"{_where(index, key)}: scale factors must be non-zero (a shape "
-                             f"needs an invertible transform), found {value!r}")
+            raise ValueError(
+                f"{_where(index, key)}: scale factors must be non-zero (a shape "
+                f"needs an invertible transform), found {value!r}"
+            )
         return scale(factors)
     if key == "matrix":
         shape_msg = "a 4x4 matrix as a list of 4 rows of 4 numbers"
-        if (isinstance(value, (str, bytes, Mapping))
-                or not isinstance(value, (Sequence, np.ndarray))):
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(
+            value, (Sequence, np.ndarray)
+        ):
             raise ValueError(f"{_where(index, key)}: expected {shape_msg}, found {value!r}")
         rows = list(value)
         if len(rows) != 4 or not all(
-                isinstance(r, (Sequence, np.ndarray)) and not isinstance(r, (str, bytes))
-                and len(r) == 4 and all(_is_number(x) for x in r) for r in rows):
+            isinstance(r, (Sequence, np.ndarray))
+            and not isinstance(r, (str, bytes))
+            and len(r) == 4
+            and all(_is_number(x) for x in r)
+            for r in rows
+        ):
             raise ValueError(f"{_where(index, key)}: expected {shape_msg}, found {value!r}")
         m = np.array([[float(x) for x in r] for r in rows], dtype=np.float64)
         if not np.all(np.isfinite(m)):
             raise ValueError(f"{_where(index, key)}: expected finite numbers, found {value!r}")
         if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
-            raise ValueError(f"{_where(index, key)}: expected an affine matrix whose last row is "
-                             f"[0, 0, 0, 1], found last row {rows[3]!r}")
+            raise ValueError(
+                f"{_where(index, key)}: expected an affine matrix whose last row is "
+                f"[0, 0, 0, 1], found last row {rows[3]!r}"
+            )
         return m
     table = _table(value, index, key, ("origin", "target", "up"))
     points = [_vec3(table[k], index, key, k) for k in ("origin", "target", "up")]
@@ -201,16 +223,22 @@ def build_transform(ops) -> np.ndarray:
     **Raises:** ``ValueError`` naming the operation's index and key and what was expected.
     """
     if isinstance(ops, (str, bytes, Mapping)) or not isinstance(ops, (Sequence, np.ndarray)):
-        raise ValueError(f"transform: expected a list of operations such as "
-                         f"[{{translate = [x, y, z]}}, {{scale = s}}], found {ops!r}")
+        raise ValueError(
+            f"transform: expected a list of operations such as "
+            f"[{{translate = [x, y, z]}}, {{scale = s}}], found {ops!r}"
+        )
     world_from_object = np.eye(4)
     for index, op in enumerate(ops):
         world_from_object = world_from_object @ _op_matrix(op, index)
     linear = world_from_object[:3, :3]
     # relative determinant: a volume ratio below ~1e-14 of the column lengths' product is singular
     column_lengths = np.prod(np.linalg.norm(linear, axis=0))
-    if not (np.all(np.isfinite(world_from_object))
-            and abs(np.linalg.det(linear)) > 1e-14 * column_lengths):
-        raise ValueError("transform: the composed matrix is singular or not finite; shapes need an "
-                         "invertible affine transform")
+    if not (
+        np.all(np.isfinite(world_from_object))
+        and abs(np.linalg.det(linear)) > 1e-14 * column_lengths
+    ):
+        raise ValueError(
+            "transform: the composed matrix is singular or not finite; shapes need an "
+            "invertible affine transform"
+        )
     return world_from_object

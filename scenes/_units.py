@@ -34,10 +34,16 @@ UNITS: dict[str, dict[str, float]] = {
 
 #: other spellings accepted for a unit symbol
 ALIASES = {
-    "radian": "rad", "radians": "rad",
-    "degree": "deg", "degrees": "deg", "\u00b0": "deg",
-    "\u00b5as": "uas", "\u03bcas": "uas",  # micro sign and Greek mu
-    "kelvin": "K", "Kelvin": "K", "k": "K",
+    "radian": "rad",
+    "radians": "rad",
+    "degree": "deg",
+    "degrees": "deg",
+    "\u00b0": "deg",
+    "\u00b5as": "uas",
+    "\u03bcas": "uas",  # micro sign and Greek mu
+    "kelvin": "K",
+    "Kelvin": "K",
+    "k": "K",
 }
 
 #: how a dimension is named in messages ("an angle unit")
@@ -48,7 +54,8 @@ _ARTICLE_NAMES = {"angle": "an angle", "temperature": "a temperature", "length":
 _ABOVE = {"temperature": (0.0, "not a finite temperature above absolute zero (0 K)")}
 
 _NUMBER_AND_UNIT = re.compile(
-    r"^\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[+-]?inf|nan)\s*(\S.*?)?\s*$")
+    r"^\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[+-]?inf|nan)\s*(\S.*?)?\s*$"
+)
 
 
 class UnitError(ValueError):
@@ -95,8 +102,10 @@ def unit_factor(unit: str, dimension: str) -> float:
     other = unit_dimension(symbol)
     if other is None:
         raise UnitError(f'unknown unit "{unit}"; {dimension} units: {known}')
-    raise UnitError(f'"{unit}" is {describe_dimension(other)} unit, not '
-                    f"{describe_dimension(dimension)} unit ({known})")
+    raise UnitError(
+        f'"{unit}" is {describe_dimension(other)} unit, not '
+        f"{describe_dimension(dimension)} unit ({known})"
+    )
 
 
 def parse_quantity(value, dimension: str, *, default_unit: str | None = None) -> float:
@@ -124,8 +133,9 @@ def parse_quantity(value, dimension: str, *, default_unit: str | None = None) ->
         if match is None:
             raise UnitError('not a number followed by a unit, like "40 deg"')
         number, unit = match.groups()
-        return _bounded(float(number) * unit_factor(unit if unit else default_unit, dimension),
-                        dimension)
+        return _bounded(
+            float(number) * unit_factor(unit if unit else default_unit, dimension), dimension
+        )
     if isinstance(value, dict):
         extra = sorted(set(value) - {"value", "unit"})
         if extra:

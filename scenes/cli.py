@@ -23,8 +23,9 @@ class _ArgumentParser(argparse.ArgumentParser):
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = _ArgumentParser(prog="beamtracer",
-                             description="Relativistic beam tracer and path tracer.")
+    parser = _ArgumentParser(
+        prog="beamtracer", description="Relativistic beam tracer and path tracer."
+    )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", parser_class=_ArgumentParser)
 
@@ -36,43 +37,73 @@ def _build_parser() -> argparse.ArgumentParser:
     render.add_argument("--spp", type=int, help="samples per pixel (render.spp)")
     render.add_argument("--seed", type=int, help="random seed (render.seed)")
     render.add_argument("--max-depth", type=int, help="most scatterings per path")
-    render.add_argument("--backend", choices=["jax", "torch"],
-                        help="integrator backend of curved renders (render.backend)")
-    render.add_argument("--bounces", action="store_true",
-                        help="also write bounce.k channels (light scattered exactly k times)")
-    render.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY.PATH=VALUE",
-                        help='override any scene key, e.g. --set camera.fov="30 deg"')
-    render.add_argument("--preview", metavar="OUT.png",
-                        help="PNG preview path (default: the EXR path with .png)")
+    render.add_argument(
+        "--backend",
+        choices=["jax", "torch"],
+        help="integrator backend of curved renders (render.backend)",
+    )
+    render.add_argument(
+        "--bounces",
+        action="store_true",
+        help="also write bounce.k channels (light scattered exactly k times)",
+    )
+    render.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help='override any scene key, e.g. --set camera.fov="30 deg"',
+    )
+    render.add_argument(
+        "--preview", metavar="OUT.png", help="PNG preview path (default: the EXR path with .png)"
+    )
     render.add_argument("--no-preview", action="store_true", help="do not write a PNG preview")
-    render.add_argument("--exposure", type=float, default=0.0,
-                        help="preview exposure in stops (default 0)")
-    render.add_argument("--dump-scene", metavar="OUT.toml",
-                        help="also write the resolved scene (defaults filled in) as TOML")
+    render.add_argument(
+        "--exposure", type=float, default=0.0, help="preview exposure in stops (default 0)"
+    )
+    render.add_argument(
+        "--dump-scene",
+        metavar="OUT.toml",
+        help="also write the resolved scene (defaults filled in) as TOML",
+    )
     render.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
 
     sub.add_parser("presets", help="list the shipped preset scenes")
 
-    validate = sub.add_parser("validate", help="compare against published and closed-form "
-                              "values (the validation package; needs "
-                              "pip install 'beamtracer[validate]')")
-    validate.add_argument("names", nargs="*", metavar="NAME",
-                          help="checks to run (default: all; --list names them)")
-    validate.add_argument("--quick", action="store_true",
-                          help="small versions of the checks (seconds to a minute each)")
-    validate.add_argument("--out", default=str(Path("out") / "validation"), metavar="DIR",
-                          help="folder for the JSON summaries and figures "
-                               "(default out/validation)")
+    validate = sub.add_parser(
+        "validate",
+        help="compare against published and closed-form "
+        "values (the validation package; needs "
+        "pip install 'beamtracer[validate]')",
+    )
+    validate.add_argument(
+        "names", nargs="*", metavar="NAME", help="checks to run (default: all; --list names them)"
+    )
+    validate.add_argument(
+        "--quick",
+        action="store_true",
+        help="small versions of the checks (seconds to a minute each)",
+    )
+    validate.add_argument(
+        "--out",
+        default=str(Path("out") / "validation"),
+        metavar="DIR",
+        help="folder for the JSON summaries and figures (default out/validation)",
+    )
     validate.add_argument("--list", action="store_true", help="list the checks and exit")
     return parser
 
 
 def _overrides_from_flags(args) -> list[str]:
     overrides = []
-    for flag, key in (("width", "camera.width"), ("height", "camera.height"),
-                      ("spp", "render.spp"), ("seed", "render.seed"),
-                      ("max_depth", "render.max_depth")):
+    for flag, key in (
+        ("width", "camera.width"),
+        ("height", "camera.height"),
+        ("spp", "render.spp"),
+        ("seed", "render.seed"),
+        ("max_depth", "render.max_depth"),
+    ):
         value = getattr(args, flag)
         if value is not None:
             overrides.append(f"{key}={value}")
@@ -128,8 +159,13 @@ def _command_render(args) -> int:
     image = render(scene, progress=progress)
     interrupted = not image.metadata.get("complete", True)
     header = {key: value for key, value in image.metadata.items()}
-    header.update({"scene": scene_toml, "scene_path": str(scene.path or args.scene),
-                   "software": f"beamtracer {image.metadata['version']}"})
+    header.update(
+        {
+            "scene": scene_toml,
+            "scene_path": str(scene.path or args.scene),
+            "software": f"beamtracer {image.metadata['version']}",
+        }
+    )
     target = exr_path.with_suffix(".partial.exr") if interrupted else exr_path
     write_exr(target, _exr_channels(image), header)
     if preview_path is not None and not interrupted:
@@ -137,11 +173,14 @@ def _command_render(args) -> int:
     if not args.quiet:
         meta = image.metadata
         rate = meta["paths"] / max(meta["render_seconds"], 1e-9)
-        print(f"wrote {target}" + (f" and {preview_path}" if preview_path and not interrupted
-                                   else "")
-              + f" ({meta['width']}x{meta['height']}, {meta['spp']} spp, "
-              f"{meta['render_seconds']:.1f} s, of which compile {meta['compile_seconds']:.1f} s,"
-              f" {rate:,.0f} paths/s)", file=sys.stderr)
+        print(
+            f"wrote {target}"
+            + (f" and {preview_path}" if preview_path and not interrupted else "")
+            + f" ({meta['width']}x{meta['height']}, {meta['spp']} spp, "
+            f"{meta['render_seconds']:.1f} s, of which compile {meta['compile_seconds']:.1f} s,"
+            f" {rate:,.0f} paths/s)",
+            file=sys.stderr,
+        )
     if interrupted:
         print(f"beamtracer: interrupted; the finished tiles are in {target}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -171,8 +210,11 @@ def _command_validate(args) -> int:
     try:
         common = importlib.import_module("validation._common")
     except ImportError as error:
-        print(f"beamtracer: validate cannot import the checks (validation._common: {error}); "
-              f"reinstall beamtracer", file=sys.stderr)
+        print(
+            f"beamtracer: validate cannot import the checks (validation._common: {error}); "
+            f"reinstall beamtracer",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     known = common.check_names()
     if args.list:
@@ -181,14 +223,19 @@ def _command_validate(args) -> int:
         return EXIT_OK
     unknown = [name for name in args.names if name not in known]
     if unknown:
-        print(f"beamtracer: unknown check {', '.join(map(repr, unknown))}; known checks: "
-              f"{', '.join(known)}", file=sys.stderr)
+        print(
+            f"beamtracer: unknown check {', '.join(map(repr, unknown))}; known checks: "
+            f"{', '.join(known)}",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     try:
         import scipy  # noqa: F401  (the checks' closed forms, quadratures and root finders)
     except ImportError:
-        print(f"beamtracer: validate needs scipy, which is not installed: "
-              f"{VALIDATE_EXTRA_HINT}", file=sys.stderr)
+        print(
+            f"beamtracer: validate needs scipy, which is not installed: {VALIDATE_EXTRA_HINT}",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     return common.run_checks(args.names, quick=args.quick, out=Path(args.out))
 
@@ -204,8 +251,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
-    commands = {"render": _command_render, "presets": _command_presets,
-                "validate": _command_validate}
+    commands = {
+        "render": _command_render,
+        "presets": _command_presets,
+        "validate": _command_validate,
+    }
     if args.command in ("render", "validate"):
         from geodesic.runtime import enable_compile_cache
 
@@ -217,8 +267,10 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     except Exception:  # an internal error: say so, with the traceback, and exit 1
         traceback.print_exc()
-        print("beamtracer: internal error (please report it with the traceback above)",
-              file=sys.stderr)
+        print(
+            "beamtracer: internal error (please report it with the traceback above)",
+            file=sys.stderr,
+        )
         return EXIT_INTERNAL
 
 

@@ -36,10 +36,30 @@ LAND_FRACTION = 0.3
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "scenes" / "data" / "ocean_planet.png"
 
 #: sRGB palette ramps (8-bit): ocean from deep to shallow, land from lowland to highland
-OCEAN = np.array([[5, 14, 52], [7, 20, 66], [9, 27, 80], [12, 35, 95], [16, 45, 112],
-                  [21, 57, 128], [28, 71, 144], [38, 88, 160]])
-LAND = np.array([[52, 98, 42], [64, 108, 46], [78, 116, 50], [96, 120, 56], [114, 118, 62],
-                 [128, 112, 70], [140, 118, 86], [156, 146, 130]])
+OCEAN = np.array(
+    [
+        [5, 14, 52],
+        [7, 20, 66],
+        [9, 27, 80],
+        [12, 35, 95],
+        [16, 45, 112],
+        [21, 57, 128],
+        [28, 71, 144],
+        [38, 88, 160],
+    ]
+)
+LAND = np.array(
+    [
+        [52, 98, 42],
+        [64, 108, 46],
+        [78, 116, 50],
+        [96, 120, 56],
+        [114, 118, 62],
+        [128, 112, 70],
+        [140, 118, 86],
+        [156, 146, 130],
+    ]
+)
 ICE = np.array([[236, 240, 244], [210, 222, 232]])
 
 
@@ -49,8 +69,9 @@ def directions(width: int = WIDTH, height: int = HEIGHT) -> np.ndarray:
     theta = (np.arange(height) + 0.5) * np.pi / height
     phi = (np.arange(width) + 0.5) * 2.0 * np.pi / width
     theta, phi = np.meshgrid(theta, phi, indexing="ij")
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)],
-                    axis=-1)
+    return np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
 
 
 def value_noise(points: np.ndarray, frequency: int, rng: np.random.Generator) -> np.ndarray:
@@ -102,7 +123,7 @@ def make_texture(seed: int = SEED, width: int = WIDTH, height: int = HEIGHT):
     # ocean: shallow near the coasts (the square root widens the shelves), deep far out
     ocean_index = len(OCEAN) - 1 - _ramp(OCEAN, np.sqrt(depth))
     # land: wetter lowlands green, dry or high ground brown, the highest peaks grey
-    dryness = np.clip(0.65 * height_above ** 0.7 + 0.6 * (0.5 - moisture), 0.0, 0.999)
+    dryness = np.clip(0.65 * height_above**0.7 + 0.6 * (0.5 - moisture), 0.0, 0.999)
     land_index = _ramp(LAND, dryness)
     # polar caps above |latitude| ~ 68-78 deg, ragged edges; sea ice a shade darker
     polar = np.abs(d[..., 2]) > 0.95 + 0.12 * (ice_noise - 0.5)
@@ -132,8 +153,10 @@ def main(argv=None) -> None:
     args.output.parent.mkdir(parents=True, exist_ok=True)
     write_png(args.output, indices, palette)
     land = np.isin(indices, np.arange(len(OCEAN), len(OCEAN) + len(LAND))).mean()
-    print(f"wrote {args.output} ({args.output.stat().st_size} bytes, {WIDTH} x {HEIGHT}, "
-          f"land {land:.0%})")
+    print(
+        f"wrote {args.output} ({args.output.stat().st_size} bytes, {WIDTH} x {HEIGHT}, "
+        f"land {land:.0%})"
+    )
 
 
 if __name__ == "__main__":

@@ -69,8 +69,19 @@ def histogram(wi, valid, res_cos, res_phi):
     return counts
 
 
-def chi2_test(sample_fn, pdf_fn, *, n_samples=200_000, res_cos=48, res_phi=96, ires=10,
-              significance=1e-4, test_count=1, min_expected=5.0, seed=0):
+def chi2_test(
+    sample_fn,
+    pdf_fn,
+    *,
+    n_samples=200_000,
+    res_cos=48,
+    res_phi=96,
+    ires=10,
+    significance=1e-4,
+    test_count=1,
+    min_expected=5.0,
+    seed=0,
+):
     """Run the test; see the module docstring. ``res_cos`` even puts a bin edge on the horizon,
     where reflection pdfs jump to zero. ``ires`` Gauss-Legendre nodes per bin and axis: 6 is
     too few for a GGX lobe of roughness 0.08 at 85 degrees (a false rejection), 10 is enough."""
@@ -86,9 +97,15 @@ def chi2_test(sample_fn, pdf_fn, *, n_samples=200_000, res_cos=48, res_phi=96, i
         return Chi2Result(False, 0.0, np.inf, 0, alpha, "pdf is negative or not finite")
     stray = (expected == 0.0) & (observed > 0.0)
     if np.any(stray):
-        return Chi2Result(False, 0.0, np.inf, 0, alpha,
-                          f"{int(observed[stray].sum())} samples in {int(stray.sum())} bins "
-                          "where the pdf is zero")
+        return Chi2Result(
+            False,
+            0.0,
+            np.inf,
+            0,
+            alpha,
+            f"{int(observed[stray].sum())} samples in {int(stray.sum())} bins "
+            "where the pdf is zero",
+        )
 
     # the failed-sample category: what the pdf leaves of the unit mass (clamped: quadrature
     # error may make it slightly negative when nothing fails)
@@ -118,8 +135,10 @@ def chi2_test(sample_fn, pdf_fn, *, n_samples=200_000, res_cos=48, res_phi=96, i
     statistic = float(np.sum((obs_cat - exp_cat) ** 2 / exp_cat))
     p_value = float(scipy.stats.chi2.sf(statistic, dof))
     passed = p_value > alpha
-    message = (f"chi2 = {statistic:.1f} with {dof} dof, p = {p_value:.3g} "
-               f"({'>' if passed else '<='} alpha = {alpha:.3g}); "
-               f"expected mass {expected.sum() / n_samples:.6f}, "
-               f"valid fraction {valid.mean():.6f}")
+    message = (
+        f"chi2 = {statistic:.1f} with {dof} dof, p = {p_value:.3g} "
+        f"({'>' if passed else '<='} alpha = {alpha:.3g}); "
+        f"expected mass {expected.sum() / n_samples:.6f}, "
+        f"valid fraction {valid.mean():.6f}"
+    )
     return Chi2Result(passed, p_value, statistic, dof, alpha, message)

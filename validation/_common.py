@@ -40,15 +40,32 @@ def row(quantity, reference, ours, tolerance, *, relative=False, source="", why=
     error = abs(ours - reference)
     allowed = tolerance * abs(reference) if relative else tolerance
     passed = math.isfinite(ours) and error <= allowed
-    return {"quantity": quantity, "reference": reference, "ours": ours, "error": error,
-            "tolerance": tolerance, "relative": bool(relative),
-            "status": PASS if passed else FAIL, "source": source, "why": why}
+    return {
+        "quantity": quantity,
+        "reference": reference,
+        "ours": ours,
+        "error": error,
+        "tolerance": tolerance,
+        "relative": bool(relative),
+        "status": PASS if passed else FAIL,
+        "source": source,
+        "why": why,
+    }
 
 
 def skip_row(quantity, reason):
     """A quantity that could not be checked here (e.g. mitsuba missing): neither pass nor fail."""
-    return {"quantity": quantity, "reference": None, "ours": None, "error": None,
-            "tolerance": None, "relative": False, "status": SKIP, "source": "", "why": reason}
+    return {
+        "quantity": quantity,
+        "reference": None,
+        "ours": None,
+        "error": None,
+        "tolerance": None,
+        "relative": False,
+        "status": SKIP,
+        "source": "",
+        "why": reason,
+    }
 
 
 def summary(name, title, rows, *, quick, seconds, notes=(), figure=None, data=None):
@@ -61,9 +78,17 @@ def summary(name, title, rows, *, quick, seconds, notes=(), figure=None, data=No
         status = SKIP
     else:
         status = PASS
-    return {"name": name, "title": title, "status": status, "quick": bool(quick),
-            "seconds": round(float(seconds), 2), "rows": rows, "notes": list(notes),
-            "figure": figure, "data": data or {}}
+    return {
+        "name": name,
+        "title": title,
+        "status": status,
+        "quick": bool(quick),
+        "seconds": round(float(seconds), 2),
+        "rows": rows,
+        "notes": list(notes),
+        "figure": figure,
+        "data": data or {},
+    }
 
 
 def _jsonable(value):
@@ -104,8 +129,9 @@ def figure(out, name, draw):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        return None, ("figure skipped: matplotlib is not installed "
-                      "(pip install 'beamtracer[docs]')")
+        return None, (
+            "figure skipped: matplotlib is not installed (pip install 'beamtracer[docs]')"
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     try:
@@ -140,22 +166,30 @@ def format_rows(result):
     status)."""
     lines = []
     for r in result["rows"]:
-        tol = "-" if r["tolerance"] is None else (
-            f"{r['tolerance']:.2g} rel" if r["relative"] else f"{r['tolerance']:.2g}")
-        lines.append(f"  {r['quantity']:<56.56} {_fmt(r['reference']):>16} "
-                     f"{_fmt(r['ours']):>14} {tol:>11}  {r['status']}")
+        tol = (
+            "-"
+            if r["tolerance"] is None
+            else (f"{r['tolerance']:.2g} rel" if r["relative"] else f"{r['tolerance']:.2g}")
+        )
+        lines.append(
+            f"  {r['quantity']:<56.56} {_fmt(r['reference']):>16} "
+            f"{_fmt(r['ours']):>14} {tol:>11}  {r['status']}"
+        )
         if r["status"] == SKIP:
             lines.append(f"      ({r['why']})")
     return lines
 
 
 def header_line():
-    return (f"  {'quantity':<56} {'reference':>14} {'ours':>14} {'tolerance':>11}  status")
+    return f"  {'quantity':<56} {'reference':>14} {'ours':>14} {'tolerance':>11}  status"
 
 
 def print_result(result, stream=None):  # None: sys.stdout when called (print's default)
-    print(f"{result['name']}: {result['title']}  [{result['status']}, "
-          f"{result['seconds']:.1f} s{', quick' if result['quick'] else ''}]", file=stream)
+    print(
+        f"{result['name']}: {result['title']}  [{result['status']}, "
+        f"{result['seconds']:.1f} s{', quick' if result['quick'] else ''}]",
+        file=stream,
+    )
     print(header_line(), file=stream)
     for line in format_rows(result):
         print(line, file=stream)
@@ -168,8 +202,12 @@ def script_main(name, run, argv=None):
     table, exit 0 if the check passed or was skipped, 1 if it failed."""
     parser = argparse.ArgumentParser(prog=f"validation/{name}.py")
     parser.add_argument("--quick", action="store_true", help="the small, fast version")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                        help=f"output folder for the JSON and figure (default {DEFAULT_OUT})")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        help=f"output folder for the JSON and figure (default {DEFAULT_OUT})",
+    )
     args = parser.parse_args(argv)
     result = run(quick=args.quick, out=args.out)
     print_result(result)
@@ -192,8 +230,9 @@ def finish(name, title, rows, *, quick, out, timer, notes=(), draw=None, data=No
     """Make the summary, draw the figure (if ``draw``), write the JSON; returns the summary."""
     fig, note = figure(out, name, draw) if draw is not None else (None, None)
     notes = list(notes) + ([note] if note else [])
-    result = summary(name, title, rows, quick=quick, seconds=timer.seconds, notes=notes,
-                     figure=fig, data=data)
+    result = summary(
+        name, title, rows, quick=quick, seconds=timer.seconds, notes=notes, figure=fig, data=data
+    )
     write_summary(out, result)
     return result
 
@@ -207,7 +246,7 @@ def multisect(predicate, lo, hi, tol, points=3):
     lo, hi = np.array(lo, float), np.array(hi, float)
     index = np.arange(len(lo))
     ends = np.asarray(predicate(np.concatenate([lo, hi]), np.concatenate([index, index])))
-    lo_value, valid = ends[:len(lo)], ends[:len(lo)] != ends[len(lo):]
+    lo_value, valid = ends[: len(lo)], ends[: len(lo)] != ends[len(lo) :]
     frac = np.arange(1, points + 1) / (points + 1)
     while np.max(np.abs(hi - lo)) > tol:
         xs = lo[:, None] + (hi - lo)[:, None] * frac[None, :]
@@ -283,8 +322,14 @@ def run_checks(names, *, quick, out, stream=None):  # None: sys.stdout when call
             result = load_check(name).run(quick=quick, out=out)
         except Exception as error:  # one broken check must not hide the others
             detail = traceback.format_exc(limit=3).strip().splitlines()[-1]
-            result = summary(name, "(raised an exception)", [], quick=quick,
-                             seconds=timer.seconds, notes=[f"error: {detail}"])
+            result = summary(
+                name,
+                "(raised an exception)",
+                [],
+                quick=quick,
+                seconds=timer.seconds,
+                notes=[f"error: {detail}"],
+            )
             write_summary(out, result)
             del error
         print_result(result, stream=stream)
@@ -293,16 +338,23 @@ def run_checks(names, *, quick, out, stream=None):  # None: sys.stdout when call
     failed = [r["name"] for r in results if r["status"] == FAIL]
     skipped = [r["name"] for r in results if r["status"] == SKIP]
     passed = len(results) - len(failed) - len(skipped)
-    report = {"quick": bool(quick), "complete": complete,
-              "created": time.strftime("%Y-%m-%d %H:%M:%S"),
-              "seconds": round(run_timer.seconds, 1), "python": platform.python_version(),
-              "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-              # the per-check arrays ("data") stay in <name>.json: the report holds the rows
-              "checks": [{k: v for k, v in r.items() if k != "data"} for r in results]}
+    report = {
+        "quick": bool(quick),
+        "complete": complete,
+        "created": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "seconds": round(run_timer.seconds, 1),
+        "python": platform.python_version(),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+        # the per-check arrays ("data") stay in <name>.json: the report holds the rows
+        "checks": [{k: v for k, v in r.items() if k != "data"} for r in results],
+    }
     out.mkdir(parents=True, exist_ok=True)
     (out / "report.json").write_text(json.dumps(_jsonable(report), indent=1) + "\n")
-    print(f"{passed} passed, {len(failed)} failed, {len(skipped)} skipped"
-          + (f" (failed: {', '.join(failed)})" if failed else "")
-          + f" in {report['seconds']:.0f} s", file=stream)
+    print(
+        f"{passed} passed, {len(failed)} failed, {len(skipped)} skipped"
+        + (f" (failed: {', '.join(failed)})" if failed else "")
+        + f" in {report['seconds']:.0f} s",
+        file=stream,
+    )
     print(f"wrote {out / 'report.json'}", file=stream)
     return 1 if failed else 0

@@ -65,12 +65,17 @@ def closed_form_extremes(a, theta_o):
     else:
         rs = np.linspace(r1, r2, 2001)
         values = np.array([beta2(r) for r in rs])
-        ends = [scipy.optimize.brentq(beta2, rs[i], rs[i + 1], xtol=1e-14)
-                for i in np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]]
+        ends = [
+            scipy.optimize.brentq(beta2, rs[i], rs[i + 1], xtol=1e-14)
+            for i in np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]
+        ]
     alphas = sorted(-b_q(r)[0] / np.sin(theta_o) for r in ends)
-    top = scipy.optimize.minimize_scalar(lambda r: -beta2(r), bounds=(ends[0], ends[-1]) if
-                                         ends[0] < ends[-1] else (ends[-1], ends[0]),
-                                         method="bounded", options={"xatol": 1e-12})
+    top = scipy.optimize.minimize_scalar(
+        lambda r: -beta2(r),
+        bounds=(ends[0], ends[-1]) if ends[0] < ends[-1] else (ends[-1], ends[0]),
+        method="bounded",
+        options={"xatol": 1e-12},
+    )
     r_top = float(top.x)
     return alphas[0], alphas[-1], -b_q(r_top)[0] / np.sin(theta_o), np.sqrt(beta2(r_top))
 
@@ -94,10 +99,18 @@ def _captured(alpha, beta, spin, theta_o):
         n = len(lam)
         p = np.stack([-np.ones(n), np.sqrt(big_r) / delta, beta[sel], lam], -1)
         x = np.stack([np.zeros(n), np.full(n, r_o), th, np.zeros(n)], -1)
-        beams = Beams(x_up=jnp.asarray(x), p_down=jnp.asarray(p), dx_up=jnp.zeros((n, 2, 4)),
-                      dp_down=jnp.zeros((n, 2, 4)), pixel_radius=jnp.zeros(n))
-        status = np.asarray(trace(metrics.Kerr(spin=float(a)), beams, Stops(r_escape=2e4),
-                                  TraceSettings(beams=False)).status)
+        beams = Beams(
+            x_up=jnp.asarray(x),
+            p_down=jnp.asarray(p),
+            dx_up=jnp.zeros((n, 2, 4)),
+            dp_down=jnp.zeros((n, 2, 4)),
+            pixel_radius=jnp.zeros(n),
+        )
+        status = np.asarray(
+            trace(
+                metrics.Kerr(spin=float(a)), beams, Stops(r_escape=2e4), TraceSettings(beams=False)
+            ).status
+        )
         out[sel] = status == Status.HORIZON
     return out
 
@@ -116,10 +129,17 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         a_min, a_max, a_top, b_top = closed_form_extremes(a, th)
         label = f"a = {a:g}, theta_o = {t['theta_o_deg']:g} deg"
         for key, value in (("alpha_min", a_min), ("alpha_max", a_max), ("beta_max", b_top)):
-            rows.append(_common.row(f"{key} closed form vs table, {label}", t[key], value, 2e-4,
-                                    source=t["source"],
-                                    why="the table prints 5 decimals read off a sampled curve "
-                                        "(1.3e-4 off the exact root at 17 deg)"))
+            rows.append(
+                _common.row(
+                    f"{key} closed form vs table, {label}",
+                    t[key],
+                    value,
+                    2e-4,
+                    source=t["source"],
+                    why="the table prints 5 decimals read off a sampled curve "
+                    "(1.3e-4 off the exact root at 17 deg)",
+                )
+            )
         brackets += [(a, th, 0.0, 0, a_min), (a, th, 0.0, 0, a_max), (a, th, a_top, 1, b_top)]
     spin = np.array([b[0] for b in brackets])
     theta = np.array([b[1] for b in brackets])
@@ -127,8 +147,8 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     kind = np.array([b[3] for b in brackets])
     expected = np.array([b[4] for b in brackets])
     inward = np.where(expected > 0, -1.0, 1.0)  # toward the inside of the curve
-    lo = expected - 0.05 * inward   # outside the curve: sky
-    hi = expected + 0.05 * inward   # inside: horizon
+    lo = expected - 0.05 * inward  # outside the curve: sky
+    hi = expected + 0.05 * inward  # inside: horizon
 
     def predicate(values, which):
         alpha = np.where(kind[which] == 0, values, fixed[which])
@@ -138,28 +158,46 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     found = _common.multisect(predicate, lo, hi, tol=tol, points=1)
     names = ["alpha_min", "alpha_max", "beta_max"]
     for i, (a, th, _, k, e) in enumerate(brackets):
-        rows.append(_common.row(f"{names[i % 3]} traced, a = {a:g}, theta_o = "
-                                f"{np.degrees(th):g} deg", e, found[i], 1e-4 if not quick
-                                else 1e-3, source="Bardeen 1973 closed form",
-                                why="multisection resolution plus integration (rtol 1e-10)"))
+        rows.append(
+            _common.row(
+                f"{names[i % 3]} traced, a = {a:g}, theta_o = {np.degrees(th):g} deg",
+                e,
+                found[i],
+                1e-4 if not quick else 1e-3,
+                source="Bardeen 1973 closed form",
+                why="multisection resolution plus integration (rtol 1e-10)",
+            )
+        )
 
     def draw(plt):
         fig, ax = plt.subplots(figsize=(5, 5))
         for t in table:
             a, th = t["spin"], np.radians(t["theta_o_deg"])
             al, be, _ = critical_curve(a, th)
-            line, = ax.plot(al, be, lw=1, label=f"a={a:g}, {t['theta_o_deg']:g} deg")
+            (line,) = ax.plot(al, be, lw=1, label=f"a={a:g}, {t['theta_o_deg']:g} deg")
             ax.plot(al, -be, lw=1, color=line.get_color())
-        ax.plot(np.where(kind == 0, found, fixed), np.where(kind == 0, 0, found), "k.",
-                label="geodesic.trace")
+        ax.plot(
+            np.where(kind == 0, found, fixed),
+            np.where(kind == 0, 0, found),
+            "k.",
+            label="geodesic.trace",
+        )
         ax.set_aspect("equal")
         ax.set_xlabel("alpha (M)")
         ax.set_ylabel("beta (M)")
         ax.legend(fontsize=7)
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          data={"expected": expected, "found": found})
+    return _common.finish(
+        NAME,
+        TITLE,
+        rows,
+        quick=quick,
+        out=out,
+        timer=timer,
+        draw=draw,
+        data={"expected": expected, "found": found},
+    )
 
 
 if __name__ == "__main__":

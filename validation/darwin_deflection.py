@@ -31,8 +31,7 @@ def darwin(periastron):
     q = np.sqrt((p - 2) * (p + 6))
     m = (q - p + 6) / (2 * q)
     zeta = np.arcsin(np.sqrt((q - p + 2) / (q - p + 6)))
-    return 4 * np.sqrt(p / q) * (scipy.special.ellipk(m)
-                                 - scipy.special.ellipkinc(zeta, m)) - np.pi
+    return 4 * np.sqrt(p / q) * (scipy.special.ellipk(m) - scipy.special.ellipkinc(zeta, m)) - np.pi
 
 
 def impact_parameter(periastron):
@@ -55,8 +54,13 @@ def traced_deflection(b):
     n = len(b)
     x = np.stack([np.zeros(n), np.full(n, r_far), np.full(n, np.pi / 2), np.zeros(n)], -1)
     p = np.stack([-np.ones(n), p_r, np.zeros(n), b], -1)
-    beams = Beams(x_up=jnp.asarray(x), p_down=jnp.asarray(p), dx_up=jnp.zeros((n, 2, 4)),
-                  dp_down=jnp.zeros((n, 2, 4)), pixel_radius=jnp.zeros(n))
+    beams = Beams(
+        x_up=jnp.asarray(x),
+        p_down=jnp.asarray(p),
+        dx_up=jnp.zeros((n, 2, 4)),
+        dp_down=jnp.zeros((n, 2, 4)),
+        pixel_radius=jnp.zeros(n),
+    )
     # rtol 1e-13: the small deflections at large b need ~1e-13 in phi over 2e7 M
     tight = TraceSettings(beams=False, integrator=IntegratorSettings(rtol=1e-13, atol=1e-15))
     hits = trace(metric, beams, Stops(r_escape=r_far), tight)
@@ -78,26 +82,48 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     ours = np.where(status == 0, deflection + 2 * np.pi * winding, np.nan)
     rows = []
     for t, e, o in zip(table, exact, ours):
-        rows.append(_common.row(f"Darwin formula vs table, P = {t['periastron']:g}",
-                                t["alpha_rad"], e, 2e-9, source=t["source"],
-                                why="the table prints 9 decimals"))
-        rows.append(_common.row(f"deflection, b = {impact_parameter(t['periastron']):.6g} (rad)",
-                                e, o, 1e-8, relative=True, source="Darwin 1959 closed form",
-                                why="integration at rtol 1e-13 over 2e7 M (measured < 1e-9)"))
+        rows.append(
+            _common.row(
+                f"Darwin formula vs table, P = {t['periastron']:g}",
+                t["alpha_rad"],
+                e,
+                2e-9,
+                source=t["source"],
+                why="the table prints 9 decimals",
+            )
+        )
+        rows.append(
+            _common.row(
+                f"deflection, b = {impact_parameter(t['periastron']):.6g} (rad)",
+                e,
+                o,
+                1e-8,
+                relative=True,
+                source="Darwin 1959 closed form",
+                why="integration at rtol 1e-13 over 2e7 M (measured < 1e-9)",
+            )
+        )
 
     def draw(plt):
         fig, ax = plt.subplots(figsize=(5, 3.5))
         pp = np.geomspace(3.01, 2000, 300)
         ax.loglog(impact_parameter(pp) - 3 * np.sqrt(3), darwin(pp), label="Darwin (exact)")
-        ax.loglog(impact_parameter(periastron) - 3 * np.sqrt(3), ours, "o",
-                  label="geodesic.trace")
+        ax.loglog(impact_parameter(periastron) - 3 * np.sqrt(3), ours, "o", label="geodesic.trace")
         ax.set_xlabel("b - 3 sqrt(3) (M)")
         ax.set_ylabel("deflection (rad)")
         ax.legend()
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          data={"periastron": periastron, "exact": exact, "ours": ours})
+    return _common.finish(
+        NAME,
+        TITLE,
+        rows,
+        quick=quick,
+        out=out,
+        timer=timer,
+        draw=draw,
+        data={"periastron": periastron, "exact": exact, "ours": ours},
+    )
 
 
 if __name__ == "__main__":

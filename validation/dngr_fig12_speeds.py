@@ -29,19 +29,46 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     static_rel = float(relative_speed(static, geo))
     dngr = "DNGR 2015 Fig. 12 caption (3 digits)"
     rows = [
-        _common.row("ZAMO speed relative to the geodesic camera (c)", -0.546, zamo_rel, 5e-4,
-                    source=dngr, why="half a unit of DNGR's third digit"),
-        _common.row("static speed relative to the geodesic camera (c)", -0.813, static_rel,
-                    5e-4, source=dngr, why="half a unit of DNGR's third digit"),
-        _common.row("geodesic speed vs reimplementation, r_c = 2.60 (c)", 0.5464, geo, 5e-5,
-                    source="DNGR Fig. 12 reimplementation (4 digits)",
-                    why="half a unit of the fourth digit"),
-        _common.row("static relative speed vs reimplementation, r_c = 2.60 (c)", -0.8133,
-                    static_rel, 5e-5, source="DNGR Fig. 12 reimplementation (4 digits)",
-                    why="half a unit of the fourth digit"),
-        _common.row("Fig. 4 geodesic speed, r_c = 6.03 (c)", 0.408196, orbit_603, 5e-7,
-                    source="DNGR A.7, Fig. 4 camera (6 digits)",
-                    why="half a unit of the sixth digit"),
+        _common.row(
+            "ZAMO speed relative to the geodesic camera (c)",
+            -0.546,
+            zamo_rel,
+            5e-4,
+            source=dngr,
+            why="half a unit of DNGR's third digit",
+        ),
+        _common.row(
+            "static speed relative to the geodesic camera (c)",
+            -0.813,
+            static_rel,
+            5e-4,
+            source=dngr,
+            why="half a unit of DNGR's third digit",
+        ),
+        _common.row(
+            "geodesic speed vs reimplementation, r_c = 2.60 (c)",
+            0.5464,
+            geo,
+            5e-5,
+            source="DNGR Fig. 12 reimplementation (4 digits)",
+            why="half a unit of the fourth digit",
+        ),
+        _common.row(
+            "static relative speed vs reimplementation, r_c = 2.60 (c)",
+            -0.8133,
+            static_rel,
+            5e-5,
+            source="DNGR Fig. 12 reimplementation (4 digits)",
+            why="half a unit of the fourth digit",
+        ),
+        _common.row(
+            "Fig. 4 geodesic speed, r_c = 6.03 (c)",
+            0.408196,
+            orbit_603,
+            5e-7,
+            source="DNGR A.7, Fig. 4 camera (6 digits)",
+            why="half a unit of the sixth digit",
+        ),
     ]
     return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer)
 

@@ -53,8 +53,9 @@ def inner_radius(a=SPIN):
     """The radius where zamo_speed = DNGR_SPEED, between the prograde ISCO and 9.26 M."""
     import metrics
 
-    return scipy.optimize.brentq(lambda r: zamo_speed(r, a) - DNGR_SPEED,
-                                 float(metrics.isco_radius(a)), 9.26, xtol=1e-12)
+    return scipy.optimize.brentq(
+        lambda r: zamo_speed(r, a) - DNGR_SPEED, float(metrics.isco_radius(a)), 9.26, xtol=1e-12
+    )
 
 
 def scene_dict(width, height, fov_deg):
@@ -98,45 +99,82 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     g_max, g_min = float(g[disk].max()), float(g[disk].min())
     formula_error = float(np.max(np.abs(g[disk] / g_formula[disk] - 1))) if disk.any() else 1.0
     approaching_left = float(np.mean(np.where(disk, g, 0)[:, : width // 2])) > float(
-        np.mean(np.where(disk, g, 0)[:, width // 2:]))
+        np.mean(np.where(disk, g, 0)[:, width // 2 :])
+    )
     source = "DNGR 2015 section 4.2, Fig. 15 ('about 1.5', 'about 0.4')"
-    why = ("half a unit of DNGR's one digit ('about'); inner edge where v = 0.55c (DNGR "
-           "do not state the radius)")
+    why = (
+        "half a unit of DNGR's one digit ('about'); inner edge where v = 0.55c (DNGR "
+        "do not state the radius)"
+    )
     rows = [
-        _common.row("g at the approaching edge (max over disk)", 1.5, g_max, 0.05,
-                    source=source, why=why),
-        _common.row("g at the receding edge (min over disk)", 0.4, g_min, 0.05,
-                    source=source, why=why),
-        _common.row("max |g / g_closed_form - 1| over disk pixels", 0.0, formula_error, 1e-6,
-                    source="docs/theory/redshift.md: g = (f_c/f') / (u^t (1 - Omega b))",
-                    why="the shading's g at the traced hit vs the formula (rounding ~1e-12)"),
-        _common.row("Keplerian ZAMO speed at the ISCO (c)", 0.577,
-                    zamo_speed(float(metrics.isco_radius(spin))), 5e-4,
-                    source="DNGR A.7 on the BPT72 orbit (3 decimals)",
-                    why="half a unit of the third decimal (checks the speed that sets the "
-                        "inner edge)"),
-        _common.row("Keplerian ZAMO speed at r = 9.26 (c)", 0.349, zamo_speed(9.26), 5e-4,
-                    source="DNGR A.7 on the BPT72 orbit (3 decimals)",
-                    why="half a unit of the third decimal"),
-        _common.row("approaching side on the left (1 = yes)", 1.0, float(approaching_left), 0,
-                    source="DNGR Fig. 15: the left side moves toward the camera",
-                    why="a yes/no fact"),
+        _common.row(
+            "g at the approaching edge (max over disk)", 1.5, g_max, 0.05, source=source, why=why
+        ),
+        _common.row(
+            "g at the receding edge (min over disk)", 0.4, g_min, 0.05, source=source, why=why
+        ),
+        _common.row(
+            "max |g / g_closed_form - 1| over disk pixels",
+            0.0,
+            formula_error,
+            1e-6,
+            source="docs/theory/redshift.md: g = (f_c/f') / (u^t (1 - Omega b))",
+            why="the shading's g at the traced hit vs the formula (rounding ~1e-12)",
+        ),
+        _common.row(
+            "Keplerian ZAMO speed at the ISCO (c)",
+            0.577,
+            zamo_speed(float(metrics.isco_radius(spin))),
+            5e-4,
+            source="DNGR A.7 on the BPT72 orbit (3 decimals)",
+            why="half a unit of the third decimal (checks the speed that sets the inner edge)",
+        ),
+        _common.row(
+            "Keplerian ZAMO speed at r = 9.26 (c)",
+            0.349,
+            zamo_speed(9.26),
+            5e-4,
+            source="DNGR A.7 on the BPT72 orbit (3 decimals)",
+            why="half a unit of the third decimal",
+        ),
+        _common.row(
+            "approaching side on the left (1 = yes)",
+            1.0,
+            float(approaching_left),
+            0,
+            source="DNGR Fig. 15: the left side moves toward the camera",
+            why="a yes/no fact",
+        ),
     ]
-    notes = [f"{int(disk.sum())} disk pixels of {width}x{height}, fov {fov} deg; inner edge "
-             f"r = {inner_radius():.4f} M (v = {DNGR_SPEED}c)"]
+    notes = [
+        f"{int(disk.sum())} disk pixels of {width}x{height}, fov {fov} deg; inner edge "
+        f"r = {inner_radius():.4f} M (v = {DNGR_SPEED}c)"
+    ]
 
     def draw(plt):
         fig, ax = plt.subplots(figsize=(7, 2.4))
         shown = np.where(disk, g, np.nan)
         half = np.tan(np.radians(fov / 2))
-        im = ax.imshow(shown, cmap="coolwarm_r", extent=[-half, half, -half * height / width,
-                                                         half * height / width])
+        im = ax.imshow(
+            shown,
+            cmap="coolwarm_r",
+            extent=[-half, half, -half * height / width, half * height / width],
+        )
         fig.colorbar(im, ax=ax, label="g = nu_cam / nu_em")
         ax.set_title("a = 0.6 disk, r_c = 74.1 M (DNGR Fig. 15 geometry)", fontsize=9)
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          notes=notes, data={"g_max": g_max, "g_min": g_min})
+    return _common.finish(
+        NAME,
+        TITLE,
+        rows,
+        quick=quick,
+        out=out,
+        timer=timer,
+        draw=draw,
+        notes=notes,
+        data={"g_max": g_max, "g_min": g_min},
+    )
 
 
 if __name__ == "__main__":

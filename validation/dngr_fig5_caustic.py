@@ -85,8 +85,10 @@ def _equatorial_ray(lam):
         def integrand(s):
             u = u_max - s * s
             return 2 * f(u) / np.sqrt(-np.polyval(quotient, u))
-        return scipy.integrate.quad(integrand, 0.0, np.sqrt(u_max - u_start), epsabs=0,
-                                    epsrel=1e-13, limit=200)[0]
+
+        return scipy.integrate.quad(
+            integrand, 0.0, np.sqrt(u_max - u_start), epsabs=0, epsrel=1e-13, limit=200
+        )[0]
 
     tau = leg(lambda u: 1.0, 0.0) + leg(lambda u: 1.0, 1 / R_CAMERA)
     phi = leg(dphi, 0.0) + leg(dphi, 1 / R_CAMERA)
@@ -97,6 +99,7 @@ def equatorial_critical_point(sign):
     """(psi, Delta phi') in degrees of the primary critical curve and caustic for the
     equatorial direction chi = 0 (sign +1, toward +e_phi) or 180 deg (sign -1): the root of
     sqrt(lambda^2 - a^2) tau(psi) = pi (see the module docstring)."""
+
     def refocus(psi_deg):
         lam = _zamo_axial_momentum(np.radians(psi_deg), sign)
         return np.sqrt(lam * lam - SPIN**2) * _equatorial_ray(lam)[0] - np.pi
@@ -125,8 +128,14 @@ def trace_directions(psi, chi):
     metric = metrics.Kerr(spin=SPIN)
     x = np.tile([0.0, R_CAMERA, np.pi / 2, 0.0], (len(psi), 1))
     view, tangents = _view(np.asarray(psi), np.asarray(chi))
-    beams = observer_beams(metric, x, view, tetrad=metric.zamo_tetrad(jnp.asarray(x)),
-                           tangents=tangents, pixel_radius=1.0)
+    beams = observer_beams(
+        metric,
+        x,
+        view,
+        tetrad=metric.zamo_tetrad(jnp.asarray(x)),
+        tangents=tangents,
+        pixel_radius=1.0,
+    )
     return trace(metric, beams, Stops(r_escape=1e4), TraceSettings(flow="mino"))
 
 
@@ -136,7 +145,7 @@ def critical_curve(chi, iterations=6):
     crosses zero linearly there (a fold). NaN where no sign change is found."""
     estimate = np.radians(60.4 + 14.1 * np.cos(chi))  # the reimplementation's three values
     grid = np.linspace(-7.0, 12.0, 9)
-    psi = (estimate[:, None] + np.radians(grid)[None, :])
+    psi = estimate[:, None] + np.radians(grid)[None, :]
     minor = np.asarray(trace_directions(psi.ravel(), np.repeat(chi, len(grid))).beam_minor)
     minor = minor.reshape(psi.shape)
     change = np.sign(minor[:, :-1]) != np.sign(minor[:, 1:])
@@ -181,8 +190,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     # vertical ones as pairs AXIS_OFFSET either side of the axis (module docstring)
     offsets = AXIS_OFFSET * np.array([-1.0, 1.0, -2.0, 2.0])
     vertical = np.concatenate([0.5 * np.pi + offsets, 1.5 * np.pi + offsets])
-    chi = np.concatenate([(np.arange(n_chi) + 0.5) * 2 * np.pi / n_chi, [0.0, np.pi],
-                          vertical])
+    chi = np.concatenate([(np.arange(n_chi) + 0.5) * 2 * np.pi / n_chi, [0.0, np.pi], vertical])
     psi, theta, dphi = caustic(chi)
 
     def on_axis(four):  # Richardson: the pair means at eps and 2 eps, O(eps^4) left
@@ -207,58 +215,128 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     centre = 0.5 * (phi_max + phi_min)
     psi_deg = np.degrees(psi)
     # the independent quadrature of the equatorial cusps (module docstring)
-    (psi_0, phi_0), (psi_180, phi_180) = (equatorial_critical_point(+1),
-                                          equatorial_critical_point(-1))
+    (psi_0, phi_0), (psi_180, phi_180) = (
+        equatorial_critical_point(+1),
+        equatorial_critical_point(-1),
+    )
     reimpl = "DNGR Fig. 5 reimplementation (3 decimals)"
-    half_unit = ("half a unit of the reimplementation's third decimal, plus 1e-4 for our cusp "
-                 "sampling")
+    half_unit = (
+        "half a unit of the reimplementation's third decimal, plus 1e-4 for our cusp sampling"
+    )
     # the sky map's contract: 1e-7 rad (docs/architecture.md, "EXR channels") on each end
     map_deg = float(np.degrees(1e-7))
     quad = "Mino-time quadrature of the equatorial ray (this script, module docstring)"
     theta_tol = 0.06 if quick else 6e-4
-    theta_why = ("24 directions sample the theta' cusps coarsely (quick)" if quick else
-                 half_unit)
+    theta_why = "24 directions sample the theta' cusps coarsely (quick)" if quick else half_unit
     rows = [
-        _common.row("caustic theta' min (deg)", 89.788, theta_min, theta_tol, source=reimpl,
-                    why=theta_why),
-        _common.row("caustic theta' max (deg)", 90.212, theta_max, theta_tol, source=reimpl,
-                    why=theta_why),
-        _common.row("caustic span in phi' (deg)", 0.45, phi_max - phi_min, 5e-3,
-                    source="DNGR 2015 Fig. 5 inset (2 digits, 0.45 deg)",
-                    why="half a unit of DNGR's second digit (the reimplementation's 0.450 "
-                        "is from a sampled curve, 1.1e-3 below the quadrature)"),
-        _common.row("caustic span in phi' vs quadrature (deg)", phi_0 - phi_180,
-                    phi_max - phi_min, 2 * map_deg, source=quad,
-                    why="the sky map's 1e-7 rad contract on each end"),
-        _common.row("caustic centre, DNGR phi' = Delta phi - 180 (deg)", -12.3, centre - 180,
-                    0.05, source="DNGR 2015 Fig. 5 inset (-12.3 deg)",
-                    why="half a unit of DNGR's printed digit"),
-        _common.row("caustic centre phi' vs reimplementation (deg)", -12.303, centre - 180, 6e-4,
-                    source="DNGR Fig. 5 reimplementation (167.697 - 180)", why=half_unit),
-        _common.row("caustic centre phi' vs quadrature (deg)", 0.5 * (phi_0 + phi_180) - 180,
-                    centre - 180, map_deg, source=quad,
-                    why="the sky map's 1e-7 rad contract"),
-        _common.row("caustic centre theta' (deg)", 90.0, 0.5 * (theta_max + theta_min),
-                    0.02 if quick else 1e-4, source="symmetry about the equator",
-                    why="the centre of the sampled theta' cusps"),
-        _common.row("directions with a critical point found", float(len(chi)),
-                    float(ok.sum()), 0, source="every direction must bracket the curve",
-                    why="a count"),
+        _common.row(
+            "caustic theta' min (deg)", 89.788, theta_min, theta_tol, source=reimpl, why=theta_why
+        ),
+        _common.row(
+            "caustic theta' max (deg)", 90.212, theta_max, theta_tol, source=reimpl, why=theta_why
+        ),
+        _common.row(
+            "caustic span in phi' (deg)",
+            0.45,
+            phi_max - phi_min,
+            5e-3,
+            source="DNGR 2015 Fig. 5 inset (2 digits, 0.45 deg)",
+            why="half a unit of DNGR's second digit (the reimplementation's 0.450 "
+            "is from a sampled curve, 1.1e-3 below the quadrature)",
+        ),
+        _common.row(
+            "caustic span in phi' vs quadrature (deg)",
+            phi_0 - phi_180,
+            phi_max - phi_min,
+            2 * map_deg,
+            source=quad,
+            why="the sky map's 1e-7 rad contract on each end",
+        ),
+        _common.row(
+            "caustic centre, DNGR phi' = Delta phi - 180 (deg)",
+            -12.3,
+            centre - 180,
+            0.05,
+            source="DNGR 2015 Fig. 5 inset (-12.3 deg)",
+            why="half a unit of DNGR's printed digit",
+        ),
+        _common.row(
+            "caustic centre phi' vs reimplementation (deg)",
+            -12.303,
+            centre - 180,
+            6e-4,
+            source="DNGR Fig. 5 reimplementation (167.697 - 180)",
+            why=half_unit,
+        ),
+        _common.row(
+            "caustic centre phi' vs quadrature (deg)",
+            0.5 * (phi_0 + phi_180) - 180,
+            centre - 180,
+            map_deg,
+            source=quad,
+            why="the sky map's 1e-7 rad contract",
+        ),
+        _common.row(
+            "caustic centre theta' (deg)",
+            90.0,
+            0.5 * (theta_max + theta_min),
+            0.02 if quick else 1e-4,
+            source="symmetry about the equator",
+            why="the centre of the sampled theta' cusps",
+        ),
+        _common.row(
+            "directions with a critical point found",
+            float(len(chi)),
+            float(ok.sum()),
+            0,
+            source="every direction must bracket the curve",
+            why="a count",
+        ),
     ]
     for chi_deg, ref, exact in ((0.0, 74.855, psi_0), (180.0, 46.690, psi_180)):
         k = int(np.argmin(np.abs(np.degrees(chi) - chi_deg)))
-        rows.append(_common.row(f"critical curve psi at chi = {chi_deg:g} deg", ref,
-                                psi_deg[k], 6e-4, source=reimpl, why=half_unit))
-        rows.append(_common.row(f"critical curve psi at chi = {chi_deg:g} deg vs quadrature",
-                                exact, psi_deg[k], 1e-6, source=quad,
-                                why="regula falsi on beam_minor converged far below; the "
-                                    "quadrature is good to ~1e-12"))
+        rows.append(
+            _common.row(
+                f"critical curve psi at chi = {chi_deg:g} deg",
+                ref,
+                psi_deg[k],
+                6e-4,
+                source=reimpl,
+                why=half_unit,
+            )
+        )
+        rows.append(
+            _common.row(
+                f"critical curve psi at chi = {chi_deg:g} deg vs quadrature",
+                exact,
+                psi_deg[k],
+                1e-6,
+                source=quad,
+                why="regula falsi on beam_minor converged far below; the "
+                "quadrature is good to ~1e-12",
+            )
+        )
     for label, value in (("90 deg (up)", psi_up), ("270 deg (down)", psi_down)):
-        rows.append(_common.row(f"critical curve psi at chi = {label}", 60.046, value, 6e-4,
-                                source=reimpl, why=half_unit))
-    rows.append(_common.row("critical psi up minus down (deg)", 0.0, psi_up - psi_down, 1e-6,
-                            source="symmetry about the equator (rays over the north and the "
-                                   "south pole)", why="regula falsi converged far below"))
+        rows.append(
+            _common.row(
+                f"critical curve psi at chi = {label}",
+                60.046,
+                value,
+                6e-4,
+                source=reimpl,
+                why=half_unit,
+            )
+        )
+    rows.append(
+        _common.row(
+            "critical psi up minus down (deg)",
+            0.0,
+            psi_up - psi_down,
+            1e-6,
+            source="symmetry about the equator (rays over the north and the south pole)",
+            why="regula falsi converged far below",
+        )
+    )
 
     def draw(plt):
         fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(8, 3.5))
@@ -273,9 +351,16 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax2.set_title("primary caustic (DNGR Fig. 5 inset)", fontsize=9)
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          data={"chi": chi, "psi_deg": psi_deg, "theta_deg": theta,
-                                "dphi_deg": dphi})
+    return _common.finish(
+        NAME,
+        TITLE,
+        rows,
+        quick=quick,
+        out=out,
+        timer=timer,
+        draw=draw,
+        data={"chi": chi, "psi_deg": psi_deg, "theta_deg": theta, "dphi_deg": dphi},
+    )
 
 
 if __name__ == "__main__":

@@ -56,12 +56,26 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     rows = []
     for t, o in zip(table, ours):
         exact = float(closed_form(t["b"], t["kind"]))
-        rows.append(_common.row(f"{t['kind']} closed form vs table, b = {t['b']:g}",
-                                t["value_rad"], exact, 1e-9, source=t["source"],
-                                why="the table prints 10 decimals"))
-        rows.append(_common.row(f"{t['kind']} traced, b = {t['b']:g} (rad)", exact, o, 1e-8,
-                                source="Nakajima & Asada 2012 closed form",
-                                why="two half rays at rtol 1e-12 (measured ~1e-10)"))
+        rows.append(
+            _common.row(
+                f"{t['kind']} closed form vs table, b = {t['b']:g}",
+                t["value_rad"],
+                exact,
+                1e-9,
+                source=t["source"],
+                why="the table prints 10 decimals",
+            )
+        )
+        rows.append(
+            _common.row(
+                f"{t['kind']} traced, b = {t['b']:g} (rad)",
+                exact,
+                o,
+                1e-8,
+                source="Nakajima & Asada 2012 closed form",
+                why="two half rays at rtol 1e-12 (measured ~1e-10)",
+            )
+        )
 
     def draw(plt):
         fig, ax = plt.subplots(figsize=(5, 3.5))
@@ -74,8 +88,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend()
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          data={"b": b, "ours": ours})
+    return _common.finish(
+        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, data={"b": b, "ours": ours}
+    )
 
 
 if __name__ == "__main__":

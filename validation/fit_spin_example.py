@@ -74,11 +74,11 @@ def capture_margin(spin):
     s = torch.linspace(0.0, 1.0, N_RADII, dtype=torch.float64)
     r = (r_plus * 1.001 + s * (R_CAMERA - r_plus * 1.001))[None, :]
     delta = r**2 - 2.0 * r + a**2
-    big_r = ((r**2 + a**2) * energy[:, None] - a * l_z[:, None]) ** 2 \
-        - delta * (q[:, None] + (l_z[:, None] - a * energy[:, None]) ** 2)
+    big_r = ((r**2 + a**2) * energy[:, None] - a * l_z[:, None]) ** 2 - delta * (
+        q[:, None] + (l_z[:, None] - a * energy[:, None]) ** 2
+    )
     scaled = big_r / r**4
-    return -SOFTMIN_WIDTH * (torch.logsumexp(-scaled / SOFTMIN_WIDTH, dim=-1)
-                             - math.log(N_RADII))
+    return -SOFTMIN_WIDTH * (torch.logsumexp(-scaled / SOFTMIN_WIDTH, dim=-1) - math.log(N_RADII))
 
 
 def soft_shadow(spin):

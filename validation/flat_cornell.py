@@ -62,10 +62,13 @@ def mitsuba_renders(width, height, spp, seeds):
         except ImportError:
             python = os.environ.get("BEAMTRACER_MITSUBA_PYTHON")
             if not python:
-                return ("mitsuba is not installed (not a dependency); set "
-                        "BEAMTRACER_MITSUBA_PYTHON to a Python that has it to run this check")
-        done = subprocess.run([python, "-c", _MITSUBA_SCRIPT, argv], capture_output=True,
-                              text=True, timeout=1800)
+                return (
+                    "mitsuba is not installed (not a dependency); set "
+                    "BEAMTRACER_MITSUBA_PYTHON to a Python that has it to run this check"
+                )
+        done = subprocess.run(
+            [python, "-c", _MITSUBA_SCRIPT, argv], capture_output=True, text=True, timeout=1800
+        )
         if done.returncode != 0:
             return f"mitsuba render failed: {done.stderr.strip().splitlines()[-1:]}"
         return np.load(path)
@@ -77,10 +80,15 @@ def our_renders(width, height, spp, seeds):
 
     images = []
     for seed in seeds:
-        scene = scenes.load("cornell_box", overrides=[f"camera.width={width}",
-                                                      f"camera.height={height}",
-                                                      f"render.spp={spp}",
-                                                      f"render.seed={seed}"])
+        scene = scenes.load(
+            "cornell_box",
+            overrides=[
+                f"camera.width={width}",
+                f"camera.height={height}",
+                f"render.spp={spp}",
+                f"render.seed={seed}",
+            ],
+        )
         images.append(np.asarray(geodesic.render(scene).rgb)[..., :3])
     return np.stack(images)
 
@@ -98,14 +106,21 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     rows = []
     mean_o, mean_m = ours.mean(axis=(0, 1, 2)), theirs.mean(axis=(0, 1, 2))
     # the scatter of the image mean between seeds sets the tolerance: 4 sigma of the difference
-    sigma = np.sqrt(ours.mean(axis=(1, 2)).var(axis=0, ddof=1) / k
-                    + theirs.mean(axis=(1, 2)).var(axis=0, ddof=1) / k)
+    sigma = np.sqrt(
+        ours.mean(axis=(1, 2)).var(axis=0, ddof=1) / k
+        + theirs.mean(axis=(1, 2)).var(axis=0, ddof=1) / k
+    )
     for c, name in enumerate("RGB"):
-        rows.append(_common.row(f"image mean {name}, relative to mitsuba", 0.0,
-                                (mean_o[c] - mean_m[c]) / mean_m[c],
-                                max(4 * sigma[c] / mean_m[c], 1e-3),
-                                source="mitsuba 3 path tracer, same scene and samples",
-                                why="4 sigma of the seeds' scatter of the image mean"))
+        rows.append(
+            _common.row(
+                f"image mean {name}, relative to mitsuba",
+                0.0,
+                (mean_o[c] - mean_m[c]) / mean_m[c],
+                max(4 * sigma[c] / mean_m[c], 1e-3),
+                source="mitsuba 3 path tracer, same scene and samples",
+                why="4 sigma of the seeds' scatter of the image mean",
+            )
+        )
     # per-pixel Welch t-test, pixels x channels with non-zero variance
     m_o, m_m = ours.mean(axis=0), theirs.mean(axis=0)
     v_o, v_m = ours.var(axis=0, ddof=1) / k, theirs.var(axis=0, ddof=1) / k
@@ -115,15 +130,27 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     p_values = 2 * stats.t.sf(np.abs(t), np.maximum(dof, 1.0))
     alpha = 1e-3
     sidak = 1 - (1 - alpha) ** (1 / max(int(tested.sum()), 1))
-    rows.append(_common.row("pixel tests rejected at the Sidak-corrected level", 0.0,
-                            float(np.sum(p_values < sidak)), 0,
-                            source=f"Welch t per pixel and channel, Sidak level {alpha:g} "
-                                   f"over {int(tested.sum())} tests",
-                            why="under equal images the chance of any rejection is alpha"))
-    rows.append(_common.row("fraction of pixel tests with |t| > 4", 0.0,
-                            float(np.mean(np.abs(t) > 4)), 0.01,
-                            source="Welch t-test per pixel and channel",
-                            why=f"t with ~{2 * (k - 1)} dof exceeds 4 in ~0.1% of pixels"))
+    rows.append(
+        _common.row(
+            "pixel tests rejected at the Sidak-corrected level",
+            0.0,
+            float(np.sum(p_values < sidak)),
+            0,
+            source=f"Welch t per pixel and channel, Sidak level {alpha:g} "
+            f"over {int(tested.sum())} tests",
+            why="under equal images the chance of any rejection is alpha",
+        )
+    )
+    rows.append(
+        _common.row(
+            "fraction of pixel tests with |t| > 4",
+            0.0,
+            float(np.mean(np.abs(t) > 4)),
+            0.01,
+            source="Welch t-test per pixel and channel",
+            why=f"t with ~{2 * (k - 1)} dof exceeds 4 in ~0.1% of pixels",
+        )
+    )
     notes = [f"{width}x{height}, {spp} spp, {k} seeds per renderer"]
 
     def draw(plt):
@@ -141,8 +168,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         axes[2].set_title("max |t| per pixel")
         return _common.image_panels(fig, axes, im)
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          notes=notes)
+    return _common.finish(
+        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, notes=notes
+    )
 
 
 if __name__ == "__main__":

@@ -52,16 +52,18 @@ def reference():
 def block_statistics(image, block):
     """(block means (3, B, B), variances of the block means (3, B, B), image mean (3,),
     variance of the image mean (3,)) from an Image's R, G, B and variance channels."""
+
     def blocks(channel):
         h, w = channel.shape
         return channel.reshape(h // block, block, w // block, block)
 
     means = np.stack([blocks(image.channels[c]).mean(axis=(1, 3)) for c in "RGB"])
-    variances = np.stack([blocks(image.channels[f"variance.{c}"]).sum(axis=(1, 3)) / block ** 4
-                          for c in "RGB"])
+    variances = np.stack(
+        [blocks(image.channels[f"variance.{c}"]).sum(axis=(1, 3)) / block**4 for c in "RGB"]
+    )
     image_mean = np.array([image.channels[c].mean() for c in "RGB"])
     pixels = image.channels["R"].size
-    image_var = np.array([image.channels[f"variance.{c}"].sum() for c in "RGB"]) / pixels ** 2
+    image_var = np.array([image.channels[f"variance.{c}"].sum() for c in "RGB"]) / pixels**2
     return means, variances, image_mean, image_var
 
 
@@ -69,9 +71,16 @@ def _render(color, spp, seed, ref):
     import geodesic
     import scenes
 
-    scene = scenes.load("cornell_box", overrides=[
-        f"camera.width={int(ref['width'])}", f"camera.height={int(ref['height'])}",
-        f"render.spp={spp}", f"render.seed={seed}", f"render.color={color}"])
+    scene = scenes.load(
+        "cornell_box",
+        overrides=[
+            f"camera.width={int(ref['width'])}",
+            f"camera.height={int(ref['height'])}",
+            f"render.spp={spp}",
+            f"render.seed={seed}",
+            f"render.color={color}",
+        ],
+    )
     return geodesic.render(scene)
 
 
@@ -89,19 +98,22 @@ def compare(spp, seed=0, *, with_rgb=False):
         "relative": (image_mean - ref["spectral_image_mean"]) / ref["spectral_image_mean"],
         "relative_sigma": np.sqrt(image_var + ref["spectral_image_var"])
         / ref["spectral_image_mean"],
-        "z": (means - ref["spectral_block_mean"])
-        / np.sqrt(variances + ref["spectral_block_var"]),
-        "seconds": image.metadata["render_seconds"], "spp": spp,
-        "mitsuba_version": str(ref["mitsuba_version"]), "image": image}
+        "z": (means - ref["spectral_block_mean"]) / np.sqrt(variances + ref["spectral_block_var"]),
+        "seconds": image.metadata["render_seconds"],
+        "spp": spp,
+        "mitsuba_version": str(ref["mitsuba_version"]),
+        "image": image,
+    }
     if with_rgb:
         rgb = _render("rgb", spp, seed, ref)
         means_r, variances_r, image_mean_r, _ = block_statistics(rgb, block)
-        difference = ((means - ref["spectral_block_mean"])
-                      - (means_r - ref["rgb_block_mean"]))
+        difference = (means - ref["spectral_block_mean"]) - (means_r - ref["rgb_block_mean"])
         result["z_transport"] = difference / np.sqrt(
-            variances + ref["spectral_block_var"] + variances_r + ref["rgb_block_var"])
+            variances + ref["spectral_block_var"] + variances_r + ref["rgb_block_var"]
+        )
         result["z_rgb"] = (means_r - ref["rgb_block_mean"]) / np.sqrt(
-            variances_r + ref["rgb_block_var"])
+            variances_r + ref["rgb_block_var"]
+        )
         result["relative_rgb"] = (image_mean_r - ref["rgb_image_mean"]) / ref["rgb_image_mean"]
         result["seconds"] += rgb.metadata["render_seconds"]
     return result
@@ -112,43 +124,69 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     spp = QUICK_SPP if quick else SPP
     result = compare(spp, with_rgb=True)
     rows = []
-    source = (f"mitsuba {result['mitsuba_version']} scalar_spectral (and scalar_rgb), 8 x 1024 "
-              "spp (validation/data/flat_cornell_spectral.npz)")
+    source = (
+        f"mitsuba {result['mitsuba_version']} scalar_spectral (and scalar_rgb), 8 x 1024 "
+        "spp (validation/data/flat_cornell_spectral.npz)"
+    )
     for c, name in enumerate("RGB"):
         tolerance = 0.01
         why = "the issue's bound: image means within 1 %"
         if quick and 4 * result["relative_sigma"][c] > tolerance:
             tolerance = 4 * result["relative_sigma"][c]
             why = "4 combined sigma of the quick render (wider than 1 %)"
-        rows.append(_common.row(f"image mean {name}, relative to mitsuba", 0.0,
-                                result["relative"][c], tolerance, source=source, why=why))
+        rows.append(
+            _common.row(
+                f"image mean {name}, relative to mitsuba",
+                0.0,
+                result["relative"][c],
+                tolerance,
+                source=source,
+                why=why,
+            )
+        )
     z = result["z_transport"]
-    rows.append(_common.row("16x16 blocks x channels beyond 3 sigma (spectral transport)", 0.0,
-                            float(np.sum(np.abs(z) > 3)), 0, source=source,
-                            why="the issue's bound: each block within 3 sigma, on (spectral - "
-                                f"mitsuba spectral) - (rgb - mitsuba rgb); {z.size} tests"))
-    notes = [(f"64x64, ours {spp} spp per mode ({result['seconds']:.1f} s for both), mitsuba "
-              f"8 x 1024 spp; spectral image mean relative sigma "
-              f"{np.round(result['relative_sigma'], 5)}"),
-             (f"max |z| of the spectral transport test {np.abs(z).max():.2f}; direct spectral vs "
-             f"mitsuba spectral: max |z| {np.abs(result['z']).max():.2f}, "
-             f"{int(np.sum(np.abs(result['z']) > 3))} beyond 3; RGB vs mitsuba scalar_rgb (the "
-             f"shared offset): max |z| {np.abs(result['z_rgb']).max():.2f}, image means "
-             f"{np.round(result['relative_rgb'], 5)}")]
+    rows.append(
+        _common.row(
+            "16x16 blocks x channels beyond 3 sigma (spectral transport)",
+            0.0,
+            float(np.sum(np.abs(z) > 3)),
+            0,
+            source=source,
+            why="the issue's bound: each block within 3 sigma, on (spectral - "
+            f"mitsuba spectral) - (rgb - mitsuba rgb); {z.size} tests",
+        )
+    )
+    notes = [
+        (
+            f"64x64, ours {spp} spp per mode ({result['seconds']:.1f} s for both), mitsuba "
+            f"8 x 1024 spp; spectral image mean relative sigma "
+            f"{np.round(result['relative_sigma'], 5)}"
+        ),
+        (
+            f"max |z| of the spectral transport test {np.abs(z).max():.2f}; direct spectral vs "
+            f"mitsuba spectral: max |z| {np.abs(result['z']).max():.2f}, "
+            f"{int(np.sum(np.abs(result['z']) > 3))} beyond 3; RGB vs mitsuba scalar_rgb (the "
+            f"shared offset): max |z| {np.abs(result['z_rgb']).max():.2f}, image means "
+            f"{np.round(result['relative_rgb'], 5)}"
+        ),
+    ]
 
     def draw(plt):
         fig, axes = plt.subplots(1, 3, figsize=(9.5, 3))
         rgb = result["image"].rgb
         axes[0].imshow(np.clip(rgb / (1 + rgb), 0, 1) ** (1 / 2.2))
         axes[0].set_title("beamtracer, spectral")
-        for ax, values, title in ((axes[1], result["z"], "spectral vs mitsuba"),
-                                  (axes[2], z, "transport test")):
+        for ax, values, title in (
+            (axes[1], result["z"], "spectral vs mitsuba"),
+            (axes[2], z, "transport test"),
+        ):
             im = ax.imshow(np.abs(values).max(axis=0), vmin=0, vmax=4)
             ax.set_title(f"max |z|: {title}")
         return _common.image_panels(fig, axes, im)
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          notes=notes)
+    return _common.finish(
+        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, notes=notes
+    )
 
 
 if __name__ == "__main__":

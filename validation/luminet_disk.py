@@ -114,11 +114,17 @@ def traced_radii(b, alpha, theta_0):
     p_r = np.sign(e_r @ o) * np.sqrt((1 / f - (p_th**2 + p_ph**2 / np.sin(th) ** 2) / r**2) / f)
     x = np.stack([np.zeros(n), r, th, ph], -1)
     p = np.stack([-np.ones(n), p_r, p_th, p_ph], -1)
-    beams = Beams(x_up=jnp.asarray(x), p_down=jnp.asarray(p), dx_up=jnp.zeros((n, 2, 4)),
-                  dp_down=jnp.zeros((n, 2, 4)), pixel_radius=jnp.zeros(n))
+    beams = Beams(
+        x_up=jnp.asarray(x),
+        p_down=jnp.asarray(p),
+        dx_up=jnp.zeros((n, 2, 4)),
+        dp_down=jnp.zeros((n, 2, 4)),
+        pixel_radius=jnp.zeros(n),
+    )
     second = LevelSet(_second_crossing, direction=+1, status=int(Status.SURFACE), name="second")
-    stops = Stops(r_escape=2 * DISTANCE, disk=DiskStop(2.0, 10 * DISTANCE, terminal=False),
-                  extra=(second,))
+    stops = Stops(
+        r_escape=2 * DISTANCE, disk=DiskStop(2.0, 10 * DISTANCE, terminal=False), extra=(second,)
+    )
     hits = trace(metrics.Schwarzschild(), beams, stops, TraceSettings(beams=False))
     disk = hits.event("disk")
     first = np.asarray(hits.event_x_up)[:, disk, 1]
@@ -142,8 +148,10 @@ ISORADIALS = (7.0, 10.0, 20.0, 30.0)
 #: 1 = secondary (seen where the primary does not cover it: below the shadow and in the thin
 #: ring above it). The secondary r = 7 (full: 0.4 M pixels) and r = 7, 10 (quick: 1.25 M)
 #: lie within a pixel of the shadow's edge: no pair of pixel centres brackets them there
-RENDER_PAIRS = {True: [(0, r) for r in ISORADIALS] + [(1, 20.0), (1, 30.0)],
-                False: [(0, r) for r in ISORADIALS] + [(1, 10.0), (1, 20.0), (1, 30.0)]}
+RENDER_PAIRS = {
+    True: [(0, r) for r in ISORADIALS] + [(1, 20.0), (1, 30.0)],
+    False: [(0, r) for r in ISORADIALS] + [(1, 10.0), (1, 20.0), (1, 30.0)],
+}
 
 
 def render_disk(width, height, half_width):
@@ -153,15 +161,22 @@ def render_disk(width, height, half_width):
     import scenes
 
     fov = 2 * float(np.arctan(half_width * np.sqrt(1 - 2 / RENDER_DISTANCE) / RENDER_DISTANCE))
-    overrides = [f'camera.position=[{RENDER_DISTANCE!r}, "{RENDER_THETA_DEG!r} deg", "0 deg"]',
-                 'camera.frame="static"', 'camera.look_at="center"',
-                 'camera.type="pinhole"', f'camera.fov="{fov!r} rad"',
-                 f"camera.width={width}", f"camera.height={height}",
-                 f"render.escape_radius={2 * RENDER_DISTANCE!r}",
-                 # the channels come from each pixel's central ray: no beam filtering needed
-                 "render.beams=false", "render.spp=1",
-                 'disk.inner_radius="isco"', f"disk.outer_radius={RENDER_DISK[1]!r}",
-                 "disk.opacity=1.0"]  # opaque: hit.r is the image seen, the first disk hit
+    overrides = [
+        f'camera.position=[{RENDER_DISTANCE!r}, "{RENDER_THETA_DEG!r} deg", "0 deg"]',
+        'camera.frame="static"',
+        'camera.look_at="center"',
+        'camera.type="pinhole"',
+        f'camera.fov="{fov!r} rad"',
+        f"camera.width={width}",
+        f"camera.height={height}",
+        f"render.escape_radius={2 * RENDER_DISTANCE!r}",
+        # the channels come from each pixel's central ray: no beam filtering needed
+        "render.beams=false",
+        "render.spp=1",
+        'disk.inner_radius="isco"',
+        f"disk.outer_radius={RENDER_DISK[1]!r}",
+        "disk.opacity=1.0",
+    ]  # opaque: hit.r is the image seen, the first disk hit
     scene = scenes.load("schwarzschild_disk", overrides)
     return scene, geodesic.render(scene)
 
@@ -198,8 +213,8 @@ def image_order(b, alpha, big_x, big_y, hit_phi, theta_0):
     gamma + (k - 2) pi: k = 1 is certain for odd parity when crossing 3 is impossible, k = 2
     for even parity when crossing 4 is; a captured ray (b < 3 sqrt 3) sweeps < 56 deg
     before r = 6 and meets the disk once."""
-    right = np.sin(hit_phi)                          # hit point . e_phi at the camera
-    up = -np.cos(theta_0) * np.cos(hit_phi)          # hit point . (-e_theta) at the camera
+    right = np.sin(hit_phi)  # hit point . e_phi at the camera
+    up = -np.cos(theta_0) * np.cos(hit_phi)  # hit point . (-e_theta) at the camera
     side = big_x * right + big_y * up
     gamma = crossing_angle(alpha, theta_0)
     with np.errstate(invalid="ignore"):
@@ -234,8 +249,11 @@ def crossing_beyond(b, alpha, theta_0, order, radius):
         out[scattered] = ~(np.isfinite(r) & (r > 0)) | (r > radius)
     captured = ~scattered
     if np.any(captured):
-        out[captured] = (_swept_angle(b[captured], 1.0 / radius)
-                         > crossing_angle(alpha[captured], theta_0)) if order == 0 else True
+        out[captured] = (
+            (_swept_angle(b[captured], 1.0 / radius) > crossing_angle(alpha[captured], theta_0))
+            if order == 0
+            else True
+        )
     return out
 
 
@@ -288,8 +306,13 @@ def render_rows(quick):
     theta_0 = float(camera.theta)
     channels = {k: np.asarray(image.channels[k]) for k in ("status", "hit.r", "hit.phi")}
     # the pixel pitch in b at the film centre: d b / d X = r_c / sqrt(1 - 2 / r_c)
-    pitch = 2 * np.tan(0.5 * float(camera.fov)) / width * float(camera.r) / np.sqrt(
-        1 - 2 / float(camera.r))
+    pitch = (
+        2
+        * np.tan(0.5 * float(camera.fov))
+        / width
+        * float(camera.r)
+        / np.sqrt(1 - 2 / float(camera.r))
+    )
     rows, found, all_dev = [], [], []
     for order, radius in RENDER_PAIRS[bool(quick)]:
         b, alpha = isoradial_points(camera, channels, radius, order, theta_0)
@@ -299,23 +322,36 @@ def render_rows(quick):
         found += [(order, radius, bb, aa, rr) for bb, aa, rr in zip(b, alpha, b_ref)]
         name = "primary" if order == 0 else "secondary"
         worst = float(np.max(np.abs(dev))) if len(dev) else np.nan
-        rows.append(_common.row(
-            f"render {name} r={radius:g}: max|b-b_L| px ({len(dev)} pts)",
-            0.0, worst, 1.0,
-            source="Luminet 1979 eq. 13 (closed form; b < 3 sqrt 3: its orbit equation)",
-            why=f"contour of hit.r interpolated between neighbouring pixel centres lies within "
+        rows.append(
+            _common.row(
+                f"render {name} r={radius:g}: max|b-b_L| px ({len(dev)} pts)",
+                0.0,
+                worst,
+                1.0,
+                source="Luminet 1979 eq. 13 (closed form; b < 3 sqrt 3: its orbit equation)",
+                why=f"contour of hit.r interpolated between neighbouring pixel centres lies within "
                 f"1 pixel ({pitch:.3g} M) of the true one; closed form ~1e-7 M; camera at "
-                f"1e6 M: < 0.005 px"))
+                f"1e6 M: < 0.005 px",
+            )
+        )
     dev = np.concatenate(all_dev)
     rms = float(np.sqrt(np.mean(dev**2))) if len(dev) else np.nan
-    rows.append(_common.row(
-        f"render isoradials: rms (b-b_L) px ({len(dev)} pts)", 0.0, rms,
-        1 / np.sqrt(12), source="Luminet 1979 eq. 13",
-        why="must beat rounding to pixel centres (rms 1/sqrt(12) = 0.29 px of a uniform "
-            "offset); the interpolated contour does much better"))
-    note = (f"render: {width} x {height} pixels of {pitch:.3g} M in b, camera at r = "
-            f"{RENDER_DISTANCE:g} M, theta = {RENDER_THETA_DEG:g} deg; disk {RENDER_DISK[0]:g}-"
-            f"{RENDER_DISK[1]:g} M; max |dev| {np.max(np.abs(dev)):.3f} px, rms {rms:.3f} px")
+    rows.append(
+        _common.row(
+            f"render isoradials: rms (b-b_L) px ({len(dev)} pts)",
+            0.0,
+            rms,
+            1 / np.sqrt(12),
+            source="Luminet 1979 eq. 13",
+            why="must beat rounding to pixel centres (rms 1/sqrt(12) = 0.29 px of a uniform "
+            "offset); the interpolated contour does much better",
+        )
+    )
+    note = (
+        f"render: {width} x {height} pixels of {pitch:.3g} M in b, camera at r = "
+        f"{RENDER_DISTANCE:g} M, theta = {RENDER_THETA_DEG:g} deg; disk {RENDER_DISK[0]:g}-"
+        f"{RENDER_DISK[1]:g} M; max |dev| {np.max(np.abs(dev)):.3f} px, rms {rms:.3f} px"
+    )
     return rows, np.array(found), note
 
 
@@ -340,11 +376,18 @@ def run(quick=False, out=_common.DEFAULT_OUT):
             if not np.isfinite(expected) or expected <= 0:
                 continue  # no such image at this plate point
             points.append((theta_deg, bb, aa, n, expected, ours))
-            rows.append(_common.row(
-                f"r of {'primary' if n == 0 else 'secondary'}, theta0={theta_deg:g}, "
-                f"b={bb:g}, alpha={np.degrees(aa):g}", expected, ours, 1e-6, relative=True,
-                source="Luminet 1979 eq. 13 (closed form)",
-                why="observer at 1e6 M (bending left beyond ~ b/D^2); rtol 1e-10 trace"))
+            rows.append(
+                _common.row(
+                    f"r of {'primary' if n == 0 else 'secondary'}, theta0={theta_deg:g}, "
+                    f"b={bb:g}, alpha={np.degrees(aa):g}",
+                    expected,
+                    ours,
+                    1e-6,
+                    relative=True,
+                    source="Luminet 1979 eq. 13 (closed form)",
+                    why="observer at 1e6 M (bending left beyond ~ b/D^2); rtol 1e-10 trace",
+                )
+            )
     points = np.array(points)
     more, rendered, note = render_rows(quick)
     rows += more
@@ -368,15 +411,30 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.plot(p[:, 1] * np.sin(p[:, 2]), -p[:, 1] * np.cos(p[:, 2]), "k.")
         for n, colour in ((0, "tab:red"), (1, "tab:blue")):
             q = rendered[rendered[:, 0] == n] if len(rendered) else np.zeros((0, 5))
-            ax.plot(q[:, 2] * np.sin(q[:, 3]), -q[:, 2] * np.cos(q[:, 3]), ".", ms=1.5,
-                    color=colour, label=f"render, {'primary' if n == 0 else 'secondary'}")
+            ax.plot(
+                q[:, 2] * np.sin(q[:, 3]),
+                -q[:, 2] * np.cos(q[:, 3]),
+                ".",
+                ms=1.5,
+                color=colour,
+                label=f"render, {'primary' if n == 0 else 'secondary'}",
+            )
         ax.legend(fontsize=7, loc="upper right")
         ax.set_aspect("equal")
         ax.set_title(f"isoradials r = 7, 10, 20, 30 M (theta0 = {thetas[0]:g} deg)", fontsize=9)
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          notes=[note], data={"points": points, "rendered": rendered})
+    return _common.finish(
+        NAME,
+        TITLE,
+        rows,
+        quick=quick,
+        out=out,
+        timer=timer,
+        draw=draw,
+        notes=[note],
+        data={"points": points, "rendered": rendered},
+    )
 
 
 if __name__ == "__main__":

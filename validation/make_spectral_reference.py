@@ -44,8 +44,9 @@ OUT = Path(__file__).resolve().parent / "data" / "flat_cornell_spectral.npz"
 def block_means(image, block):
     """(3, H / block, W / block) block means of an (H, W, 3) image."""
     h, w, _ = image.shape
-    return image.reshape(h // block, block, w // block, block, 3).mean(axis=(1, 3)).transpose(
-        2, 0, 1)
+    return (
+        image.reshape(h // block, block, w // block, block, 3).mean(axis=(1, 3)).transpose(2, 0, 1)
+    )
 
 
 def render_statistics(mi, variant):
@@ -60,8 +61,12 @@ def render_statistics(mi, variant):
     images = np.stack([np.array(mi.render(scene, seed=1000 + s))[..., :3] for s in range(SEEDS)])
     blocks = np.stack([block_means(image, BLOCK) for image in images])  # (K, 3, B, B)
     means = images.mean(axis=(1, 2))  # (K, 3)
-    return {"block_mean": blocks.mean(axis=0), "block_var": blocks.var(axis=0, ddof=1) / SEEDS,
-            "image_mean": means.mean(axis=0), "image_var": means.var(axis=0, ddof=1) / SEEDS}
+    return {
+        "block_mean": blocks.mean(axis=0),
+        "block_var": blocks.var(axis=0, ddof=1) / SEEDS,
+        "image_mean": means.mean(axis=0),
+        "image_var": means.var(axis=0, ddof=1) / SEEDS,
+    }
 
 
 def main() -> int:
@@ -71,10 +76,21 @@ def main() -> int:
     for key, variant in VARIANTS.items():
         statistics = render_statistics(mi, variant)
         stored.update({f"{key}_{name}": value for name, value in statistics.items()})
-        print(f"{variant}: image mean {statistics['image_mean']}, relative sigma "
-              f"{np.sqrt(statistics['image_var']) / statistics['image_mean']}")
-    np.savez_compressed(OUT, width=WIDTH, height=HEIGHT, block=BLOCK, spp=SPP, seeds=SEEDS,
-                        max_depth=MAX_DEPTH, mitsuba_version=mi.__version__, **stored)
+        print(
+            f"{variant}: image mean {statistics['image_mean']}, relative sigma "
+            f"{np.sqrt(statistics['image_var']) / statistics['image_mean']}"
+        )
+    np.savez_compressed(
+        OUT,
+        width=WIDTH,
+        height=HEIGHT,
+        block=BLOCK,
+        spp=SPP,
+        seeds=SEEDS,
+        max_depth=MAX_DEPTH,
+        mitsuba_version=mi.__version__,
+        **stored,
+    )
     print(f"wrote {OUT} (mitsuba {mi.__version__})")
     return 0
 

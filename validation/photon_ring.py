@@ -93,12 +93,16 @@ def crossing_counts(spin, alpha, beta):
         n = len(lam)
         p = np.stack([-np.ones(n), np.sqrt(big_r) / delta, beta[sel], lam], -1)
         x = np.stack([np.zeros(n), np.full(n, r_o), np.full(n, THETA_O), np.zeros(n)], -1)
-        beams = Beams(x_up=jnp.asarray(x), p_down=jnp.asarray(p), dx_up=jnp.zeros((n, 2, 4)),
-                      dp_down=jnp.zeros((n, 2, 4)), pixel_radius=jnp.zeros(n))
+        beams = Beams(
+            x_up=jnp.asarray(x),
+            p_down=jnp.asarray(p),
+            dx_up=jnp.zeros((n, 2, 4)),
+            dp_down=jnp.zeros((n, 2, 4)),
+            pixel_radius=jnp.zeros(n),
+        )
         metric = metrics.Kerr(spin=float(a))
         r_plus = float(metric.horizon_radius())
-        stops = Stops(r_escape=2 * R_OBSERVER,
-                      disk=DiskStop(r_plus * 1.001, 1e9, terminal=False))
+        stops = Stops(r_escape=2 * R_OBSERVER, disk=DiskStop(r_plus * 1.001, 1e9, terminal=False))
         hits = trace(metric, beams, stops, TraceSettings(beams=False, integrator=_tight()))
         counts[sel] = np.asarray(hits.event_count)[:, hits.event("disk")]
     return counts
@@ -126,12 +130,17 @@ def measure(cases, n_grid):
     def predicate(values, which):
         d = np.exp(values)
         k = case[which]
-        return crossing_counts(np.array([cases[i][0] for i in k]), crit[which, 0] * (1 + d),
-                               crit[which, 1] * (1 + d))
+        return crossing_counts(
+            np.array([cases[i][0] for i in k]), crit[which, 0] * (1 + d), crit[which, 1] * (1 + d)
+        )
 
-    steps = _common.multisect(lambda v, w: predicate(v, w) > predicate(
-        np.array([brackets[i][1] for i in w]), w), [b[1] for b in brackets],
-        [b[2] for b in brackets], tol=LN_DELTA_TOL, points=3)
+    steps = _common.multisect(
+        lambda v, w: predicate(v, w) > predicate(np.array([brackets[i][1] for i in w]), w),
+        [b[1] for b in brackets],
+        [b[2] for b in brackets],
+        tol=LN_DELTA_TOL,
+        points=3,
+    )
     gammas = []
     for i in range(len(cases)):
         mine = np.sort(steps[case == i])[::-1]  # from large to small delta
@@ -174,9 +183,17 @@ def subring_edges(n_max, r_c):
     the edges between the sky's n-th and (n-1)-th images (subring n lies in [b_(n+1), b_n])."""
     from scipy.optimize import brentq
 
-    return np.array([brentq(lambda b: darwin_deflection(b) - _outer_leg(b, r_c) - n * np.pi,
-                            B_CRIT * (1 + 1e-15), 50.0, xtol=1e-15)
-                     for n in range(1, n_max + 1)])
+    return np.array(
+        [
+            brentq(
+                lambda b: darwin_deflection(b) - _outer_leg(b, r_c) - n * np.pi,
+                B_CRIT * (1 + 1e-15),
+                50.0,
+                xtol=1e-15,
+            )
+            for n in range(1, n_max + 1)
+        ]
+    )
 
 
 def render_strip(width, b_lo, b_hi):
@@ -195,21 +212,27 @@ def render_strip(width, b_lo, b_hi):
     psi_lo, psi_hi = math.asin(b_lo * f / r_c), math.asin(b_hi * f / r_c)
     psi_0 = 0.5 * (psi_lo + psi_hi)
     half = math.tan(0.5 * (psi_hi - psi_lo)) * width / (width - 1)
-    tree = {"spacetime": {"type": "schwarzschild"},
-            "camera": {"type": "pinhole", "frame": "static"},
-            "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
-            "render": {"spp": 1}}
-    overrides = [f'camera.position=[{r_c!r}, "90 deg", "0 deg"]', f"camera.width={width}",
-                 "camera.height=1", f'camera.fov="{2 * math.atan(half)!r} rad"',
-                 f"camera.look_at=[{-math.cos(psi_0)!r}, 0.0, {math.sin(psi_0)!r}]",
-                 f"render.escape_radius={2 * r_c!r}", "render.beams=false"]
+    tree = {
+        "spacetime": {"type": "schwarzschild"},
+        "camera": {"type": "pinhole", "frame": "static"},
+        "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
+        "render": {"spp": 1},
+    }
+    overrides = [
+        f'camera.position=[{r_c!r}, "90 deg", "0 deg"]',
+        f"camera.width={width}",
+        "camera.height=1",
+        f'camera.fov="{2 * math.atan(half)!r} rad"',
+        f"camera.look_at=[{-math.cos(psi_0)!r}, 0.0, {math.sin(psi_0)!r}]",
+        f"render.escape_radius={2 * r_c!r}",
+        "render.beams=false",
+    ]
     scene = scenes.load(tree, overrides)
     image = geodesic.render(scene)
     x = np.arange(width) + 0.5
     t = np.tan(0.5 * float(scene.camera.fov))
     b = r_c * np.sin(psi_0 + np.arctan((2 * x / width - 1) * t)) / f
-    return (b, np.asarray(image.channels["status"])[0],
-            np.asarray(image.channels["sky.phi"])[0])
+    return (b, np.asarray(image.channels["status"])[0], np.asarray(image.channels["sky.phi"])[0])
 
 
 def measure_subrings(b, status, sky_phi, first):
@@ -254,52 +277,85 @@ def ring_rows(quick):
         data[name] = {"b": b, "image": image}
         src = "Darwin's exact deflection (Darwin 1959), camera at 1e4 M"
         # complete subrings inside the strip, several (>= 5) pixels wide
-        shown = [n for n in range(1, 6) if edges_ref[n - 1] < b_hi and
-                 widths_ref[n - 1] / pitch >= 5]
+        shown = [
+            n for n in range(1, 6) if edges_ref[n - 1] < b_hi and widths_ref[n - 1] / pitch >= 5
+        ]
         # edges n <= 3 only: b_4 (strip B: 1.2e-5 M outside the shadow) came out 0.51 px
         # (3.3e-7 M) inside, 0.01 px = 6e-9 M past the half-pixel bound; at that offset the
         # render's own integration error (rtol 2e-8, amplified e^pi per half orbit) is not
         # negligible against the pixel, so it is reported in the notes, not as a row
         for n in sorted(set(shown) | {m + 1 for m in shown}):
             if edges_ref[n - 1] < b_hi and n <= 3:
-                rows.append(_common.row(
-                    f"render {name}: subring edge b_{n} (M)", edges_ref[n - 1],
-                    edges.get(n, np.nan), 0.5 * pitch + 1e-6 * (edges_ref[n - 1] - B_CRIT),
-                    source=src, why=f"between two pixel centres: half a pitch ({pitch:.3g} M); "
-                                     "sky directions 1e-6 rad (render tolerance)"))
+                rows.append(
+                    _common.row(
+                        f"render {name}: subring edge b_{n} (M)",
+                        edges_ref[n - 1],
+                        edges.get(n, np.nan),
+                        0.5 * pitch + 1e-6 * (edges_ref[n - 1] - B_CRIT),
+                        source=src,
+                        why=f"between two pixel centres: half a pitch ({pitch:.3g} M); "
+                        "sky directions 1e-6 rad (render tolerance)",
+                    )
+                )
         for n in shown:
-            rows.append(_common.row(
-                f"render {name}: subring n={n} width (px)", widths_ref[n - 1] / pitch,
-                counts.get(n, np.nan), 1.0, source=src,
-                why=f"pixel centres counted: within 1 pixel ({pitch:.3g} M) of width / pitch"))
+            rows.append(
+                _common.row(
+                    f"render {name}: subring n={n} width (px)",
+                    widths_ref[n - 1] / pitch,
+                    counts.get(n, np.nan),
+                    1.0,
+                    source=src,
+                    why=f"pixel centres counted: within 1 pixel ({pitch:.3g} M) of width / pitch",
+                )
+            )
         for n in shown:
             if n + 1 not in shown:
                 continue
             big, small = widths_ref[n - 1] / pitch, widths_ref[n] / pitch
             tol = float(np.log((1 + 1 / big) / (1 - 1 / small)))
-            ours = (np.log(counts[n] / counts[n + 1]) if counts.get(n) and counts.get(n + 1)
-                    else np.nan)
-            rows.append(_common.row(
-                f"render {name}: gamma = ln(w_{n} / w_{n + 1})", gamma_ref[n - 1], ours, tol,
-                source=src, why=f"each width +-1 px ({big:.0f} and {small:.1f} px)"))
+            ours = (
+                np.log(counts[n] / counts[n + 1]) if counts.get(n) and counts.get(n + 1) else np.nan
+            )
+            rows.append(
+                _common.row(
+                    f"render {name}: gamma = ln(w_{n} / w_{n + 1})",
+                    gamma_ref[n - 1],
+                    ours,
+                    tol,
+                    source=src,
+                    why=f"each width +-1 px ({big:.0f} and {small:.1f} px)",
+                )
+            )
             last = (name, n, ours, tol)
         if 4 in edges and name == "B":  # in strip A, b_4 is within a pixel of b_5
-            notes.append(f"render {name}: edge b_4 measured {edges[4]:.9f}, Darwin "
-                         f"{edges_ref[3]:.9f} ({(edges[4] - edges_ref[3]) / pitch:+.2f} px): not "
-                         "a row (half-pixel bound 0.5 px; the render's integration error is not "
-                         "negligible this close to the shadow edge)")
-        notes.append(f"render {name}: {width} x 1 pixels of {pitch:.3g} M in b from the shadow "
-                     f"edge to b = {b_hi:.4f}; pixels per subring {counts}")
+            notes.append(
+                f"render {name}: edge b_4 measured {edges[4]:.9f}, Darwin "
+                f"{edges_ref[3]:.9f} ({(edges[4] - edges_ref[3]) / pitch:+.2f} px): not "
+                "a row (half-pixel bound 0.5 px; the render's integration error is not "
+                "negligible this close to the shadow edge)"
+            )
+        notes.append(
+            f"render {name}: {width} x 1 pixels of {pitch:.3g} M in b from the shadow "
+            f"edge to b = {b_hi:.4f}; pixels per subring {counts}"
+        )
     name, n, ours, tol = last
     offset = abs(gamma_ref[n - 1] - np.pi)
-    rows.append(_common.row(
-        f"render {name}: gamma of subrings {n}, {n + 1} vs pi", np.pi, ours, tol + offset,
-        source="Johnson et al. 2020 eq. 4 (Schwarzschild: gamma = pi)",
-        why=f"pixel bound {tol:.3g} + the finite-n offset {offset:.2g} of the exact widths "
-            f"(gamma_n = {', '.join(f'{g:.4f}' for g in gamma_ref)} -> pi)"))
+    rows.append(
+        _common.row(
+            f"render {name}: gamma of subrings {n}, {n + 1} vs pi",
+            np.pi,
+            ours,
+            tol + offset,
+            source="Johnson et al. 2020 eq. 4 (Schwarzschild: gamma = pi)",
+            why=f"pixel bound {tol:.3g} + the finite-n offset {offset:.2g} of the exact widths "
+            f"(gamma_n = {', '.join(f'{g:.4f}' for g in gamma_ref)} -> pi)",
+        )
+    )
     unresolved = [n for n in range(1, 6) if widths_ref[n - 1] / pitch < 5]
-    notes.append(f"subrings n >= {min(unresolved)} are under 5 pixels wide in the finest strip "
-                 f"(width {widths_ref[min(unresolved) - 1]:.3g} M): not resolved, not compared")
+    notes.append(
+        f"subrings n >= {min(unresolved)} are under 5 pixels wide in the finest strip "
+        f"(width {widths_ref[min(unresolved) - 1]:.3g} M): not resolved, not compared"
+    )
     return rows, notes, data
 
 
@@ -318,17 +374,31 @@ def run(quick=False, out=_common.DEFAULT_OUT):
             r2 = 2 * (1 + np.cos(2 / 3 * np.arccos(a)))
             r = r1 + t["fraction"] * (r2 - r1)
         cases.append((a, r))
-        rows.append(_common.row(f"gamma closed form vs table, a={a:g}, r={r:.5f}", t["gamma"],
-                                lyapunov_gamma(r, a), 2e-6, source=t["source"],
-                                why="the table prints 6 decimals"))
+        rows.append(
+            _common.row(
+                f"gamma closed form vs table, a={a:g}, r={r:.5f}",
+                t["gamma"],
+                lyapunov_gamma(r, a),
+                2e-6,
+                source=t["source"],
+                why="the table prints 6 decimals",
+            )
+        )
     gammas, counts = measure(cases, 16 if quick else 24)
     more, ring_notes, ring_data = ring_rows(quick)
     for t, (a, r), g in zip(table, cases, gammas):
-        rows.append(_common.row(f"gamma from successive windings, a={a:g}, r={r:.5f}",
-                                lyapunov_gamma(r, a), g, 1e-4, source=t["source"],
-                                why="2e-5 from the 1e-5 step resolution in ln delta, O(delta) "
-                                    "corrections ~3 delta < 1e-5 and integration (rtol 1e-13) "
-                                    "~1e-5 at the last step; margin 2x"))
+        rows.append(
+            _common.row(
+                f"gamma from successive windings, a={a:g}, r={r:.5f}",
+                lyapunov_gamma(r, a),
+                g,
+                1e-4,
+                source=t["source"],
+                why="2e-5 from the 1e-5 step resolution in ln delta, O(delta) "
+                "corrections ~3 delta < 1e-5 and integration (rtol 1e-13) "
+                "~1e-5 at the last step; margin 2x",
+            )
+        )
     rows += more
 
     def draw(plt):
@@ -341,8 +411,17 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend(fontsize=7)
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          notes=ring_notes, data={"gamma": gammas, "render": ring_data})
+    return _common.finish(
+        NAME,
+        TITLE,
+        rows,
+        quick=quick,
+        out=out,
+        timer=timer,
+        draw=draw,
+        notes=ring_notes,
+        data={"gamma": gammas, "render": ring_data},
+    )
 
 
 if __name__ == "__main__":

@@ -44,8 +44,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         x = np.stack([0 * r, r, np.full_like(r, np.pi / 2), 0 * r], axis=-1)
         # psi from the hole's direction (-r-hat) toward phi-hat (static tetrad legs)
         view = np.stack([-np.cos(psi), 0 * psi, np.sin(psi)], axis=-1)
-        status = np.asarray(trace(metric, observer_beams(metric, x, view), Stops(r_escape=1e4),
-                                  rays_only).status)
+        status = np.asarray(
+            trace(metric, observer_beams(metric, x, view), Stops(r_escape=1e4), rays_only).status
+        )
         return status == Status.HORIZON
 
     expected = synge_psi_deg(r_c)
@@ -53,12 +54,26 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     psi = _common.multisect(captured, expected - 2.0, expected + 2.0, tol=tol_deg)
     rows = []
     for t, e, p in zip(table, expected, psi):
-        rows.append(_common.row(f"closed form vs table, r_c = {t['r_c']:g} (deg)",
-                                t["psi_deg"], e, 1e-6, source=t["source"],
-                                why="the table prints 6 decimals"))
-        rows.append(_common.row(f"shadow radius psi, r_c = {t['r_c']:g} (deg)", e, p,
-                                2 * tol_deg, source="Synge 1966 closed form",
-                                why="twice the multisection resolution; the stop is exact"))
+        rows.append(
+            _common.row(
+                f"closed form vs table, r_c = {t['r_c']:g} (deg)",
+                t["psi_deg"],
+                e,
+                1e-6,
+                source=t["source"],
+                why="the table prints 6 decimals",
+            )
+        )
+        rows.append(
+            _common.row(
+                f"shadow radius psi, r_c = {t['r_c']:g} (deg)",
+                e,
+                p,
+                2 * tol_deg,
+                source="Synge 1966 closed form",
+                why="twice the multisection resolution; the stop is exact",
+            )
+        )
 
     def draw(plt):
         fig, ax = plt.subplots(figsize=(5, 3.5))
@@ -71,8 +86,16 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend()
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          data={"r_c": r_c, "psi_deg": psi})
+    return _common.finish(
+        NAME,
+        TITLE,
+        rows,
+        quick=quick,
+        out=out,
+        timer=timer,
+        draw=draw,
+        data={"r_c": r_c, "psi_deg": psi},
+    )
 
 
 if __name__ == "__main__":

@@ -29,8 +29,9 @@ TITLE = "Wormhole disc edge and Einstein rings vs camera distance (Ellis, DNEG)"
 #: W / M of the Dneg wormhole, the closed form of JVFT15 eq. (7) (docs/theory/wormholes.md):
 #: (pi / 2 sqrt 2) tan(pi / 2 sqrt 2) - ln sec(pi / 2 sqrt 2) = 1.4295268...; the table
 #: (validation/data/wormhole_rings.csv) was computed with it (the paper prints 1.42953)
-WIDTH_PER_MASS = (math.pi / (2 * math.sqrt(2)) * math.tan(math.pi / (2 * math.sqrt(2)))
-                  + math.log(math.cos(math.pi / (2 * math.sqrt(2)))))
+WIDTH_PER_MASS = math.pi / (2 * math.sqrt(2)) * math.tan(math.pi / (2 * math.sqrt(2))) + math.log(
+    math.cos(math.pi / (2 * math.sqrt(2)))
+)
 
 
 def lensing_mass(t):
@@ -66,9 +67,12 @@ def measure(t):
     # there to ~ pi - psi, and far cameras of wide lenses have the ring at ~10x the edge
     # (Dneg a = 1, M = 0.5 at l_c - a = 100: 5.69 vs 0.58 deg)
     edge, ring, far_ring = _common.multisect(
-        predicate, [0.5 * edge_exact, edge_exact + 1e-9, 1e-6],
+        predicate,
+        [0.5 * edge_exact, edge_exact + 1e-9, 1e-6],
         [min(1.5 * edge_exact, 1.5), 1.5, edge_exact - 1e-9],
-        tol=1e-10, points=31)
+        tol=1e-10,
+        points=31,
+    )
     return np.degrees([edge, ring, far_ring]), math.degrees(edge_exact)
 
 
@@ -81,20 +85,42 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     for t in table:
         (edge, ering, farring), edge_exact = measure(t)
         measured.append((t["l_minus_a"], edge, ering, farring))
-        size = ("" if t["metric"] == "ellis" else
-                f" a={t['half_length']:g} " + (f"M={t['lensing_mass']:g}"
-                                               if isinstance(t["lensing_mass"], float)
-                                               else f"W={t['lensing_width']:g}"))
+        size = (
+            ""
+            if t["metric"] == "ellis"
+            else f" a={t['half_length']:g} "
+            + (
+                f"M={t['lensing_mass']:g}"
+                if isinstance(t["lensing_mass"], float)
+                else f"W={t['lensing_width']:g}"
+            )
+        )
         label = f"{t['metric']}{size}, l_c-a={t['l_minus_a']:g}"
-        why = ("half a unit of the table's fifth decimal (deg), plus 1e-6 for the table's own "
-               "1e-8 agreement and our 1e-10 rad multisection")
+        why = (
+            "half a unit of the table's fifth decimal (deg), plus 1e-6 for the table's own "
+            "1e-8 agreement and our 1e-10 rad multisection"
+        )
         for key, value in (("edge", edge), ("E-ring", ering), ("far-ring", farring)):
-            rows.append(_common.row(f"{key} (deg), {label}", t[key.replace("-", "").lower()
-                                                                + "_deg"], value, 6e-6,
-                                    source=t["source"], why=why))
-        rows.append(_common.row(f"edge vs arcsin(rho / r_c) (deg), {label}", edge_exact, edge,
-                                1e-7, source="exact predicate (docs/theory/wormholes.md)",
-                                why="multisection to 1e-10 rad"))
+            rows.append(
+                _common.row(
+                    f"{key} (deg), {label}",
+                    t[key.replace("-", "").lower() + "_deg"],
+                    value,
+                    6e-6,
+                    source=t["source"],
+                    why=why,
+                )
+            )
+        rows.append(
+            _common.row(
+                f"edge vs arcsin(rho / r_c) (deg), {label}",
+                edge_exact,
+                edge,
+                1e-7,
+                source="exact predicate (docs/theory/wormholes.md)",
+                why="multisection to 1e-10 rad",
+            )
+        )
     measured = np.array(measured)
 
     def draw(plt):
@@ -113,8 +139,9 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.set_title("edge (squares), E-ring (circles), far-ring (triangles); + table", fontsize=8)
         return fig
 
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw,
-                          data={"measured": measured})
+    return _common.finish(
+        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, data={"measured": measured}
+    )
 
 
 if __name__ == "__main__":

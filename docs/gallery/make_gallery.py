@@ -31,14 +31,19 @@ def main(names) -> None:
     out = Path(__file__).resolve().parent
     for name in names or SHOWCASES:
         width, height, spp, exposure = SHOWCASES[name]
-        scene = scenes.load(name, overrides=[f"camera.width={width}", f"camera.height={height}",
-                                             f"render.spp={spp}"])
+        scene = scenes.load(
+            name,
+            overrides=[f"camera.width={width}", f"camera.height={height}", f"render.spp={spp}"],
+        )
         started = time.perf_counter()
         image = geodesic.render(scene)
         seconds = time.perf_counter() - started
         write_png(out / f"{name}.png", image.rgb, exposure_stops=exposure)
-        print(f"{name}: {width}x{height}, {spp} spp, {seconds:.1f} s "
-              f"({image.metadata['compile_seconds']:.1f} s compiling)", flush=True)
+        print(
+            f"{name}: {width}x{height}, {spp} spp, {seconds:.1f} s "
+            f"({image.metadata['compile_seconds']:.1f} s compiling)",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -100,9 +100,15 @@ def _snippet(kind, name, cls):
         return _join_inline_tables([line.strip() for line in body.strip().splitlines()])
     from scenes import parameters
 
-    table = {"spacetime": "[spacetime]", "camera": "[camera]", "sky": "[sky]",
-             "disk": "[disk]", "shape": "[[shapes]]", "bsdf": "[bsdfs.my_material]",
-             "emitter": "# inline: emitter = { type = ... }"}[kind]
+    table = {
+        "spacetime": "[spacetime]",
+        "camera": "[camera]",
+        "sky": "[sky]",
+        "disk": "[disk]",
+        "shape": "[[shapes]]",
+        "bsdf": "[bsdfs.my_material]",
+        "emitter": "# inline: emitter = { type = ... }",
+    }[kind]
     lines = [table, f'type = "{name}"']
     for field in parameters(cls):
         value = _toml_value(field, field.metadata)
@@ -127,8 +133,9 @@ def scene_reference(root):
             cls = lookup(kind, name)
             doc = (cls.__doc__ or "").strip().splitlines()
             out.append(f"### `{kind}.{name}`\n")
-            out.append(f"{_escape(doc[0]) if doc else ''} (class `{cls.__module__}."
-                       f"{cls.__qualname__}`)\n")
+            out.append(
+                f"{_escape(doc[0]) if doc else ''} (class `{cls.__module__}.{cls.__qualname__}`)\n"
+            )
             fields = parameters(cls)
             if fields:
                 out.append("| parameter | kind | unit | default | bounds | meaning |")
@@ -145,12 +152,15 @@ def scene_reference(root):
                     if meta.get("choices"):
                         bounds.append(" / ".join(meta["choices"]))
                     # a class may describe a default itself (a camera's, per spacetime)
-                    default = getattr(cls, "default_texts", {}).get(field.name) \
-                        or _default_text(field, meta)
-                    out.append(f"| `{field.name}` | {meta.get('kind')} | "
-                               f"{meta.get('unit') or ''} | {_escape(default)}"
-                               f" | {_escape(', '.join(bounds))}"
-                               f" | {_escape(meta.get('doc', ''))} |")
+                    default = getattr(cls, "default_texts", {}).get(field.name) or _default_text(
+                        field, meta
+                    )
+                    out.append(
+                        f"| `{field.name}` | {meta.get('kind')} | "
+                        f"{meta.get('unit') or ''} | {_escape(default)}"
+                        f" | {_escape(', '.join(bounds))}"
+                        f" | {_escape(meta.get('doc', ''))} |"
+                    )
                 out.append("")
             out.append("```toml\n" + _snippet(kind, name, cls) + "\n```\n")
     return "\n".join(out)
@@ -164,10 +174,14 @@ def presets(root):
     for name, description in scenes.list_presets():
         out.append(f"## `{name}`\n\n{_escape(description)}\n")
         out.append("```sh")
-        out.append(f".venv/bin/beamtracer render {name} --width 320 --height 180 --spp 1 "
-                   f"-o out/{name}_preview.exr   # a quick look")
-        out.append(f".venv/bin/beamtracer render {name} -o out/{name}.exr"
-                   f"                              # as shipped")
+        out.append(
+            f".venv/bin/beamtracer render {name} --width 320 --height 180 --spp 1 "
+            f"-o out/{name}_preview.exr   # a quick look"
+        )
+        out.append(
+            f".venv/bin/beamtracer render {name} -o out/{name}.exr"
+            f"                              # as shipped"
+        )
         out.append("```\n")
     return "\n".join(out)
 
@@ -216,9 +230,11 @@ def validation_report(root, path=None):
     path = report_path(root) if path is None else Path(path)
     report = _read_report(path) if path is not None else None
     if report is None:
-        return ("*No validation report yet.* Run `.venv/bin/beamtracer validate` (or "
-                "`make validate`), which writes `out/validation/report.json`, then rebuild the "
-                "docs.\n")
+        return (
+            "*No validation report yet.* Run `.venv/bin/beamtracer validate` (or "
+            "`make validate`), which writes `out/validation/report.json`, then rebuild the "
+            "docs.\n"
+        )
     checks = report.get("checks", [])
     n_pass = sum(c["status"] == "PASS" for c in checks)
     n_fail = sum(c["status"] == "FAIL" for c in checks)
@@ -229,27 +245,35 @@ def validation_report(root, path=None):
         shown = Path(path)
     kind = "quick" if report.get("quick") else "full"
     every = ", every check" if report.get("complete") else ""
-    out = [f"Run of {report.get('created', '?')} ({kind} set{every}; wall time "
-           f"{_duration(report.get('seconds'))} on {report.get('machine', '?')}; Python "
-           f"{report.get('python', '?')}; from `{shown}`): **{n_pass} passed, {n_fail} failed, "
-           f"{n_skip} skipped**.\n",
-           "| check | status | seconds |", "|---|---|---|"]
+    out = [
+        f"Run of {report.get('created', '?')} ({kind} set{every}; wall time "
+        f"{_duration(report.get('seconds'))} on {report.get('machine', '?')}; Python "
+        f"{report.get('python', '?')}; from `{shown}`): **{n_pass} passed, {n_fail} failed, "
+        f"{n_skip} skipped**.\n",
+        "| check | status | seconds |",
+        "|---|---|---|",
+    ]
     # the toc extension's slug of "## name" keeps the underscores
-    out += [f"| [{c['name']}](#{c['name']}) | {c['status']} | "
-            f"{c['seconds']:.1f} |" for c in checks]
+    out += [f"| [{c['name']}](#{c['name']}) | {c['status']} | {c['seconds']:.1f} |" for c in checks]
     out.append("")
     for c in checks:
         out.append(f"## {c['name']}\n\n{_escape(c['title'])} — **{c['status']}**\n")
         if c["rows"]:
-            out.append("| quantity | reference | ours | tolerance | status | source | why this "
-                       "tolerance |")
+            out.append(
+                "| quantity | reference | ours | tolerance | status | source | why this tolerance |"
+            )
             out.append("|---|---|---|---|---|---|---|")
             for r in c["rows"]:
-                tol = "-" if r["tolerance"] is None else (
-                    f"{r['tolerance']:.2g}" + (" rel" if r["relative"] else ""))
-                out.append(f"| {_escape(r['quantity'])} | {_fmt(r['reference'])} | "
-                           f"{_fmt(r['ours'])} | {tol} | {r['status']} | "
-                           f"{_escape(r['source'])} | {_escape(r['why'])} |")
+                tol = (
+                    "-"
+                    if r["tolerance"] is None
+                    else (f"{r['tolerance']:.2g}" + (" rel" if r["relative"] else ""))
+                )
+                out.append(
+                    f"| {_escape(r['quantity'])} | {_fmt(r['reference'])} | "
+                    f"{_fmt(r['ours'])} | {tol} | {r['status']} | "
+                    f"{_escape(r['source'])} | {_escape(r['why'])} |"
+                )
             out.append("")
         for note in c.get("notes", []):
             out.append(f"* {_escape(note)}")
@@ -257,5 +281,8 @@ def validation_report(root, path=None):
     return "\n".join(out)
 
 
-GENERATORS = {"scene-reference": scene_reference, "presets": presets,
-              "validation-report": validation_report}
+GENERATORS = {
+    "scene-reference": scene_reference,
+    "presets": presets,
+    "validation-report": validation_report,
+}

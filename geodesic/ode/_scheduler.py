@@ -32,8 +32,18 @@ from ._solve import _STATIC, _padded
 from ._step import _init, _result, _select, _State, _step
 
 #: fields of a ray's initial state that are the same for every ray (kept once, not per ray)
-_CONSTANT_AT_START = ("t", "err_prev", "rejects_in_row", "rejected_last", "event_index",
-                      "n_accepted", "n_rejected", "event_count", "event_t", "event_y")
+_CONSTANT_AT_START = (
+    "t",
+    "err_prev",
+    "rejects_in_row",
+    "rejected_last",
+    "event_index",
+    "n_accepted",
+    "n_rejected",
+    "event_count",
+    "event_t",
+    "event_y",
+)
 
 
 class _Queue(NamedTuple):
@@ -55,8 +65,9 @@ def _write_finished(queue: _Queue, state: _State) -> _Queue:
     n_rays = queue.start.t_end.shape[-1]
     finished = ~state.active & (queue.slot_ray >= 0)
     rows = jnp.where(finished, queue.slot_ray, n_rays)  # n_rays: out of bounds, dropped
-    out = jax.tree_util.tree_map(lambda o, v: o.at[rows].set(v, mode="drop"), queue.out,
-                                 _result(state))
+    out = jax.tree_util.tree_map(
+        lambda o, v: o.at[rows].set(v, mode="drop"), queue.out, _result(state)
+    )
     return queue._replace(out=out, slot_ray=jnp.where(finished, -1, queue.slot_ray))
 
 
@@ -71,14 +82,20 @@ def _load(queue: _Queue, state: _State) -> tuple[_Queue, _State]:
     index = queue.order[jnp.where(take, position, 0)]
 
     def gather(initial, current):
-        rays = initial[..., index] if initial.shape[-1] == n_rays else \
-            jnp.broadcast_to(initial, current.shape)
+        rays = (
+            initial[..., index]
+            if initial.shape[-1] == n_rays
+            else jnp.broadcast_to(initial, current.shape)
+        )
         return _select(take, rays, current)
 
-    fresh = {name: gather(getattr(queue.start, name), getattr(state, name))
-             for name in _State._fields}
-    queue = queue._replace(next_ray=queue.next_ray + jnp.sum(take, dtype=jnp.int32),
-                           slot_ray=jnp.where(take, index, queue.slot_ray))
+    fresh = {
+        name: gather(getattr(queue.start, name), getattr(state, name)) for name in _State._fields
+    }
+    queue = queue._replace(
+        next_ray=queue.next_ray + jnp.sum(take, dtype=jnp.int32),
+        slot_ray=jnp.where(take, index, queue.slot_ray),
+    )
     return queue, _State(**fresh)
 
 
@@ -156,8 +173,14 @@ def _start_queue(y0, t_end, h0, args, rhs, settings, events, diagnostic, max_ste
     slots = jax.tree_util.tree_map(lambda a: a[..., :n_slots], start)
     slots = slots._replace(active=jnp.zeros((n_slots,), bool))
     start = start._replace(**{name: getattr(start, name)[..., :1] for name in _CONSTANT_AT_START})
-    queue = _Queue(start=start, order=order, n_work=n_work, next_ray=jnp.int32(0),
-                   slot_ray=jnp.full((n_slots,), -1, jnp.int32), out=out)
+    queue = _Queue(
+        start=start,
+        order=order,
+        n_work=n_work,
+        next_ray=jnp.int32(0),
+        slot_ray=jnp.full((n_slots,), -1, jnp.int32),
+        out=out,
+    )
     return _load(queue, slots)
 
 
@@ -215,20 +238,27 @@ def trace_batched(
         rhs=rhs, settings=settings, events=events, diagnostic=diagnostic, max_step_fn=max_step_fn
     )
     if n_rays == 0:
-        empty = _init(rhs, args, jnp.zeros((0, d)), jnp.zeros((0,)), None, settings, events,
-                      diagnostic)
+        empty = _init(
+            rhs, args, jnp.zeros((0, d)), jnp.zeros((0,)), None, settings, events, diagnostic
+        )
         return jax.device_get(_result(empty))
     n_slots = _padded(min(int(slots), n_rays))
     n_queue = _queue_length(n_rays, n_slots)
     pad = n_queue - n_rays
     t_end = np.broadcast_to(np.asarray(t_span_max, np.float64), (n_rays,))
-    h_first = np.full(n_rays, np.nan) if h0 is None else \
-        np.broadcast_to(np.asarray(h0, np.float64), (n_rays,))
+    h_first = (
+        np.full(n_rays, np.nan)
+        if h0 is None
+        else np.broadcast_to(np.asarray(h0, np.float64), (n_rays,))
+    )
     carry = _start_queue(
         jnp.asarray(pad_with_first_row(y0, n_queue)),
         jnp.asarray(np.concatenate([t_end, np.zeros(pad)])),
         jnp.asarray(np.concatenate([h_first, np.full(pad, np.nan)])),
-        args, n_slots=n_slots, **static)
+        args,
+        n_slots=n_slots,
+        **static,
+    )
     queue, state = carry
     waiting = jnp.asarray(True)
     while True:

@@ -71,8 +71,7 @@ def _varying_rows(settings: IntegratorSettings, d: int):
     """Static indices of the integrated components (all but ``constant_components``)."""
     constant = set(settings.constant_components)
     if any(not 0 <= i < d for i in constant):
-        raise ValueError(f"constant_components {sorted(constant)} out of range for {d} "
-                         f"components")
+        raise ValueError(f"constant_components {sorted(constant)} out of range for {d} components")
     return np.asarray([i for i in range(d) if i not in constant], np.int64)
 
 
@@ -82,8 +81,9 @@ def _with_rows(varying, rows, full):
     if len(rows) == full.shape[0]:
         return varying
     position = {int(r): k for k, r in enumerate(rows)}
-    return jnp.stack([varying[position[i]] if i in position else full[i]
-                      for i in range(full.shape[0])], axis=0)
+    return jnp.stack(
+        [varying[position[i]] if i in position else full[i] for i in range(full.shape[0])], axis=0
+    )
 
 
 class _State(NamedTuple):
@@ -302,8 +302,15 @@ def _locate(events, args, interp, g_old, g_new, cross, settings):
         return it + 1, a_new, b_new, ga_new, gb_new, side_new, done_new
 
     zeros = jnp.zeros_like(g_old)
-    init = (jnp.int32(0), zeros, jnp.ones_like(g_old), g_old, g_new,
-            jnp.zeros(g_old.shape, jnp.int32), ~cross)
+    init = (
+        jnp.int32(0),
+        zeros,
+        jnp.ones_like(g_old),
+        g_old,
+        g_new,
+        jnp.zeros(g_old.shape, jnp.int32),
+        ~cross,
+    )
     _, _, b, _, _, _, _ = jax.lax.while_loop(cond, body, init)
     return jnp.where(cross, b, jnp.inf), interp(b)
 
@@ -355,8 +362,11 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
         size = len(rows) if w is None else sum(w)
         err = jnp.where(denom > 0, jnp.abs(h) * n5 / jnp.sqrt(safe * size), 0.0)
 
-    finite_new = (jnp.all(jnp.isfinite(y_new_var), axis=0)
-                  & jnp.all(jnp.isfinite(f_new), axis=0) & jnp.isfinite(err))
+    finite_new = (
+        jnp.all(jnp.isfinite(y_new_var), axis=0)
+        & jnp.all(jnp.isfinite(f_new), axis=0)
+        & jnp.isfinite(err)
+    )
     accept = active & finite_new
     if settings.adaptive:
         accept = accept & (err <= 1.0)
@@ -382,9 +392,10 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
 
     if events:
         g_new = _eval_events(events, y_new.T, args)
-        cross = jnp.stack(
-            [crossed(ev, g[j], g_new[j]) for j, ev in enumerate(events)], axis=0
-        ) & accept[None]
+        cross = (
+            jnp.stack([crossed(ev, g[j], g_new[j]) for j, ev in enumerate(events)], axis=0)
+            & accept[None]
+        )
 
         # the root search runs only for the events that locate their crossings, and only in
         # steps where one of them was crossed; the others stop at the end of the step
@@ -400,14 +411,22 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
                 zero = jnp.zeros_like(y)
                 ks_full = [_with_rows(k, rows, zero).T for k in ks]  # constants: zero slope
                 interp = _dense_interpolant(tab, rhs, args, y.T, y_new.T, ks_full, h)
-                theta_at, y_at_rays = _locate(sub_events, args, interp, g[np.asarray(located)].T,
-                                              g_new[np.asarray(located)].T, sub_cross.T,
-                                              settings)
+                theta_at, y_at_rays = _locate(
+                    sub_events,
+                    args,
+                    interp,
+                    g[np.asarray(located)].T,
+                    g_new[np.asarray(located)].T,
+                    sub_cross.T,
+                    settings,
+                )
                 return theta_at.T, jnp.moveaxis(y_at_rays, 0, -1)
 
             def skip():
-                return (jnp.full(sub_cross.shape, jnp.inf, y.dtype),
-                        jnp.zeros((len(located), d, n), y.dtype))
+                return (
+                    jnp.full(sub_cross.shape, jnp.inf, y.dtype),
+                    jnp.zeros((len(located), d, n), y.dtype),
+                )
 
             sub_theta, sub_y_at = jax.lax.cond(jnp.any(sub_cross), search, skip)
             for k, j in enumerate(located):
@@ -417,10 +436,13 @@ def _step(state, rhs, args, settings, events, diagnostic, max_step_fn):
         y_at = jnp.stack(y_at_rows, axis=0)  # (m, d, n)
         if any(ev.where is not None for ev in events):
             # crossings outside an event's region of validity never happened
-            valid = jnp.stack([
-                jnp.ones((n,), bool) if ev.where is None else ev.where(y_at[j].T, args)
-                for j, ev in enumerate(events)
-            ], axis=0)
+            valid = jnp.stack(
+                [
+                    jnp.ones((n,), bool) if ev.where is None else ev.where(y_at[j].T, args)
+                    for j, ev in enumerate(events)
+                ],
+                axis=0,
+            )
             cross = cross & valid
             theta = jnp.where(cross, theta, jnp.inf)
         terminal = jnp.asarray([ev.terminal for ev in events])[:, None]

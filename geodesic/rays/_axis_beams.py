@@ -76,13 +76,19 @@ def offset_rays(beams: Beams) -> Beams:
     p_all = np.stack(ps, axis=1).reshape(5 * n, 4)
     zeros = np.zeros((5 * n, 2, 4))
     radius = np.repeat(eps[:, 0], 5)
-    return Beams(x_up=jnp.asarray(x_all), p_down=jnp.asarray(p_all), dx_up=jnp.asarray(zeros),
-                 dp_down=jnp.asarray(zeros), pixel_radius=jnp.asarray(radius))
+    return Beams(
+        x_up=jnp.asarray(x_all),
+        p_down=jnp.asarray(p_all),
+        dx_up=jnp.asarray(zeros),
+        dp_down=jnp.asarray(zeros),
+        pixel_radius=jnp.asarray(radius),
+    )
 
 
 def _unit(theta, phi):
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
-                     np.cos(theta)], axis=-1)
+    return np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
 
 
 def _state_difference(a, b):

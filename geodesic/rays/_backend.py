@@ -64,7 +64,8 @@ def require_backend(name: str) -> None:
         except ImportError as error:
             raise BackendUnavailableError(
                 f"backend \"torch\" needs PyTorch and torchdiffeq, which are not installed "
-                f"({error}): pip install torch torchdiffeq") from error
+                f"({error}): pip install torch torchdiffeq"
+            ) from error
 
 
 def resolve_backend(backend):
@@ -82,8 +83,15 @@ def resolve_backend(backend):
     raise ValueError(f"not a backend: {backend!r}")
 
 
-def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = TraceSettings(), *,
-          backend="jax", progress=None) -> GeodesicHits:
+def trace(
+    metric,
+    beams,
+    stops: Stops = Stops(),
+    settings: TraceSettings = TraceSettings(),
+    *,
+    backend="jax",
+    progress=None,
+) -> GeodesicHits:
     """:func:`geodesic.rays._trace.trace_jax` on the chosen backend (``"jax"``, ``"torch"``, a
     :class:`JaxBackend` or a :class:`geodesic.rays._backend_torch.TorchBackend`).
 
@@ -106,21 +114,35 @@ def trace(metric, beams, stops: Stops = Stops(), settings: TraceSettings = Trace
             # the axis treatment is numpy: these hits carry no autograd history, so
             # differentiate rays, not beams, through the axis
             hits = trace_with_axis_beams(
-                beams, settings, axis, torch.as_tensor, None,
+                beams,
+                settings,
+                axis,
+                torch.as_tensor,
+                None,
                 lambda part, part_settings, _progress: to_numpy(
-                    trace_torch(metric, part, stops, part_settings, backend)))
+                    trace_torch(metric, part, stops, part_settings, backend)
+                ),
+            )
         else:
             hits = trace_torch(metric, beams, stops, settings, backend)
         if settings.refine_footprint is None:
             return hits
         # numpy again: refined hits carry no autograd history
-        return refine_wide_beams(hits, beams, settings, torch.as_tensor,
-                                 lambda part, part_settings: to_numpy(trace(
-                                     metric, part, stops, part_settings, backend=backend)))
+        return refine_wide_beams(
+            hits,
+            beams,
+            settings,
+            torch.as_tensor,
+            lambda part, part_settings: to_numpy(
+                trace(metric, part, stops, part_settings, backend=backend)
+            ),
+        )
     if backend.differentiable:
         if settings.refine_footprint is not None:
-            raise ValueError("TraceSettings.refine_footprint: the differentiable jax trace "
-                             "has no second pass (its hits would lose their gradients)")
+            raise ValueError(
+                "TraceSettings.refine_footprint: the differentiable jax trace "
+                "has no second pass (its hits would lose their gradients)"
+            )
         return _trace_jax_differentiable(metric, beams, stops, settings)
     from ._trace import trace_jax
 
@@ -153,18 +175,28 @@ def _trace_jax_differentiable(metric, beams, stops, settings):
     p_down = jnp.asarray(beams.p_down, jnp.float64)
     with_beams = settings.beams
     if with_beams is None:
-        with_beams = bool(np.any(np.asarray(beams.dp_down) != 0)
-                          or np.any(np.asarray(beams.dx_up) != 0))
-    deviations = (jnp.asarray(beams.dx_up, jnp.float64),
-                  jnp.asarray(beams.dp_down, jnp.float64)) if with_beams else ()
+        with_beams = bool(
+            np.any(np.asarray(beams.dp_down) != 0) or np.any(np.asarray(beams.dx_up) != 0)
+        )
+    deviations = (
+        (jnp.asarray(beams.dx_up, jnp.float64), jnp.asarray(beams.dp_down, jnp.float64))
+        if with_beams
+        else ()
+    )
     y0 = pack(x_up, p_down, *deviations)
     events = build_events(stops)
     fraction = settings.max_step_fraction
     args = trace_args(metric, stops, step_fraction=0.0 if fraction is None else fraction)
-    res = integrate(beam_rhs if with_beams else ray_rhs, y0, -abs(settings.affine_max),
-                    settings.integrator, events=events, args=args,
-                    diagnostic=hamiltonian_diagnostic,
-                    max_step_fn=None if fraction is None else _max_step_jax)
+    res = integrate(
+        beam_rhs if with_beams else ray_rhs,
+        y0,
+        -abs(settings.affine_max),
+        settings.integrator,
+        events=events,
+        args=args,
+        diagnostic=hamiltonian_diagnostic,
+        max_step_fn=None if fraction is None else _max_step_jax,
+    )
     x_end, p_end = res.y[:, :4], res.y[:, 4:8]
     n = x_end.shape[0]
     dx_end = dp_end = jnp.zeros((n, 2, 4))
@@ -182,17 +214,31 @@ def _trace_jax_differentiable(metric, beams, stops, settings):
         s1, s2, angle = ellipse_from_jacobian(jac)
         ok = sky & jnp.isfinite(s1) & jnp.isfinite(s2) & jnp.isfinite(angle)
         radius = jnp.broadcast_to(jnp.asarray(beams.pixel_radius, jnp.float64), (n,))
-        beam = dict(beam_major=jnp.where(ok, s1 * radius, zero),
-                    beam_minor=jnp.where(ok, s2 * radius, zero),
-                    beam_angle=jnp.where(ok, angle, zero),
-                    magnification=jnp.where(ok, magnification_from_jacobian(jac), zero))
+        beam = dict(
+            beam_major=jnp.where(ok, s1 * radius, zero),
+            beam_minor=jnp.where(ok, s2 * radius, zero),
+            beam_angle=jnp.where(ok, angle, zero),
+            magnification=jnp.where(ok, magnification_from_jacobian(jac), zero),
+        )
     return GeodesicHits(
-        x_up=x_end, p_down=p_end, status=res.status, affine=res.t, steps=res.n_accepted,
-        rejected=res.n_rejected, constraint=res.diag_max, dx_up=dx_end, dp_down=dp_end,
-        sky_theta=jnp.where(sky, theta, zero), sky_phi=jnp.where(sky, phi, zero),
-        event_count=res.event_count, event_affine=res.event_t,
-        event_x_up=res.event_y[..., :4], event_p_down=res.event_y[..., 4:8],
-        event_names=tuple(ev.name for ev in events), **beam)
+        x_up=x_end,
+        p_down=p_end,
+        status=res.status,
+        affine=res.t,
+        steps=res.n_accepted,
+        rejected=res.n_rejected,
+        constraint=res.diag_max,
+        dx_up=dx_end,
+        dp_down=dp_end,
+        sky_theta=jnp.where(sky, theta, zero),
+        sky_phi=jnp.where(sky, phi, zero),
+        event_count=res.event_count,
+        event_affine=res.event_t,
+        event_x_up=res.event_y[..., :4],
+        event_p_down=res.event_y[..., 4:8],
+        event_names=tuple(ev.name for ev in events),
+        **beam,
+    )
 
 
 def to_numpy(hits: GeodesicHits) -> GeodesicHits:

@@ -161,10 +161,18 @@ def sundman_rhs(metric, y):
     # some ops' forward derivatives through Python decompositions; without an outer graph
     # the double-backward jvp of torch.autograd.functional is ~3x faster (measured)
     jvp = torch.func.jvp if torch.is_grad_enabled() else torch.autograd.functional.jvp
-    (dx_up, dp_down), (d_dx, d_dp) = jvp(lambda x, p: hamiltonian_rhs(metric, x, p),
-                                         primals, tangents)
-    parts = [dx_up[:n], dp_down[:n], torch.ones_like(dx_up[:n, :1]),
-             d_dx[:n], d_dp[:n], d_dx[n:], d_dp[n:]]
+    (dx_up, dp_down), (d_dx, d_dp) = jvp(
+        lambda x, p: hamiltonian_rhs(metric, x, p), primals, tangents
+    )
+    parts = [
+        dx_up[:n],
+        dp_down[:n],
+        torch.ones_like(dx_up[:n, :1]),
+        d_dx[:n],
+        d_dp[:n],
+        d_dx[n:],
+        d_dp[n:],
+    ]
     return speed * torch.cat(parts, dim=-1)
 
 
@@ -210,13 +218,16 @@ def _levels(metric, stops, settings):
     out = []
     if stops.horizon:
         r_stop = metric.horizon_radius() * (1.0 + stops.horizon_epsilon)
-        out.append(_Level(lambda y: metric.radius(y[:, :4]) - r_stop, -1, Status.HORIZON,
-                          "horizon"))
+        out.append(
+            _Level(lambda y: metric.radius(y[:, :4]) - r_stop, -1, Status.HORIZON, "horizon")
+        )
     out.append(_Level(lambda y: metric.radius(y[:, :4]) - stops.r_escape, 1, Status.SKY, "sky"))
     if stops.disk is not None:
         if not stops.disk.terminal:
-            raise NotImplementedError("torch backend: only terminal disks (counting crossings "
-                                      "of a semi-transparent disk is jax-only)")
+            raise NotImplementedError(
+                "torch backend: only terminal disks (counting crossings "
+                "of a semi-transparent disk is jax-only)"
+            )
         disk = stops.disk
 
         def plane(y):
@@ -230,12 +241,19 @@ def _levels(metric, stops, settings):
     for ls in stops.extra:
         if not ls.terminal:
             raise NotImplementedError("torch backend: only terminal level sets")
-        out.append(_Level(lambda y, fn=ls.fn: fn(y[:, :4], y[:, 4:8], metric), ls.direction,
-                          ls.status, ls.name))
+        out.append(
+            _Level(
+                lambda y, fn=ls.fn: fn(y[:, :4], y[:, 4:8], metric),
+                ls.direction,
+                ls.status,
+                ls.name,
+            )
+        )
     budget = abs(settings.affine_max)
     # lambda falls from 0; reaching -affine_max ends the ray like the jax t_end_status
-    out.append(_Level(lambda y: y[:, 8] + budget, -1, settings.integrator.t_end_status,
-                      "affine budget"))
+    out.append(
+        _Level(lambda y: y[:, 8] + budget, -1, settings.integrator.t_end_status, "affine budget")
+    )
     return out
 
 
@@ -317,8 +335,9 @@ class _Watcher(_Flow):
         if self.pending is not None:
             self._check(*self.pending, t0, y0)
             self.pending = None
-        out_of_steps = self.active & (self.n_accepted + self.n_rejected
-                                      >= self.settings.integrator.max_steps)
+        out_of_steps = self.active & (
+            self.n_accepted + self.n_rejected >= self.settings.integrator.max_steps
+        )
         if out_of_steps.any():
             self._freeze(out_of_steps, y0, t0, int(Status.MAX_STEPS))
         if float(dt) <= _DT_COLLAPSE * (abs(float(t0)) + 1.0):
@@ -355,16 +374,24 @@ def _solve(func, y0, rtol, atol, method, *, adjoint=False, adjoint_params=(), ma
     options = dict(norm=lambda e: _ray_norm(e)[1], max_step=max_step, step_t=t[1:])
     if adjoint:
         return torchdiffeq.odeint_adjoint(
-            func, y0, t, rtol=rtol, atol=atol, method=method, options=options,
-            adjoint_params=tuple(adjoint_params), adjoint_options=dict(norm="seminorm"))[-1]
-    return torchdiffeq.odeint(func, y0, t, rtol=rtol, atol=atol, method=method,
-                              options=options)[-1]
+            func,
+            y0,
+            t,
+            rtol=rtol,
+            atol=atol,
+            method=method,
+            options=options,
+            adjoint_params=tuple(adjoint_params),
+            adjoint_options=dict(norm="seminorm"),
+        )[-1]
+    return torchdiffeq.odeint(func, y0, t, rtol=rtol, atol=atol, method=method, options=options)[-1]
 
 
 def _event_rate(metric, levels, y, scale, j):
     """(g_j(y), d g_j / du) per ray along G(y) times ``scale``."""
-    g_all, rate_all = torch.func.jvp(lambda z: _level_values(levels, z), (y,),
-                                     (sundman_rhs(metric, y) * scale[:, None],))
+    g_all, rate_all = torch.func.jvp(
+        lambda z: _level_values(levels, z), (y,), (sundman_rhs(metric, y) * scale[:, None],)
+    )
     take = j[:, None]
     return g_all.gather(1, take)[:, 0], rate_all.gather(1, take)[:, 0]
 
@@ -416,8 +443,9 @@ def _locate(metric, levels, watcher, rows, rtol, atol, method, iterations):
         if not bool(near.any()):
             break
         ahead = -g / rate
-        ahead = torch.where(torch.isfinite(ahead) & (ahead > 0), 2.0 * ahead,
-                            torch.zeros_like(ahead))
+        ahead = torch.where(
+            torch.isfinite(ahead) & (ahead > 0), 2.0 * ahead, torch.zeros_like(ahead)
+        )
         push = torch.where(near, ahead + 1e-14 * span, torch.zeros_like(span))
         y_out = y_out + sundman_rhs(metric, y_out) * push[:, None]
         sigma_out = sigma_out + push
@@ -425,9 +453,12 @@ def _locate(metric, levels, watcher, rows, rtol, atol, method, iterations):
 
 
 def _params_requiring_grad(metric):
-    return [getattr(metric, f.name) for f in dataclasses.fields(metric)
-            if isinstance(getattr(metric, f.name), torch.Tensor)
-            and getattr(metric, f.name).requires_grad]
+    return [
+        getattr(metric, f.name)
+        for f in dataclasses.fields(metric)
+        if isinstance(getattr(metric, f.name), torch.Tensor)
+        and getattr(metric, f.name).requires_grad
+    ]
 
 
 def _advance_and_locate(metric, y_start, levels, settings, backend, failed):
@@ -438,24 +469,26 @@ def _advance_and_locate(metric, y_start, levels, settings, backend, failed):
     rtol, atol = settings.integrator.rtol, settings.integrator.atol
     fraction = settings.max_step_fraction
     h0 = torch.abs(metric.hamiltonian(y_start[:, :4], y_start[:, 4:8]))
-    watcher = _Watcher(metric, y_start, levels, settings, backend,
-                       _level_values(levels, y_start), h0)
+    watcher = _Watcher(
+        metric, y_start, levels, settings, backend, _level_values(levels, y_start), h0
+    )
     watcher._freeze(failed, y_start, torch.zeros(()), int(Status.FAILED))
     t = torch.tensor([0.0, _T_END], dtype=torch.float64)
     options = dict(norm=watcher.norm, max_step=math.inf if fraction is None else fraction)
     try:
         if bool(watcher.active.any()):
-            y_last = torchdiffeq.odeint(watcher, y_start, t, rtol=rtol, atol=atol,
-                                        method=method, options=options)[-1]
-            watcher._freeze(watcher.active, y_last, torch.tensor(_T_END),
-                            int(Status.MAX_STEPS))
+            y_last = torchdiffeq.odeint(
+                watcher, y_start, t, rtol=rtol, atol=atol, method=method, options=options
+            )[-1]
+            watcher._freeze(watcher.active, y_last, torch.tensor(_T_END), int(Status.MAX_STEPS))
     except _AllStopped:
         pass
     y_end, tau_end = watcher.y_safe.clone(), watcher.t_end.clone()
     rows = torch.nonzero(watcher.event >= 0)[:, 0]
     if len(rows):
-        y_hit, tau_hit = _locate(metric, levels, watcher, rows, rtol, atol, method,
-                                 backend.newton_iterations)
+        y_hit, tau_hit = _locate(
+            metric, levels, watcher, rows, rtol, atol, method, backend.newton_iterations
+        )
         y_end[rows], tau_end[rows] = y_hit, tau_hit
     return watcher, y_end, tau_end
 
@@ -481,8 +514,9 @@ def _integrate_torch(metric, y0, stops, settings, backend: TorchBackend):
         y_start = y0.detach()
         finite = torch.isfinite(y_start).all(dim=-1)
         y_start = torch.where(finite[:, None], y_start, torch.zeros_like(y_start))
-        watcher, y_end, tau_end = _advance_and_locate(metric, y_start, levels, settings,
-                                                      backend, ~finite)
+        watcher, y_end, tau_end = _advance_and_locate(
+            metric, y_start, levels, settings, backend, ~finite
+        )
         status, event = watcher.status.clone(), watcher.event.clone()
         n_accepted, n_rejected = watcher.n_accepted.clone(), watcher.n_rejected.clone()
         diag_max = watcher.diag_max.clone()
@@ -498,8 +532,13 @@ def _integrate_torch(metric, y0, stops, settings, backend: TorchBackend):
             if not len(rows):
                 break
             again, y_again, tau_again = _advance_and_locate(
-                metric, y_end[rows], levels, settings, backend,
-                torch.zeros(len(rows), dtype=torch.bool))
+                metric,
+                y_end[rows],
+                levels,
+                settings,
+                backend,
+                torch.zeros(len(rows), dtype=torch.bool),
+            )
             y_end[rows], tau_end[rows] = y_again, tau_end[rows] + tau_again
             status[rows], event[rows] = again.status, again.event
             n_accepted[rows] += again.n_accepted
@@ -509,8 +548,15 @@ def _integrate_torch(metric, y0, stops, settings, backend: TorchBackend):
     if torch.is_grad_enabled() and (y0.requires_grad or params):
         scale = tau_end.detach()
         y0 = torch.where(finite[:, None], y0, y_start)
-        y1 = _solve(_Flow(metric, y0, scale=scale), y0, rtol, atol, method,
-                    adjoint=backend.adjoint, adjoint_params=params)
+        y1 = _solve(
+            _Flow(metric, y0, scale=scale),
+            y0,
+            rtol,
+            atol,
+            method,
+            adjoint=backend.adjoint,
+            adjoint_params=params,
+        )
         j = event.clamp(min=0)
         g, rate = _event_rate(metric, levels, y1, scale, j)
         has_event = event >= 0
@@ -518,9 +564,16 @@ def _integrate_torch(metric, y0, stops, settings, backend: TorchBackend):
         delta = torch.where(has_event, -g / rate, torch.zeros_like(g))
         y_end = y1 + (sundman_rhs(metric, y1) * scale[:, None]) * delta[:, None]
     diag = torch.abs(metric.hamiltonian(y_end[:, :4], y_end[:, 4:8])).detach()
-    return dict(y=torch.cat([y_end[:, :8], y_end[:, 9:]], dim=-1), affine=y_end[:, 8],
-                status=status, event=event, steps=n_accepted, rejected=n_rejected,
-                constraint=torch.maximum(diag_max, diag), names=[lv.name for lv in levels])
+    return dict(
+        y=torch.cat([y_end[:, :8], y_end[:, 9:]], dim=-1),
+        affine=y_end[:, 8],
+        status=status,
+        event=event,
+        steps=n_accepted,
+        rejected=n_rejected,
+        constraint=torch.maximum(diag_max, diag),
+        names=[lv.name for lv in levels],
+    )
 
 
 def trace_torch(metric, beams, stops, settings, backend: TorchBackend):
@@ -562,10 +615,12 @@ def _trace_torch(metric, beams, stops, settings, backend):
         mag = magnification_from_jacobian(jac)
         ok = sky & torch.isfinite(s1) & torch.isfinite(s2) & torch.isfinite(angle)
         radius = torch.broadcast_to(as_tensor(beams.pixel_radius), status.shape)
-        fields.update(beam_major=torch.where(ok, s1 * radius, zero),
-                      beam_minor=torch.where(ok, s2 * radius, zero),
-                      beam_angle=torch.where(ok, angle, zero),
-                      magnification=torch.where(ok, mag, zero))
+        fields.update(
+            beam_major=torch.where(ok, s1 * radius, zero),
+            beam_minor=torch.where(ok, s2 * radius, zero),
+            beam_angle=torch.where(ok, angle, zero),
+            magnification=torch.where(ok, mag, zero),
+        )
     else:
         dx_end = dp_end = torch.zeros(x_end.shape[:1] + (2, 4), dtype=x_end.dtype)
         fields.update(beam_major=zero, beam_minor=zero, beam_angle=zero, magnification=zero)
@@ -580,11 +635,23 @@ def _trace_torch(metric, beams, stops, settings, backend):
         count[rows, j] = 1
         event_affine[rows, j] = out["affine"].detach()[rows]
         event_x[rows, j], event_p[rows, j] = x_end.detach()[rows], p_end.detach()[rows]
-    return GeodesicHits(x_up=x_end, p_down=p_end, status=status, affine=out["affine"],
-                        steps=out["steps"], rejected=out["rejected"],
-                        constraint=out["constraint"], dx_up=dx_end, dp_down=dp_end,
-                        event_count=count, event_affine=event_affine, event_x_up=event_x,
-                        event_p_down=event_p, event_names=names, **fields)
+    return GeodesicHits(
+        x_up=x_end,
+        p_down=p_end,
+        status=status,
+        affine=out["affine"],
+        steps=out["steps"],
+        rejected=out["rejected"],
+        constraint=out["constraint"],
+        dx_up=dx_end,
+        dp_down=dp_end,
+        event_count=count,
+        event_affine=event_affine,
+        event_x_up=event_x,
+        event_p_down=event_p,
+        event_names=names,
+        **fields,
+    )
 
 
 def observer_beams_torch(metric, x_up, view_dir, tetrad=None):
@@ -607,5 +674,10 @@ def _observer_beams_torch(metric, x_up, view_dir, tetrad):
     p_up = torch.einsum("na,nam->nm", p_tetrad, tetrad)
     p_down = torch.einsum("nmk,nk->nm", metric.g_dd(x_up), p_up)
     zeros = torch.zeros(x_up.shape[:1] + (2, 4), dtype=torch.float64)
-    return Beams(x_up=x_up, p_down=p_down, dx_up=zeros, dp_down=zeros,
-                 pixel_radius=torch.zeros(x_up.shape[:1], dtype=torch.float64))
+    return Beams(
+        x_up=x_up,
+        p_down=p_down,
+        dx_up=zeros,
+        dp_down=zeros,
+        pixel_radius=torch.zeros(x_up.shape[:1], dtype=torch.float64),
+    )

@@ -61,8 +61,9 @@ def local_sky_basis(view_dir):
     cos_t = view[:, 2]
     e_theta = jnp.stack([cos_t * cos_p, cos_t * sin_p, -rho], axis=-1)
     e_phi = jnp.stack([-sin_p, cos_p, jnp.zeros_like(cos_p)], axis=-1)
-    e_theta = jnp.where(pole[:, None], jnp.stack([jnp.sign(cos_t), 0 * cos_t, 0 * cos_t], -1),
-                        e_theta)
+    e_theta = jnp.where(
+        pole[:, None], jnp.stack([jnp.sign(cos_t), 0 * cos_t, 0 * cos_t], -1), e_theta
+    )
     return jnp.stack([e_theta, e_phi], axis=-2)
 
 
@@ -120,5 +121,10 @@ def observer_beams(metric, x_up, view_dir, *, tetrad=None, tangents=None, pixel_
     dp = [jax.jvp(p_of, (view_dir,), (tangents[:, k],))[1] for k in range(2)]
     dp_down = jnp.stack(dp, axis=1)
     radius = jnp.broadcast_to(jnp.asarray(pixel_radius, jnp.float64), (n,))
-    return Beams(x_up=x_up, p_down=p_down, dx_up=jnp.zeros_like(dp_down), dp_down=dp_down,
-                 pixel_radius=radius)
+    return Beams(
+        x_up=x_up,
+        p_down=p_down,
+        dx_up=jnp.zeros_like(dp_down),
+        dp_down=dp_down,
+        pixel_radius=radius,
+    )

@@ -143,8 +143,13 @@ class Flow:
         ``state_from_ray`` by jvp (exact linear map)."""
         parts = [self.state_from_ray(metric, x_up, p_down)]
         for k in range(2):
-            parts.append(jax.jvp(lambda x, p: self.state_from_ray(metric, x, p),
-                                 (x_up, p_down), (dx_up[:, k], dp_down[:, k]))[1])
+            parts.append(
+                jax.jvp(
+                    lambda x, p: self.state_from_ray(metric, x, p),
+                    (x_up, p_down),
+                    (dx_up[:, k], dp_down[:, k]),
+                )[1]
+            )
         return jnp.concatenate(parts, axis=-1)
 
     def unpack(self, metric, y):
@@ -163,7 +168,7 @@ class Flow:
             # its ray to the central ray's lambda, as in Hamilton's equations)
             flow_dir = self.ray_rhs(ray, _MetricArgs(metric))
         for k in range(2):
-            tangent = y[:, size * (k + 1):size * (k + 2)]
+            tangent = y[:, size * (k + 1) : size * (k + 2)]
             if flow_dir is not None:
                 i = self.affine_index
                 tangent = tangent - (tangent[:, i] / flow_dir[:, i])[:, None] * flow_dir
@@ -194,10 +199,16 @@ def _hamiltonian_max_step(y, args):
 
 #: Hamilton's equations in the affine parameter (any metric): y = (x_up, p_down)
 HAMILTONIAN_FLOW = Flow(
-    name="hamiltonian", size=RAY_SIZE, ray_rhs=ray_rhs, beam_rhs=beam_rhs,
-    diagnostic=hamiltonian_diagnostic, state_from_ray=_hamiltonian_state,
-    ray_from_state=_hamiltonian_ray, affine_of_state=lambda y, t: t,
-    max_step=_hamiltonian_max_step)
+    name="hamiltonian",
+    size=RAY_SIZE,
+    ray_rhs=ray_rhs,
+    beam_rhs=beam_rhs,
+    diagnostic=hamiltonian_diagnostic,
+    state_from_ray=_hamiltonian_state,
+    ray_from_state=_hamiltonian_ray,
+    affine_of_state=lambda y, t: t,
+    max_step=_hamiltonian_max_step,
+)
 
 
 def _kerr_parameters(metric):
@@ -215,7 +226,8 @@ def _mino_beam_rhs(y, args):
     mass, a = _kerr_parameters(args.metric)
     size = MINO_SIZE
     f, tangents = mino_rhs_with_tangents(
-        y[:, :size], (y[:, size:2 * size], y[:, 2 * size:]), mass, a)
+        y[:, :size], (y[:, size : 2 * size], y[:, 2 * size :]), mass, a
+    )
     return jnp.concatenate([f] + tangents, axis=-1)
 
 
@@ -251,12 +263,20 @@ def _mino_max_step(y, args):
 #: BL-type chart; :mod:`metrics.kerr_mino`). t and lambda are quadratures nothing feeds back
 #: from, and E, L, K have no error: only u, theta, phi, u', theta' enter the error norm.
 MINO_FLOW = Flow(
-    name="mino", size=MINO_SIZE, ray_rhs=_mino_ray_rhs,
-    beam_rhs=_mino_beam_rhs, diagnostic=_mino_diagnostic,
-    state_from_ray=_mino_state, ray_from_state=_mino_ray,
-    affine_of_state=lambda y, t: y[:, AFFINE], max_step=_mino_max_step,
-    position=_mino_position, affine_index=AFFINE, constant_indices=(E, L, K),
-    error_weights=(0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0))
+    name="mino",
+    size=MINO_SIZE,
+    ray_rhs=_mino_ray_rhs,
+    beam_rhs=_mino_beam_rhs,
+    diagnostic=_mino_diagnostic,
+    state_from_ray=_mino_state,
+    ray_from_state=_mino_ray,
+    affine_of_state=lambda y, t: y[:, AFFINE],
+    max_step=_mino_max_step,
+    position=_mino_position,
+    affine_index=AFFINE,
+    constant_indices=(E, L, K),
+    error_weights=(0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0),
+)
 
 #: metric classes (by chart) that have the Mino-time flow
 _MINO_CHARTS = frozenset({"boyer_lindquist", "schwarzschild"})
@@ -265,14 +285,16 @@ _MINO_CHARTS = frozenset({"boyer_lindquist", "schwarzschild"})
 def flow_for(metric, kind: str = "auto") -> Flow:
     """The flow ``kind`` ("hamiltonian", "mino" or "auto") for ``metric``: "auto" is the Mino
     form for Kerr (Boyer-Lindquist) and Schwarzschild, Hamilton's equations otherwise."""
-    has_mino = isinstance(metric, (metrics.Kerr, metrics.Schwarzschild)) and \
-        metric.chart in _MINO_CHARTS
+    has_mino = (
+        isinstance(metric, (metrics.Kerr, metrics.Schwarzschild)) and metric.chart in _MINO_CHARTS
+    )
     if kind == "hamiltonian":
         return HAMILTONIAN_FLOW
     if kind == "mino":
         if not has_mino:
-            raise ValueError(f"the Mino-time flow needs Kerr or Schwarzschild, got "
-                             f"{type(metric).__name__}")
+            raise ValueError(
+                f"the Mino-time flow needs Kerr or Schwarzschild, got {type(metric).__name__}"
+            )
         return MINO_FLOW
     if kind != "auto":
         raise ValueError(f"flow must be 'auto', 'hamiltonian' or 'mino', got {kind!r}")

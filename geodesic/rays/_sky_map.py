@@ -86,8 +86,9 @@ def asymptotic_direction(metric, x_up, p_down):
         e_theta = vector(xp, [ct * cp, ct * sp, -st])
         e_phi = vector(xp, [-sp, cp, xp.zeros_like(sp)])
         # dr/dlambda > 0 outward; where it vanishes (a wormhole's cylinder) fall back on p_1
-        outward = _sign(xp, metric.radial_velocity(x_up, p_down),
-                        _sign(xp, p_down[:, 1], xp.ones_like(r)))
+        outward = _sign(
+            xp, metric.radial_velocity(x_up, p_down), _sign(xp, p_down[:, 1], xp.ones_like(r))
+        )
         l_theta = outward * p_down[:, 2]
         l_phi = outward * p_down[:, 3] / away_from_zero(xp, st, SIN_FLOOR)
         # tangential covector components times r (orthonormal frame: p_theta / r, ...)

@@ -94,8 +94,9 @@ class SphericalTableSettings:
     max_rounds: int = 12
     max_nodes: int = 8192
     max_seam_crossings: int = 3
-    integrator: IntegratorSettings = IntegratorSettings(method="dop853", rtol=1e-12,
-                                                        atol=1e-14, max_steps=100_000)
+    integrator: IntegratorSettings = IntegratorSettings(
+        method="dop853", rtol=1e-12, atol=1e-14, max_steps=100_000
+    )
     slots: int = 256
 
 
@@ -118,17 +119,20 @@ def _plane_rhs(y, args):
     r, r1, r2 = _radius_slope_curvature(metric, u, y[:, 8])
     r3 = r**3
     zero = jnp.zeros_like(u)
-    return jnp.stack([
-        p,
-        b / r**2,
-        b**2 * r1 / r3,
-        zero,
-        dp,
-        db / r**2 - 2.0 * b * r1 * du / r3,
-        2.0 * b * db * r1 / r3 + b**2 * (r2 / r3 - 3.0 * r1**2 / r**4) * du,
-        zero,
-        zero,
-    ], axis=-1)
+    return jnp.stack(
+        [
+            p,
+            b / r**2,
+            b**2 * r1 / r3,
+            zero,
+            dp,
+            db / r**2 - 2.0 * b * r1 * du / r3,
+            2.0 * b * db * r1 / r3 + b**2 * (r2 / r3 - 3.0 * r1**2 / r**4) * du,
+            zero,
+            zero,
+        ],
+        axis=-1,
+    )
 
 
 def _seam_upper(y, args):
@@ -228,8 +232,20 @@ def trace_plane(metric, l_camera, psi, settings: SphericalTableSettings = Spheri
     piece = np.where(u_c > a, 1.0, np.where((u_c == a) & (psi > 0.5 * math.pi), 1.0, 0.0))
     if a == 0.0:
         piece = np.where((u_c > 0) | (psi > 0.5 * math.pi), 1.0, -1.0)
-    y = np.stack([np.full(n, u_c), np.zeros(n), -np.cos(psi), r_c * np.sin(psi),
-                  np.zeros(n), np.zeros(n), np.sin(psi), r_c * np.cos(psi), piece], axis=-1)
+    y = np.stack(
+        [
+            np.full(n, u_c),
+            np.zeros(n),
+            -np.cos(psi),
+            r_c * np.sin(psi),
+            np.zeros(n),
+            np.zeros(n),
+            np.sin(psi),
+            r_c * np.cos(psi),
+            piece,
+        ],
+        axis=-1,
+    )
     seams = tuple(float(s) for s in metric.seams())
     done = np.zeros(n, bool)
     n_steps = np.zeros(n, np.int64)
@@ -241,9 +257,17 @@ def trace_plane(metric, l_camera, psi, settings: SphericalTableSettings = Spheri
         n_pad = max(settings.slots - pending.size, 0)
         y_in = pad_with_first_row(y[pending], pending.size + n_pad)
         t_in = np.concatenate([np.full(pending.size, 1e9), np.zeros(n_pad)])
-        res = trace_batched(_plane_rhs, y_in, t_in, settings.integrator, events=_EVENTS,
-                            args=args, slots=settings.slots, chunk=128,
-                            max_step_fn=_seam_step_cap)
+        res = trace_batched(
+            _plane_rhs,
+            y_in,
+            t_in,
+            settings.integrator,
+            events=_EVENTS,
+            args=args,
+            slots=settings.slots,
+            chunk=128,
+            max_step_fn=_seam_step_cap,
+        )
         status = res.status[: pending.size]
         y_out = res.y[: pending.size]
         n_steps[pending] += res.n_accepted[: pending.size] + res.n_rejected[: pending.size]
@@ -266,9 +290,13 @@ def trace_plane(metric, l_camera, psi, settings: SphericalTableSettings = Spheri
     side = np.where(done, sigma * np.where(u >= 0, 1.0, -1.0), 0.0)
     finite = np.isfinite(delta_chi) & np.isfinite(d_delta)
     ok = done & finite
-    return PlaneRays(side.reshape(shape), np.where(ok, delta_chi, 0.0).reshape(shape),
-                     np.where(ok, d_delta, 0.0).reshape(shape), ok.reshape(shape),
-                     n_steps.reshape(shape))
+    return PlaneRays(
+        side.reshape(shape),
+        np.where(ok, delta_chi, 0.0).reshape(shape),
+        np.where(ok, d_delta, 0.0).reshape(shape),
+        ok.reshape(shape),
+        n_steps.reshape(shape),
+    )
 
 
 def disc_side(metric, l_camera, psi):
@@ -288,10 +316,18 @@ def _hermite(s, s0, s1, f0, f1, d0, d1):
     h = s1 - s0
     t = (s - s0) / h
     t2, t3 = t * t, t * t * t
-    value = ((2 * t3 - 3 * t2 + 1) * f0 + (t3 - 2 * t2 + t) * h * d0
-             + (-2 * t3 + 3 * t2) * f1 + (t3 - t2) * h * d1)
-    slope = ((6 * t2 - 6 * t) * f0 / h + (3 * t2 - 4 * t + 1) * d0
-             + (-6 * t2 + 6 * t) * f1 / h + (3 * t2 - 2 * t) * d1)
+    value = (
+        (2 * t3 - 3 * t2 + 1) * f0
+        + (t3 - 2 * t2 + t) * h * d0
+        + (-2 * t3 + 3 * t2) * f1
+        + (t3 - t2) * h * d1
+    )
+    slope = (
+        (6 * t2 - 6 * t) * f0 / h
+        + (3 * t2 - 4 * t + 1) * d0
+        + (-6 * t2 + 6 * t) * f1 / h
+        + (3 * t2 - 2 * t) * d1
+    )
     return value, slope
 
 
@@ -328,13 +364,15 @@ class SphericalTable:
         gap = jnp.abs(psi - self.psi_edge)
         out = []
         for s_n, chi_n, slope_n, side_n in (
-                (self.inner_s, self.inner_chi, self.inner_slope, self.inner_side),
-                (self.outer_s, self.outer_chi, self.outer_slope, self.outer_side)):
+            (self.inner_s, self.inner_chi, self.inner_slope, self.inner_side),
+            (self.outer_s, self.outer_chi, self.outer_slope, self.outer_side),
+        ):
             s = jnp.log(jnp.maximum(gap, 1e-300))
             s_clamped = jnp.clip(s, s_n[0], s_n[-1])
             i = jnp.clip(jnp.searchsorted(s_n, s_clamped) - 1, 0, s_n.shape[0] - 2)
-            value, slope_s = _hermite(s_clamped, s_n[i], s_n[i + 1], chi_n[i], chi_n[i + 1],
-                                      slope_n[i], slope_n[i + 1])
+            value, slope_s = _hermite(
+                s_clamped, s_n[i], s_n[i + 1], chi_n[i], chi_n[i + 1], slope_n[i], slope_n[i + 1]
+            )
             out.append((value, slope_s, side_n[i], s < s_n[0]))
         value = jnp.where(inner, out[0][0], out[1][0])
         slope_s = jnp.where(inner, out[0][1], out[1][1])
@@ -342,10 +380,12 @@ class SphericalTable:
         clamped = jnp.where(inner, out[0][3], out[1][3])
         # d/dpsi = (d/ds) / (psi - psi_edge), at the clamped gap where the table is clamped
         gap_used = jnp.where(inner, -1.0, 1.0) * jnp.exp(
-            jnp.where(inner, jnp.clip(jnp.log(jnp.maximum(gap, 1e-300)), self.inner_s[0],
-                                      self.inner_s[-1]),
-                      jnp.clip(jnp.log(jnp.maximum(gap, 1e-300)), self.outer_s[0],
-                               self.outer_s[-1])))
+            jnp.where(
+                inner,
+                jnp.clip(jnp.log(jnp.maximum(gap, 1e-300)), self.inner_s[0], self.inner_s[-1]),
+                jnp.clip(jnp.log(jnp.maximum(gap, 1e-300)), self.outer_s[0], self.outer_s[-1]),
+            )
+        )
         return value, slope_s / gap_used, side, clamped
 
     def lookup(self, directions):
@@ -400,8 +440,9 @@ def _lookup(table, n_cam):
     sin_psi = jnp.hypot(n_cam[..., 1], n_cam[..., 2])
     psi = jnp.arctan2(sin_psi, -sigma * n_cam[..., 0])
     delta_chi, d_chi, side, clamped = table.delta_chi(psi)
-    e_r, e_theta, e_phi = (jnp.broadcast_to(e, n_cam.shape)
-                           for e in _frame(table.camera_theta, table.camera_phi))
+    e_r, e_theta, e_phi = (
+        jnp.broadcast_to(e, n_cam.shape) for e in _frame(table.camera_theta, table.camera_phi)
+    )
     safe = sin_psi > 0
     inv_sin = jnp.where(safe, 1.0 / jnp.where(safe, sin_psi, 1.0), 0.0)
     # the camera's (e_y, e_z) = (e_phi, -e_theta): the ray plane's tangent direction t
@@ -414,8 +455,7 @@ def _lookup(table, n_cam):
     phi = jnp.arctan2(direction[..., 1], direction[..., 0])
     radial = jnp.abs(d_chi)
     # sin Delta chi / sin psi -> |dDelta chi/dpsi| as psi -> 0 or pi (l'Hopital)
-    tangential = jnp.where(sin_psi > 1e-12,
-                           jnp.abs(jnp.sin(delta_chi)) * inv_sin, radial)
+    tangential = jnp.where(sin_psi > 1e-12, jnp.abs(jnp.sin(delta_chi)) * inv_sin, radial)
     radial_axis = -s * e_r + c * t_hat  # dD / dDelta chi, in the ray plane
     across_axis = jnp.cross(direction, radial_axis)
     major_axis = jnp.where((radial >= tangential)[..., None], radial_axis, across_axis)
@@ -424,11 +464,21 @@ def _lookup(table, n_cam):
     angle = jnp.where(angle > 0.5 * jnp.pi, angle - jnp.pi, angle)
     angle = jnp.where(angle <= -0.5 * jnp.pi, angle + jnp.pi, angle)
     area = radial * tangential
-    return SkyLookup(side=side, theta=theta, phi=phi, direction=direction, psi=psi,
-                     delta_chi=delta_chi, clamped=clamped, radial_scale=radial,
-                     tangential_scale=tangential, major=jnp.maximum(radial, tangential),
-                     minor=jnp.minimum(radial, tangential), angle=angle,
-                     magnification=1.0 / jnp.maximum(area, 1e-300))
+    return SkyLookup(
+        side=side,
+        theta=theta,
+        phi=phi,
+        direction=direction,
+        psi=psi,
+        delta_chi=delta_chi,
+        clamped=clamped,
+        radial_scale=radial,
+        tangential_scale=tangential,
+        major=jnp.maximum(radial, tangential),
+        minor=jnp.minimum(radial, tangential),
+        angle=angle,
+        magnification=1.0 / jnp.maximum(area, 1e-300),
+    )
 
 
 def _segment_psi(psi_edge, s, inner):
@@ -455,12 +505,18 @@ def _build_segment(metric, l_camera, psi_edge, s_lo, s_hi, inner, settings):
         idx = np.nonzero(todo)[0]
         s_mid = 0.5 * (s[idx] + s[idx + 1])
         chi_mid, slope_mid, side_mid, noise = evaluate(s_mid)
-        chi_h, slope_h = _hermite(s_mid, s[idx], s[idx + 1], chi[idx], chi[idx + 1],
-                                  slope[idx], slope[idx + 1])
-        bad = ((np.abs(chi_h - chi_mid) > settings.tolerance * (1.0 + np.abs(chi_mid)) + noise)
-               | (np.abs(slope_h - slope_mid) > settings.slope_rtol * np.abs(slope_mid)
-                  + noise * np.abs(slope_mid) + 1e-12)
-               | (side_mid != side[idx]) | (side_mid != side[idx + 1]))
+        chi_h, slope_h = _hermite(
+            s_mid, s[idx], s[idx + 1], chi[idx], chi[idx + 1], slope[idx], slope[idx + 1]
+        )
+        bad = (
+            (np.abs(chi_h - chi_mid) > settings.tolerance * (1.0 + np.abs(chi_mid)) + noise)
+            | (
+                np.abs(slope_h - slope_mid)
+                > settings.slope_rtol * np.abs(slope_mid) + noise * np.abs(slope_mid) + 1e-12
+            )
+            | (side_mid != side[idx])
+            | (side_mid != side[idx + 1])
+        )
         # insert every midpoint (already computed); only the halves of failed intervals are
         # checked again
         order = np.argsort(np.concatenate([s, s_mid]), kind="stable")
@@ -477,8 +533,14 @@ def _build_segment(metric, l_camera, psi_edge, s_lo, s_hi, inner, settings):
     return s, chi, slope, side
 
 
-def build_spherical_table(metric, l_camera, *, camera_theta=0.5 * math.pi, camera_phi=0.0,
-                          settings: SphericalTableSettings = SphericalTableSettings()):
+def build_spherical_table(
+    metric,
+    l_camera,
+    *,
+    camera_theta=0.5 * math.pi,
+    camera_phi=0.0,
+    settings: SphericalTableSettings = SphericalTableSettings(),
+):
     """Tabulate the sky map of a static camera at (l_camera, camera_theta, camera_phi).
 
     Host function: integrates a few thousand plane-reduced rays (seconds), returns a
@@ -487,12 +549,21 @@ def build_spherical_table(metric, l_camera, *, camera_theta=0.5 * math.pi, camer
     psi_edge = float(metric.apparent_disc_radius(np.float64(l_camera)))
     s_lo = math.log(settings.edge_gap_min)
     inner = _build_segment(metric, l_camera, psi_edge, s_lo, math.log(psi_edge), True, settings)
-    outer = _build_segment(metric, l_camera, psi_edge, s_lo, math.log(math.pi - psi_edge),
-                           False, settings)
+    outer = _build_segment(
+        metric, l_camera, psi_edge, s_lo, math.log(math.pi - psi_edge), False, settings
+    )
     f = lambda a: jnp.asarray(a, jnp.float64)  # noqa: E731
     return SphericalTable(
-        psi_edge=f(psi_edge), camera_side=f(1.0 if float(l_camera) >= 0 else -1.0),
-        camera_theta=f(camera_theta), camera_phi=f(camera_phi),
-        inner_s=f(inner[0]), inner_chi=f(inner[1]), inner_slope=f(inner[2]),
-        inner_side=f(inner[3]), outer_s=f(outer[0]), outer_chi=f(outer[1]),
-        outer_slope=f(outer[2]), outer_side=f(outer[3]))
+        psi_edge=f(psi_edge),
+        camera_side=f(1.0 if float(l_camera) >= 0 else -1.0),
+        camera_theta=f(camera_theta),
+        camera_phi=f(camera_phi),
+        inner_s=f(inner[0]),
+        inner_chi=f(inner[1]),
+        inner_slope=f(inner[2]),
+        inner_side=f(inner[3]),
+        outer_s=f(outer[0]),
+        outer_chi=f(outer[1]),
+        outer_slope=f(outer[2]),
+        outer_side=f(outer[3]),
+    )

@@ -114,11 +114,15 @@ class TraceArgs:
 def trace_args(metric, stops: Stops, step_fraction=0.0) -> TraceArgs:
     disk = stops.disk
     f64 = lambda v: jnp.asarray(v, jnp.float64)  # noqa: E731
-    return TraceArgs(metric=metric, r_escape=f64(stops.r_escape),
-                     horizon_epsilon=f64(stops.horizon_epsilon),
-                     disk_r_inner=f64(disk.r_inner if disk else 0.0),
-                     disk_r_outer=f64(disk.r_outer if disk else 0.0),
-                     step_fraction=f64(step_fraction), shapes=tuple(stops.shapes))
+    return TraceArgs(
+        metric=metric,
+        r_escape=f64(stops.r_escape),
+        horizon_epsilon=f64(stops.horizon_epsilon),
+        disk_r_inner=f64(disk.r_inner if disk else 0.0),
+        disk_r_outer=f64(disk.r_outer if disk else 0.0),
+        step_fraction=f64(step_fraction),
+        shapes=tuple(stops.shapes),
+    )
 
 
 def horizon_level(y, args):
@@ -151,10 +155,12 @@ ESCAPE_EVENT = Event(escape_level, direction=+1, status=Status.SKY, name="sky")
 # cap, e.g. r < 1.5 r_escape for max_step_fraction 0.5; the sky map is asymptotic from there)
 _HORIZON_UNLOCATED = dataclasses.replace(HORIZON_EVENT, locate=False)
 _ESCAPE_UNLOCATED = dataclasses.replace(ESCAPE_EVENT, locate=False)
-_DISK_TERMINAL = Event(plane_level, direction=0, status=Status.DISK, terminal=True,
-                       name="disk", where=in_disk)
-_DISK_CROSSING = Event(plane_level, direction=0, status=Status.DISK, terminal=False,
-                       name="disk", where=in_disk)
+_DISK_TERMINAL = Event(
+    plane_level, direction=0, status=Status.DISK, terminal=True, name="disk", where=in_disk
+)
+_DISK_CROSSING = Event(
+    plane_level, direction=0, status=Status.DISK, terminal=False, name="disk", where=in_disk
+)
 
 
 @functools.lru_cache(maxsize=None)
@@ -166,9 +172,14 @@ def _level_set_event(level_set: LevelSet, flow=None) -> Event:
     def where(y, args):
         return level_set.where(*_flow_ray(flow, y, args), args.metric)
 
-    return Event(fn, direction=level_set.direction, status=level_set.status,
-                 terminal=level_set.terminal, name=level_set.name,
-                 where=None if level_set.where is None else where)
+    return Event(
+        fn,
+        direction=level_set.direction,
+        status=level_set.status,
+        terminal=level_set.terminal,
+        name=level_set.name,
+        where=None if level_set.where is None else where,
+    )
 
 
 def world_position(metric, x_up):
@@ -189,13 +200,14 @@ def world_position(metric, x_up):
 def _flow_ray(flow, y, args):
     if flow is None:
         return y[:, :4], y[:, 4:8]
-    return flow.ray_from_state(args.metric, y[:, :flow.size])
+    return flow.ray_from_state(args.metric, y[:, : flow.size])
 
 
 @functools.lru_cache(maxsize=None)
 def _shape_event(index: int, flow=None) -> Event:
     """The stop surface of shape ``index`` of ``args.shapes`` (cached: one Event object per
     pair, so every trace of the same kinds of shape shares its compiled program)."""
+
     def fn(y, args):
         x_up, _ = _flow_ray(flow, y, args)
         return args.shapes[index].level(world_position(args.metric, x_up))
@@ -206,8 +218,14 @@ def _shape_event(index: int, flow=None) -> Event:
         side = getattr(args.metric, "side", None)  # a wormhole's shapes are in its upper half
         return on_surface if side is None else on_surface & (side(x_up) > 0)
 
-    return Event(fn, direction=0, status=SHAPE_STATUS_BASE + index, terminal=True,
-                 name=f"shape {index}", where=where)
+    return Event(
+        fn,
+        direction=0,
+        status=SHAPE_STATUS_BASE + index,
+        terminal=True,
+        name=f"shape {index}",
+        where=where,
+    )
 
 
 #: the smallest step cap near a shape, relative to (1 + r): a ray grazing a surface without
@@ -238,8 +256,9 @@ def shape_capped_max_step(flow):
     """``flow.max_step`` (which keeps |d lambda| <= step_fraction r, in the flow's own time)
     scaled down where :func:`shape_step_cap` is tighter: the ratio of the two caps in
     lambda is the ratio in any time along the ray."""
+
     def fn(y, args):
-        x_up, p_down = flow.ray_from_state(args.metric, y[:, :flow.size])
+        x_up, p_down = flow.ray_from_state(args.metric, y[:, : flow.size])
         base = args.step_fraction * args.metric.radius(x_up)
         cap = shape_step_cap(args.metric, x_up, p_down, args.shapes)
         return flow.max_step(y, args) * jnp.minimum(1.0, cap / jnp.maximum(base, 1e-300))
@@ -264,8 +283,7 @@ def _in_flow(event: Event, flow) -> Event:
     return dataclasses.replace(event, fn=fn, where=None if event.where is None else where)
 
 
-def build_events(stops: Stops, flow=None, locate_sky_and_horizon: bool = True
-                 ) -> tuple[Event, ...]:
+def build_events(stops: Stops, flow=None, locate_sky_and_horizon: bool = True) -> tuple[Event, ...]:
     """The integrator events for ``stops``, in a fixed order: horizon, sky, disk, extra,
     shapes.
 
@@ -278,8 +296,11 @@ def build_events(stops: Stops, flow=None, locate_sky_and_horizon: bool = True
     """
     if flow is not None and flow.name == "hamiltonian":
         flow = None  # its state is (x_up, p_down) already
-    horizon, escape = ((HORIZON_EVENT, ESCAPE_EVENT) if locate_sky_and_horizon
-                       else (_HORIZON_UNLOCATED, _ESCAPE_UNLOCATED))
+    horizon, escape = (
+        (HORIZON_EVENT, ESCAPE_EVENT)
+        if locate_sky_and_horizon
+        else (_HORIZON_UNLOCATED, _ESCAPE_UNLOCATED)
+    )
     events = []
     if stops.horizon:
         events.append(_in_flow(horizon, flow))

@@ -125,14 +125,19 @@ class TraceSettings:
 
     def __post_init__(self):
         if self.parallel not in PARALLEL_MODES:
-            raise ValueError(f"TraceSettings.parallel must be one of {PARALLEL_MODES}, not "
-                             f"{self.parallel!r}")
+            raise ValueError(
+                f"TraceSettings.parallel must be one of {PARALLEL_MODES}, not {self.parallel!r}"
+            )
         if self.refine_footprint is not None and not self.refine_footprint > 0:
-            raise ValueError("TraceSettings.refine_footprint must be a positive angle "
-                             f"(radians) or None, not {self.refine_footprint!r}")
+            raise ValueError(
+                "TraceSettings.refine_footprint must be a positive angle "
+                f"(radians) or None, not {self.refine_footprint!r}"
+            )
         if not 0 < self.refine_tolerance_factor < 1:
-            raise ValueError("TraceSettings.refine_tolerance_factor must lie in (0, 1), not "
-                             f"{self.refine_tolerance_factor!r}")
+            raise ValueError(
+                "TraceSettings.refine_tolerance_factor must lie in (0, 1), not "
+                f"{self.refine_tolerance_factor!r}"
+            )
 
 
 #: fast settings for rendering: the Carter/Mino flow where the metric has it, steps chosen for
@@ -146,9 +151,15 @@ class TraceSettings:
 #: one more compile (~24 s) on first use, so it is left to the caller. Tests of invariants
 #: keep the tight defaults.
 RENDER_TRACE_SETTINGS = TraceSettings(
-    integrator=IntegratorSettings(rtol=2e-8, atol=2e-10), beams=True, flow="auto",
-    deviation_error_weight=0.0, locate_sky_and_horizon=False, min_rays=1 << 14,
-    threads=default_threads(), parallel="processes")
+    integrator=IntegratorSettings(rtol=2e-8, atol=2e-10),
+    beams=True,
+    flow="auto",
+    deviation_error_weight=0.0,
+    locate_sky_and_horizon=False,
+    min_rays=1 << 14,
+    threads=default_threads(),
+    parallel="processes",
+)
 
 
 @pytree_dataclass
@@ -208,22 +219,35 @@ def _finish(metric, y, status, with_beams, pixel_radius, flow):
     sky = status == int(Status.SKY)
     theta, phi = sky_angles(metric, x_up, p_down)
     zero = jnp.zeros_like(theta)
-    out = dict(x_up=x_up, p_down=p_down, sky_theta=jnp.where(sky, theta, zero),
-               sky_phi=jnp.where(sky, phi, zero))
+    out = dict(
+        x_up=x_up,
+        p_down=p_down,
+        sky_theta=jnp.where(sky, theta, zero),
+        sky_phi=jnp.where(sky, phi, zero),
+    )
     if with_beams:
         jac = sky_jacobian(metric, x_up, p_down, dx_up, dp_down)
         s1, s2, angle = ellipse_from_jacobian(jac)
         magnification = magnification_from_jacobian(jac)
         finite = sky & jnp.isfinite(s1) & jnp.isfinite(s2) & jnp.isfinite(angle)
-        out.update(dx_up=dx_up, dp_down=dp_down,
-                   beam_major=jnp.where(finite, s1 * pixel_radius, zero),
-                   beam_minor=jnp.where(finite, s2 * pixel_radius, zero),
-                   beam_angle=jnp.where(finite, angle, zero),
-                   magnification=jnp.where(finite, magnification, zero))
+        out.update(
+            dx_up=dx_up,
+            dp_down=dp_down,
+            beam_major=jnp.where(finite, s1 * pixel_radius, zero),
+            beam_minor=jnp.where(finite, s2 * pixel_radius, zero),
+            beam_angle=jnp.where(finite, angle, zero),
+            magnification=jnp.where(finite, magnification, zero),
+        )
     else:
         shape = x_up.shape[:1] + (2, 4)
-        out.update(dx_up=jnp.zeros(shape), dp_down=jnp.zeros(shape), beam_major=zero,
-                   beam_minor=zero, beam_angle=zero, magnification=zero)
+        out.update(
+            dx_up=jnp.zeros(shape),
+            dp_down=jnp.zeros(shape),
+            beam_major=zero,
+            beam_minor=zero,
+            beam_angle=zero,
+            magnification=zero,
+        )
     return out
 
 
@@ -232,7 +256,7 @@ def _event_rays(metric, event_y, flow):
     """(x_up, p_down), each (n, m, 4), at the recorded crossings (NaN where none); theta
     folded in spherical-type charts."""
     n, m = event_y.shape[:2]
-    states = event_y[..., :flow.size].reshape(n * m, flow.size)
+    states = event_y[..., : flow.size].reshape(n * m, flow.size)
     seen = jnp.all(jnp.isfinite(states), axis=-1)
     x, p = flow.ray_from_state(metric, jnp.nan_to_num(states))
     if metric.chart in SPHERICAL_CHARTS:
@@ -248,18 +272,26 @@ def _integrator_settings(settings: TraceSettings, flow: Flow, with_beams: bool):
     integrator = settings.integrator
     if not integrator.constant_components:
         integrator = dataclasses.replace(
-            integrator, constant_components=flow.constant_components(with_beams))
+            integrator, constant_components=flow.constant_components(with_beams)
+        )
     w_dev = float(settings.deviation_error_weight)
-    if integrator.error_weights is not None or (flow.error_weights is None and
-                                                (w_dev == 1.0 or not with_beams)):
+    if integrator.error_weights is not None or (
+        flow.error_weights is None and (w_dev == 1.0 or not with_beams)
+    ):
         return integrator
     ray = flow.error_weights or (1.0,) * flow.size
     weights = tuple(ray) + (tuple(w_dev * w for w in ray) * 2 if with_beams else ())
     return dataclasses.replace(integrator, error_weights=weights)
 
 
-def trace_jax(metric, beams, stops: Stops = Stops(), settings: TraceSettings = TraceSettings(),
-              *, progress=None) -> GeodesicHits:
+def trace_jax(
+    metric,
+    beams,
+    stops: Stops = Stops(),
+    settings: TraceSettings = TraceSettings(),
+    *,
+    progress=None,
+) -> GeodesicHits:
     """Trace beams backward through ``metric`` until each meets a stop surface.
 
     **Arguments:**
@@ -277,16 +309,26 @@ def trace_jax(metric, beams, stops: Stops = Stops(), settings: TraceSettings = T
     axis = axis_beam_rows(metric, beams, with_beams)
     if axis is not None:
         hits = trace_with_axis_beams(
-            beams, settings, axis, jax.device_put, progress,
+            beams,
+            settings,
+            axis,
+            jax.device_put,
+            progress,
             lambda part, part_settings, part_progress: _trace_core(
-                metric, part, stops, part_settings, part_settings.beams, part_progress))
+                metric, part, stops, part_settings, part_settings.beams, part_progress
+            ),
+        )
     else:
         hits = _trace_core(metric, beams, stops, settings, with_beams, progress)
     if settings.refine_footprint is None:
         return hits
-    return refine_wide_beams(hits, beams, settings, jax.device_put,
-                             lambda part, part_settings: trace_jax(metric, part, stops,
-                                                                   part_settings))
+    return refine_wide_beams(
+        hits,
+        beams,
+        settings,
+        jax.device_put,
+        lambda part, part_settings: trace_jax(metric, part, stops, part_settings),
+    )
 
 
 def _host(value):
@@ -331,9 +373,11 @@ def trace_with_axis_beams(beams, settings, axis, to_array, progress, trace_part)
         progress(axis_rows.size, n)
     if beam_rows.size == 0:
         return jax.tree_util.tree_map(to_array, centres)
-    others = trace_part(_rows(beams, beam_rows), dataclasses.replace(settings, beams=True),
-                        None if progress is None else
-                        lambda done, _total: progress(axis_rows.size + done, n))
+    others = trace_part(
+        _rows(beams, beam_rows),
+        dataclasses.replace(settings, beams=True),
+        None if progress is None else lambda done, _total: progress(axis_rows.size + done, n),
+    )
 
     def merge(a, b):
         a, b = _host(a), _host(b)
@@ -357,25 +401,35 @@ def refine_wide_beams(hits, beams, settings, to_array, trace_part):
     1e-6 rad (up to 4.6e-6) all have footprints > 16 rad; with ``refine_footprint=1`` 661
     beams (0.25 %) are traced again at 0.1 x rtol, in 0.3 s of an 11 s frame, and every
     sampled sky ray is within 8.1e-7 rad."""
-    wide = ((_host(hits.status) == int(Status.SKY))
-            & (_host(hits.beam_major) > settings.refine_footprint))
+    wide = (_host(hits.status) == int(Status.SKY)) & (
+        _host(hits.beam_major) > settings.refine_footprint
+    )
     rows = np.flatnonzero(wide)
     if rows.size == 0:
         return hits
     factor = settings.refine_tolerance_factor
-    integrator = dataclasses.replace(settings.integrator, rtol=settings.integrator.rtol * factor,
-                                     atol=settings.integrator.atol * factor)
-    again = trace_part(_rows(beams, rows), dataclasses.replace(
-        settings, integrator=integrator, refine_footprint=None))
+    integrator = dataclasses.replace(
+        settings.integrator,
+        rtol=settings.integrator.rtol * factor,
+        atol=settings.integrator.atol * factor,
+    )
+    again = trace_part(
+        _rows(beams, rows),
+        dataclasses.replace(settings, integrator=integrator, refine_footprint=None),
+    )
 
     def merge(first, second, add=False):
         out = np.array(_host(first))
         out[rows] = _host(second) + (out[rows] if add else 0)
         return to_array(out)
 
-    fields = {f.name: merge(getattr(hits, f.name), getattr(again, f.name),
-                            add=f.name in ("steps", "rejected"))
-              for f in dataclasses.fields(hits) if f.name != "event_names"}
+    fields = {
+        f.name: merge(
+            getattr(hits, f.name), getattr(again, f.name), add=f.name in ("steps", "rejected")
+        )
+        for f in dataclasses.fields(hits)
+        if f.name != "event_names"
+    }
     return dataclasses.replace(hits, **fields)
 
 
@@ -399,8 +453,10 @@ def _integrate_part(metric, stops, settings, with_beams, y_part, span_part, prog
     max_step_fn = None if fraction is None else flow.max_step
     if stops.shapes:
         if fraction is None:
-            raise ValueError("a trace with shape stops needs TraceSettings.max_step_fraction "
-                             "(the shapes' step cap scales it)")
+            raise ValueError(
+                "a trace with shape stops needs TraceSettings.max_step_fraction "
+                "(the shapes' step cap scales it)"
+            )
         max_step_fn = shape_capped_max_step(flow)
     integrator = _integrator_settings(settings, flow, with_beams)
     # at most QUEUE_RAYS rays wait on the device at a time (memory bounded by that, not by
@@ -409,12 +465,26 @@ def _integrate_part(metric, stops, settings, with_beams, y_part, span_part, prog
     pieces = []
     for first in range(0, max(n_part, 1), QUEUE_RAYS):
         last = min(first + QUEUE_RAYS, n_part)
-        piece_progress = None if progress is None else (
-            lambda done, _total, first=first: progress(first + done, n_part))
-        pieces.append(trace_batched(
-            rhs, y_part[first:last], span_part[first:last], integrator, events=events,
-            args=args, diagnostic=flow.diagnostic, max_step_fn=max_step_fn,
-            slots=settings.slots, chunk=settings.chunk, progress=piece_progress))
+        piece_progress = (
+            None
+            if progress is None
+            else (lambda done, _total, first=first: progress(first + done, n_part))
+        )
+        pieces.append(
+            trace_batched(
+                rhs,
+                y_part[first:last],
+                span_part[first:last],
+                integrator,
+                events=events,
+                args=args,
+                diagnostic=flow.diagnostic,
+                max_step_fn=max_step_fn,
+                slots=settings.slots,
+                chunk=settings.chunk,
+                progress=piece_progress,
+            )
+        )
     if len(pieces) == 1:
         return pieces[0]
     return jax.tree_util.tree_map(lambda *a: np.concatenate(a), *pieces)
@@ -426,10 +496,18 @@ _PACKED = (4, 4, 8, 8, 1)
 
 def _packed(beams, n_rays: int) -> np.ndarray:
     """The beams as one (n, 25) float64 array (what a worker process is sent)."""
-    columns = [np.broadcast_to(np.asarray(_host(getattr(beams, name)), np.float64),
-                               (n_rays,) + shape).reshape(n_rays, -1)
-               for name, shape in (("x_up", (4,)), ("p_down", (4,)), ("dx_up", (2, 4)),
-                                   ("dp_down", (2, 4)), ("pixel_radius", ()))]
+    columns = [
+        np.broadcast_to(
+            np.asarray(_host(getattr(beams, name)), np.float64), (n_rays,) + shape
+        ).reshape(n_rays, -1)
+        for name, shape in (
+            ("x_up", (4,)),
+            ("p_down", (4,)),
+            ("dx_up", (2, 4)),
+            ("dp_down", (2, 4)),
+            ("pixel_radius", ()),
+        )
+    ]
     return np.concatenate(columns, axis=1)
 
 
@@ -440,10 +518,16 @@ def trace_part(metric, stops, settings, with_beams, packed, real, progress=None)
     traced in a worker process (:mod:`geodesic.runtime._workers`) or, as its fallback, here."""
     x_up, p_down, dx_up, dp_down, radius = np.split(packed, np.cumsum(_PACKED)[:-1], axis=1)
     n = packed.shape[0]
-    beams = Beams(x_up=x_up, p_down=p_down, dx_up=dx_up.reshape(n, 2, 4),
-                  dp_down=dp_down.reshape(n, 2, 4), pixel_radius=radius[:, 0])
-    hits = _trace_core(metric, beams, stops, settings, with_beams, progress,
-                       idle=np.asarray(real) == 0)
+    beams = Beams(
+        x_up=x_up,
+        p_down=p_down,
+        dx_up=dx_up.reshape(n, 2, 4),
+        dp_down=dp_down.reshape(n, 2, 4),
+        pixel_radius=radius[:, 0],
+    )
+    hits = _trace_core(
+        metric, beams, stops, settings, with_beams, progress, idle=np.asarray(real) == 0
+    )
     return jax.tree_util.tree_map(np.asarray, hits)
 
 
@@ -456,11 +540,18 @@ def _trace_in_workers(metric, beams, stops, settings, with_beams, progress, n_ra
     workers = min(int(settings.threads), n_rays // max(int(settings.slots), 1))
     if workers < 2:
         return None
-    part_settings = dataclasses.replace(settings, threads=1, parallel="threads",
-                                        min_rays=-(-settings.min_rays // workers))
+    part_settings = dataclasses.replace(
+        settings, threads=1, parallel="threads", min_rays=-(-settings.min_rays // workers)
+    )
     job = (trace_part, (metric, stops, part_settings, bool(with_beams)))
-    hits = run_in_processes(job, functools.partial(trace_part, *job[1]),
-                            _packed(beams, n_rays), np.ones(n_rays), workers, progress)
+    hits = run_in_processes(
+        job,
+        functools.partial(trace_part, *job[1]),
+        _packed(beams, n_rays),
+        np.ones(n_rays),
+        workers,
+        progress,
+    )
     return jax.tree_util.tree_map(jax.device_put, hits)
 
 
@@ -483,9 +574,15 @@ def _trace_core(metric, beams, stops, settings, with_beams, progress, idle=None)
         a = np.broadcast_to(np.asarray(a, np.float64), (n_rays,) + shape)
         return jnp.asarray(pad_with_first_row(a, n_rays + n_pad))
 
-    y0 = _start_states(metric, padded(beams.x_up, (4,)), padded(beams.p_down, (4,)),
-                       padded(beams.dx_up, (2, 4)), padded(beams.dp_down, (2, 4)),
-                       flow=flow, with_beams=bool(with_beams))
+    y0 = _start_states(
+        metric,
+        padded(beams.x_up, (4,)),
+        padded(beams.p_down, (4,)),
+        padded(beams.dx_up, (2, 4)),
+        padded(beams.dp_down, (2, 4)),
+        flow=flow,
+        with_beams=bool(with_beams),
+    )
     events = build_events(stops, flow, settings.locate_sky_and_horizon)
     span = np.full(n_rays + n_pad, -abs(settings.affine_max))
     span[n_rays:] = 0.0
@@ -495,9 +592,14 @@ def _trace_core(metric, beams, stops, settings, with_beams, progress, idle=None)
     run = functools.partial(_integrate_part, metric, stops, settings, bool(with_beams))
     # one split for the whole input (each part is queued in pieces by _integrate_part), so
     # the parts finish together once, not once per queue piece
-    result = run_in_threads(run, y0, span, settings.threads, settings.slots,
-                            None if progress is None else
-                            lambda done, _total: progress(min(done, n_rays), n_rays))
+    result = run_in_threads(
+        run,
+        y0,
+        span,
+        settings.threads,
+        settings.slots,
+        None if progress is None else lambda done, _total: progress(min(done, n_rays), n_rays),
+    )
     # the sky map runs on the padded batch too (one compiled program per padded size), and
     # everything is cut to the n_rays real rays at the end
     status = jnp.asarray(result.status)
@@ -514,14 +616,24 @@ def _trace_core(metric, beams, stops, settings, with_beams, progress, idle=None)
         event_x = event_p = jnp.zeros(event_y.shape[:2] + (4,))
     affine = flow.affine_of_state(y_end, jnp.asarray(result.t))
     n_events = event_y.shape[1]
-    event_affine = jnp.reshape(flow.affine_of_state(
-        jnp.reshape(event_y, (-1, event_y.shape[-1])), jnp.reshape(result.event_t, (-1,))),
-        (-1, n_events))
+    event_affine = jnp.reshape(
+        flow.affine_of_state(
+            jnp.reshape(event_y, (-1, event_y.shape[-1])), jnp.reshape(result.event_t, (-1,))
+        ),
+        (-1, n_events),
+    )
     hits = GeodesicHits(
-        status=status, affine=affine, steps=jnp.asarray(result.n_accepted),
-        rejected=jnp.asarray(result.n_rejected), constraint=jnp.asarray(result.diag_max),
-        event_count=jnp.asarray(result.event_count), event_affine=event_affine,
-        event_x_up=event_x, event_p_down=event_p,
-        event_names=tuple(ev.name for ev in events), **out)
+        status=status,
+        affine=affine,
+        steps=jnp.asarray(result.n_accepted),
+        rejected=jnp.asarray(result.n_rejected),
+        constraint=jnp.asarray(result.diag_max),
+        event_count=jnp.asarray(result.event_count),
+        event_affine=event_affine,
+        event_x_up=event_x,
+        event_p_down=event_p,
+        event_names=tuple(ev.name for ev in events),
+        **out,
+    )
     # device_put, not jnp.asarray: that compiles a copy program per shape (jax 0.10)
     return jax.tree_util.tree_map(lambda a: jax.device_put(np.asarray(a)[:n_rays]), hits)

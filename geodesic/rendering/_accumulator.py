@@ -52,8 +52,9 @@ class SampleAccumulator:
         count = self.count[:, None]
         mean = self.mean()
         spread = np.maximum(self.sum_sq - count * mean * mean, 0.0)
-        variance = np.where(count > 1, spread / np.maximum(count - 1, 1) / np.maximum(count, 1),
-                            0.0)
+        variance = np.where(
+            count > 1, spread / np.maximum(count - 1, 1) / np.maximum(count, 1), 0.0
+        )
         out = {f"variance.{c}": variance[:, k] for k, c in enumerate("RGB")}
         out["samples"] = self.count.copy()
         return out
@@ -63,5 +64,8 @@ class SampleAccumulator:
         if self.by_bounce is None:
             return {}
         bounce = self.by_bounce / self._per_pixel()[:, :, None]
-        return {f"bounce.{k}.{c}": bounce[:, k, j] for k in range(bounce.shape[1])
-                for j, c in enumerate("RGB")}
+        return {
+            f"bounce.{k}.{c}": bounce[:, k, j]
+            for k in range(bounce.shape[1])
+            for j, c in enumerate("RGB")
+        }

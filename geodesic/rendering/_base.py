@@ -123,8 +123,10 @@ class AbstractShape(abc.ABC):
     # still works in flat scenes and fails clearly only when placed in a curved spacetime.
 
     def _no_level_function(self):
-        return TypeError(f"shape {type(self).__name__} has no level function: it cannot be "
-                         "placed in a curved spacetime")
+        return TypeError(
+            f"shape {type(self).__name__} has no level function: it cannot be "
+            "placed in a curved spacetime"
+        )
 
     def bounding_sphere(self):
         """A sphere containing the whole shape: (center (3,) float64, radius scalar), world

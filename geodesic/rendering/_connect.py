@@ -77,8 +77,9 @@ BEAM_RADIUS = 1e-7
 def connection_stops(stops: Stops) -> Stops:
     """``stops`` with the disk made the whole equatorial plane (terminal, r from 0 to the
     escape radius) and no shapes: a ray stops at its first crossing of theta = pi/2."""
-    return dataclasses.replace(stops, disk=DiskStop(0.0, float(stops.r_escape), terminal=True),
-                               shapes=())
+    return dataclasses.replace(
+        stops, disk=DiskStop(0.0, float(stops.r_escape), terminal=True), shapes=()
+    )
 
 
 def plane_stops(stops: Stops) -> Stops:
@@ -168,17 +169,37 @@ def trace_launch(metric, x_up, tetrad, normal, level, omega, w, stops, settings,
     """Trace the beams leaving the surface toward ``w`` (:func:`launch_beams`): the hits
     (numpy :class:`geodesic.rays._trace.GeodesicHits`)."""
     n = x_up.shape[0]
-    x_new, p_new, dp, _, _ = padded_call(lambda *a: launch_beams(metric, *a), x_up, tetrad,
-                                    normal, level, omega, w)
-    beams = Beams(x_up=x_new, p_down=p_new, dx_up=np.zeros_like(dp), dp_down=dp,
-                  pixel_radius=np.full(n, BEAM_RADIUS))
-    hits = to_numpy(trace_on(metric, beams, stops, dataclasses.replace(settings, beams=True),
-                             backend=backend))
+    x_new, p_new, dp, _, _ = padded_call(
+        lambda *a: launch_beams(metric, *a), x_up, tetrad, normal, level, omega, w
+    )
+    beams = Beams(
+        x_up=x_new,
+        p_down=p_new,
+        dx_up=np.zeros_like(dp),
+        dp_down=dp,
+        pixel_radius=np.full(n, BEAM_RADIUS),
+    )
+    hits = to_numpy(
+        trace_on(metric, beams, stops, dataclasses.replace(settings, beams=True), backend=backend)
+    )
     return jax.tree_util.tree_map(lambda a: np.asarray(a)[:n], hits)
 
 
-def connect(metric, x_up, tetrad, normal, level, omega, r_y, phi_y, stops, settings, backend,
-            w_start=None, max_iterations=MAX_ITERATIONS):
+def connect(
+    metric,
+    x_up,
+    tetrad,
+    normal,
+    level,
+    omega,
+    r_y,
+    phi_y,
+    stops,
+    settings,
+    backend,
+    w_start=None,
+    max_iterations=MAX_ITERATIONS,
+):
     """Solve the two-point problem from the surface points ``x_up`` (n, 4) (rest-frame
     ``tetrad`` (n, 4, 4), tetrad-frame ``normal`` (n, 3), level-set value ``level`` (n,) and
     angular velocity ``omega`` (n,) of the surface, as :func:`geodesic.rendering._scatter` has them)
@@ -189,24 +210,51 @@ def connect(metric, x_up, tetrad, normal, level, omega, r_y, phi_y, stops, setti
     have ``converged`` False (the caller counts them)."""
     r_y = np.asarray(r_y, np.float64)
     phi_y = np.asarray(phi_y, np.float64)
-    w = (padded_call(lambda *v: straight_line_guess(metric, *v), x_up, tetrad, r_y, phi_y)
-         if w_start is None else np.asarray(w_start, np.float64))
+    w = (
+        padded_call(lambda *v: straight_line_guess(metric, *v), x_up, tetrad, r_y, phi_y)
+        if w_start is None
+        else np.asarray(w_start, np.float64)
+    )
 
     def evaluate(hits, a):
         in_class = np.asarray(hits.status) == int(Status.DISK)
-        jac = padded_call(lambda *v: plane_jacobian(metric, *v), hits.x_up, hits.p_down,
-                          hits.dx_up)
+        jac = padded_call(lambda *v: plane_jacobian(metric, *v), hits.x_up, hits.p_down, hits.dx_up)
         res = np.stack([hits.x_up[:, 1] - r_y[a], _wrap(hits.x_up[:, 3] - phi_y[a])], -1)
-        done = (np.abs(res[:, 0]) <= R_TOLERANCE * (1.0 + r_y[a])) \
-            & (np.abs(res[:, 1]) <= PHI_TOLERANCE)
+        done = (np.abs(res[:, 0]) <= R_TOLERANCE * (1.0 + r_y[a])) & (
+            np.abs(res[:, 1]) <= PHI_TOLERANCE
+        )
         return in_class, jac, res, done
 
-    return newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backend,
-                  evaluate, max_iterations)
+    return newton(
+        metric,
+        x_up,
+        tetrad,
+        normal,
+        level,
+        omega,
+        w,
+        stops,
+        settings,
+        backend,
+        evaluate,
+        max_iterations,
+    )
 
 
-def newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backend, evaluate,
-           max_iterations=MAX_ITERATIONS):
+def newton(
+    metric,
+    x_up,
+    tetrad,
+    normal,
+    level,
+    omega,
+    w,
+    stops,
+    settings,
+    backend,
+    evaluate,
+    max_iterations=MAX_ITERATIONS,
+):
     """Newton on the launch direction ``w`` (n, 3) (tetrad frame; the vertex arguments as
     :func:`connect`'s): each iteration traces the active rows as beams
     (:func:`trace_launch`, with ``stops``) and asks ``evaluate(hits, rows)`` for
@@ -219,9 +267,15 @@ def newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backe
     converged rows' final traces)."""
     n = x_up.shape[0]
     w = np.array(w, np.float64)
-    out = Connection(converged=np.zeros(n, bool), w=w.copy(), x_up=np.zeros((n, 4)),
-                     p_down=np.zeros((n, 4)), jacobian=np.zeros((n, 2, 2)), det=np.zeros(n),
-                     iterations=np.zeros(n, np.int64))
+    out = Connection(
+        converged=np.zeros(n, bool),
+        w=w.copy(),
+        x_up=np.zeros((n, 4)),
+        p_down=np.zeros((n, 4)),
+        jacobian=np.zeros((n, 2, 2)),
+        det=np.zeros(n),
+        iterations=np.zeros(n, np.int64),
+    )
     good_w = np.full((n, 3), np.nan)  # the last iterate in the class, and its step
     good_step = np.zeros((n, 2))
     good_basis = np.zeros((n, 2, 3))
@@ -230,8 +284,18 @@ def newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backe
         if active.size == 0:
             break
         a = active
-        hits = trace_launch(metric, x_up[a], tetrad[a], normal[a], level[a], omega[a], w[a],
-                            stops, settings, backend)
+        hits = trace_launch(
+            metric,
+            x_up[a],
+            tetrad[a],
+            normal[a],
+            level[a],
+            omega[a],
+            w[a],
+            stops,
+            settings,
+            backend,
+        )
         out.iterations[a] += 1
         in_class, jac, res, done = evaluate(hits, a)
         finite = np.all(np.isfinite(jac), axis=(1, 2)) & np.all(np.isfinite(res), axis=1)
@@ -245,12 +309,20 @@ def newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backe
         out.jacobian[rows] = jac[done]
         out.det[rows] = np.abs(np.linalg.det(jac[done]))
         # the next iterate: a Newton step from this one, or half the last good step
-        t_1, t_2 = padded_call(lambda *v: launch_beams(metric, *v)[3:], x_up[a], tetrad[a],
-                               normal[a], level[a], omega[a], w[a])
+        t_1, t_2 = padded_call(
+            lambda *v: launch_beams(metric, *v)[3:],
+            x_up[a],
+            tetrad[a],
+            normal[a],
+            level[a],
+            omega[a],
+            w[a],
+        )
         basis = np.stack([t_1, t_2], axis=1)
         step = np.zeros((a.size, 2))
-        step_ok = in_class & (np.abs(np.linalg.det(np.where(in_class[:, None, None], jac,
-                                                            np.eye(2)))) > 1e-300)
+        step_ok = in_class & (
+            np.abs(np.linalg.det(np.where(in_class[:, None, None], jac, np.eye(2)))) > 1e-300
+        )
         step[step_ok] = -np.linalg.solve(jac[step_ok], res[step_ok][:, :, None])[:, :, 0]
         size = np.linalg.norm(step, axis=1)
         step *= np.minimum(1.0, MAX_STEP / np.maximum(size, 1e-300))[:, None]
@@ -260,8 +332,9 @@ def newton(metric, x_up, tetrad, normal, level, omega, w, stops, settings, backe
         new_w = w[a] + np.einsum("nk,nkj->nj", step, basis)
         back = ~step_ok & np.isfinite(good_w[a, 0])  # left the class: halve the last step
         good_step[a[back]] *= 0.5
-        new_w[back] = good_w[a[back]] + np.einsum("nk,nkj->nj", good_step[a[back]],
-                                                  good_basis[a[back]])
+        new_w[back] = good_w[a[back]] + np.einsum(
+            "nk,nkj->nj", good_step[a[back]], good_basis[a[back]]
+        )
         lost = ~step_ok & ~back  # never in the class: no direction to go back to
         w[a] = new_w / np.linalg.norm(new_w, axis=1, keepdims=True)
         active = a[~done & ~lost]

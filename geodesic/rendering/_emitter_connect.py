@@ -93,8 +93,21 @@ def _start(metric, x_up, tetrad, normal, level, omega, y_world):
     return w_new, world_position(metric, x_up)
 
 
-def connect_to_emitter(metric, x_up, tetrad, normal, side, level, omega, y_world, y_normal,
-                       status_y, stops, settings, backend) -> Connection:
+def connect_to_emitter(
+    metric,
+    x_up,
+    tetrad,
+    normal,
+    side,
+    level,
+    omega,
+    y_world,
+    y_normal,
+    status_y,
+    stops,
+    settings,
+    backend,
+) -> Connection:
     """P(x, y) of the module docstring for n (vertex, emitter point) pairs (numpy).
 
     The vertex: ``x_up`` (n, 4), rest-frame ``tetrad`` (n, 4, 4), tetrad-frame ``normal``
@@ -107,16 +120,21 @@ def connect_to_emitter(metric, x_up, tetrad, normal, side, level, omega, y_world
     y_world = np.asarray(y_world, np.float64)
     y_normal = np.asarray(y_normal, np.float64)
     status_y = np.asarray(status_y)
-    w, x_world = padded_call(lambda *a: _start(metric, *a), x_up, tetrad, normal, level, omega,
-                             y_world)
+    w, x_world = padded_call(
+        lambda *a: _start(metric, *a), x_up, tetrad, normal, level, omega, y_world
+    )
     reach = np.linalg.norm(y_world - x_world, axis=1)
     outward = np.flatnonzero(np.sum(w * side, axis=1) > 0.0)
 
     def evaluate(hits, a):
         rows = outward[a]
         jac, x_hit, t_1, t_2 = padded_call(
-            lambda *v: tangent_plane_jacobian(metric, *v), hits.x_up, hits.p_down,
-            hits.dx_up, y_normal[rows])
+            lambda *v: tangent_plane_jacobian(metric, *v),
+            hits.x_up,
+            hits.p_down,
+            hits.dx_up,
+            y_normal[rows],
+        )
         miss = x_hit - y_world[rows]
         res = np.stack([np.sum(miss * t_1, axis=1), np.sum(miss * t_2, axis=1)], axis=1)
         in_class = np.asarray(hits.status) == status_y[rows]
@@ -124,14 +142,27 @@ def connect_to_emitter(metric, x_up, tetrad, normal, side, level, omega, y_world
         return in_class, jac, res, done
 
     n = x_up.shape[0]
-    out = Connection(converged=np.zeros(n, bool), w=w, x_up=np.zeros((n, 4)),
-                     p_down=np.zeros((n, 4)), jacobian=np.zeros((n, 2, 2)), det=np.zeros(n),
-                     iterations=np.zeros(n, np.int64))
+    out = Connection(
+        converged=np.zeros(n, bool),
+        w=w,
+        x_up=np.zeros((n, 4)),
+        p_down=np.zeros((n, 4)),
+        jacobian=np.zeros((n, 2, 2)),
+        det=np.zeros(n),
+        iterations=np.zeros(n, np.int64),
+    )
     if outward.size == 0:
         return out
     vertex = (x_up, tetrad, normal, level, omega)
-    found = newton(metric, *(np.asarray(a)[outward] for a in vertex), w[outward], stops,
-                   settings, backend, evaluate)
+    found = newton(
+        metric,
+        *(np.asarray(a)[outward] for a in vertex),
+        w[outward],
+        stops,
+        settings,
+        backend,
+        evaluate,
+    )
     for name in ("converged", "w", "x_up", "p_down", "jacobian", "det", "iterations"):
         getattr(out, name)[outward] = getattr(found, name)
     return out

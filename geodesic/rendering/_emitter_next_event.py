@@ -73,8 +73,11 @@ def _sample_points(objects, u, cdf, *, emissive):
     which = jnp.minimum(jnp.searchsorted(cdf, u[:, 0], side="right"), len(emissive) - 1)
     samples = [objects[i].shape.sample_area(u[:, 1:3]) for i in emissive]
     chosen = jnp.asarray(emissive, dtype=jnp.int32)[which]
-    return (chosen, select_rows(which, [s[0] for s in samples]),
-            select_rows(which, [s[1] for s in samples]))
+    return (
+        chosen,
+        select_rows(which, [s[0] for s in samples]),
+        select_rows(which, [s[1] for s in samples]),
+    )
 
 
 @jax.jit
@@ -83,34 +86,52 @@ def _emitter_radiance(metric, objects, x_up, p_down, object_index, camera_energy
     as :func:`geodesic.rendering._scatter.scatter` evaluates it (RGB mode): its rest frame, the
     shift g = ``camera_energy`` / energy there."""
     n = x_up.shape[0]
-    v = vertex_setup(metric, objects, x_up, p_down, object_index, jnp.zeros((n, 2, 4)),
-                     jnp.zeros(n))
-    light = emitted(objects, object_index, dot(v["normal"], v["wo"]),
-                    vertex_redshift(v, camera_energy))
+    v = vertex_setup(
+        metric, objects, x_up, p_down, object_index, jnp.zeros((n, 2, 4)), jnp.zeros(n)
+    )
+    light = emitted(
+        objects, object_index, dot(v["normal"], v["wo"]), vertex_redshift(v, camera_energy)
+    )
     return jnp.where(jnp.isfinite(light), light, 0.0)
 
 
-def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, backend, vertex,
-                       stats):
+def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, backend, vertex, stats):
     """The MIS-weighted emitter light (m, 3) reaching m vertices by next-event estimation
     (throughput applied); ``vertex`` as for :func:`geodesic.rendering._next_event.disk_next_event`;
     ``stats`` a :class:`geodesic.rendering._next_event.NeeStats` (its ``emitter_*`` counts)."""
     metric, objects = scene.spacetime, scene.objects
     m = vertex["x_up"].shape[0]
     light = np.zeros((m, 3))
-    dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * vertex["depth"])[:, None].astype(np.uint32) \
-        + np.array([0, 1, 2], np.uint32)[None, :]
-    u = padded_call(lambda *a: _uniforms(np.uint32(scene.settings.seed), *a),
-                    vertex["pixel_index"].astype(np.uint32),
-                    vertex["sample_index"].astype(np.uint32), dims)
+    dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * vertex["depth"])[:, None].astype(
+        np.uint32
+    ) + np.array([0, 1, 2], np.uint32)[None, :]
+    u = padded_call(
+        lambda *a: _uniforms(np.uint32(scene.settings.seed), *a),
+        vertex["pixel_index"].astype(np.uint32),
+        vertex["sample_index"].astype(np.uint32),
+        dims,
+    )
     cdf = np.cumsum(lights.select[list(lights.emissive)])
     chosen, y_world, y_normal = padded_call(
-        lambda u_rows: _sample_points(objects, u_rows, jnp.asarray(cdf),
-                                      emissive=lights.emissive), u)
+        lambda u_rows: _sample_points(objects, u_rows, jnp.asarray(cdf), emissive=lights.emissive),
+        u,
+    )
     side = side_normal(vertex["normal"], vertex["normal"], vertex["wo"])
-    found = connect_to_emitter(metric, vertex["x_up"], vertex["tetrad"], vertex["normal"], side,
-                               vertex["level"], vertex["omega"], y_world, y_normal,
-                               SHAPE_STATUS_BASE + chosen, stops, trace_settings, backend)
+    found = connect_to_emitter(
+        metric,
+        vertex["x_up"],
+        vertex["tetrad"],
+        vertex["normal"],
+        side,
+        vertex["level"],
+        vertex["omega"],
+        y_world,
+        y_normal,
+        SHAPE_STATUS_BASE + chosen,
+        stops,
+        trace_settings,
+        backend,
+    )
     ok = np.flatnonzero(found.converged)
     stats.emitter_connections += m
     stats.emitter_found += int(ok.size)
@@ -118,13 +139,22 @@ def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, back
     if ok.size == 0:
         return light
     v = {k: np.asarray(a)[ok] for k, a in vertex.items()}
-    radiance = padded_call(lambda *a: _emitter_radiance(metric, objects, *a),
-                           found.x_up[ok], found.p_down[ok], chosen[ok].astype(np.int32),
-                           v["redshift"])
+    radiance = padded_call(
+        lambda *a: _emitter_radiance(metric, objects, *a),
+        found.x_up[ok],
+        found.p_down[ok],
+        chosen[ok].astype(np.int32),
+        v["redshift"],
+    )
     f_cos, p_bsdf = padded_call(
         lambda *a: vertex_bsdf_toward(metric, objects, *a),
-        v["x_up"], v["p_down"], v["object_index"].astype(np.int32), v["dx_up"],
-        v["footprint_radius"], found.w[ok])
+        v["x_up"],
+        v["p_down"],
+        v["object_index"].astype(np.int32),
+        v["dx_up"],
+        v["footprint_radius"],
+        found.w[ok],
+    )
     p_nee = lights.density(chosen[ok], found.det[ok])
     weight = power_heuristic(p_nee, p_bsdf) / np.where(p_nee > 0, p_nee, np.inf)
     contribution = v["throughput"] * f_cos * radiance * weight[:, None]
@@ -132,18 +162,40 @@ def emitter_next_event(scene, lights: EmitterLights, stops, trace_settings, back
     return light
 
 
-def emitter_hit_weight(scene, lights: EmitterLights, stops, trace_settings, backend, vertex,
-                       wi, bsdf_pdf, object_index, y_world, y_normal):
+def emitter_hit_weight(
+    scene,
+    lights: EmitterLights,
+    stops,
+    trace_settings,
+    backend,
+    vertex,
+    wi,
+    bsdf_pdf,
+    object_index,
+    y_world,
+    y_normal,
+):
     """The MIS weight (n,) of BSDF-sampled rays that met an emitter (object ``object_index``
     (n,) at world ``y_world`` with world normal ``y_normal`` (n, 3)) after leaving a
     next-event vertex (``vertex``: a dict of ``x_up``, ``tetrad``, ``normal``, ``side``,
     ``level``, ``omega``) toward the tetrad direction ``wi`` (n, 3) with BSDF density
     ``bsdf_pdf`` (n,): the power heuristic against p_nee where the direction is in the class
     (P(x, y) ends at ``wi``), 1 elsewhere."""
-    found = connect_to_emitter(scene.spacetime, vertex["x_up"], vertex["tetrad"],
-                               vertex["normal"], vertex["side"], vertex["level"],
-                               vertex["omega"], y_world, y_normal,
-                               SHAPE_STATUS_BASE + object_index, stops, trace_settings, backend)
+    found = connect_to_emitter(
+        scene.spacetime,
+        vertex["x_up"],
+        vertex["tetrad"],
+        vertex["normal"],
+        vertex["side"],
+        vertex["level"],
+        vertex["omega"],
+        y_world,
+        y_normal,
+        SHAPE_STATUS_BASE + object_index,
+        stops,
+        trace_settings,
+        backend,
+    )
     in_class = found.converged & (np.linalg.norm(found.w - wi, axis=1) <= CLASS_TOLERANCE)
     p_nee = np.where(in_class, lights.density(object_index, found.det), 0.0)
     return np.where(in_class, power_heuristic(bsdf_pdf, p_nee), 1.0)

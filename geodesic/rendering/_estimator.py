@@ -79,9 +79,21 @@ def _offset(position, normal, toward):
     return position + side * scale * normal
 
 
-def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, origin,
-                direction, pixel_index, sample_index, seed, *, max_depth: int, rr_depth: int,
-                channels: int = 3):
+def trace_paths(
+    objects,
+    sky,
+    transport: AbstractTransport,
+    lights: LightTable,
+    origin,
+    direction,
+    pixel_index,
+    sample_index,
+    seed,
+    *,
+    max_depth: int,
+    rr_depth: int,
+    channels: int = 3,
+):
     """Radiance along the camera rays ``(origin, direction)`` (n, 3).
 
     Returns ``(radiance (n, 3), by_bounce (n, max_depth + 1, 3))``, where ``by_bounce[:, k]`` is
@@ -92,8 +104,9 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
     n = origin.shape[0]
     if not objects:  # nothing to scatter from: every camera ray sees the sky
         hits = transport.trace(origin, direction, 0.0)
-        light = jnp.where((hits.status == int(Status.SKY))[:, None],
-                          sky.incoming(hits.direction), 0.0)
+        light = jnp.where(
+            (hits.status == int(Status.SKY))[:, None], sky.incoming(hits.direction), 0.0
+        )
         return light, jnp.zeros((n, max_depth + 1, channels)).at[:, 0].set(light)
     bsdfs, material_of_object = materials(objects)
     material_of_object = jnp.asarray(material_of_object, dtype=jnp.int32)
@@ -102,16 +115,18 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
     for index, pdf in zip(lights.emissive, lights.select_pdf):
         select_pdf_of_object[index] = pdf
     select_pdf_of_object = jnp.asarray(select_pdf_of_object)
-    area_of_object = jnp.stack([jnp.asarray(obj.shape.area(), dtype=jnp.float64)
-                                for obj in objects] or [jnp.ones(())])
+    area_of_object = jnp.stack(
+        [jnp.asarray(obj.shape.area(), dtype=jnp.float64) for obj in objects] or [jnp.ones(())]
+    )
     light_cdf = jnp.asarray(np.cumsum(lights.select_pdf)) if lights.emissive else None
 
     def emitted(object_index, cos_out):
         return emitted_by(objects, object_index, cos_out, channels=channels)
 
     def sample_light(u_select, u_point):
-        which = jnp.minimum(jnp.searchsorted(light_cdf, u_select, side="right"),
-                            len(lights.emissive) - 1)
+        which = jnp.minimum(
+            jnp.searchsorted(light_cdf, u_select, side="right"), len(lights.emissive) - 1
+        )
         positions, normals, pdfs = [], [], []
         for i in lights.emissive:
             p, nrm, pdf_area = objects[i].shape.sample_area(u_point)
@@ -119,13 +134,22 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
             normals.append(nrm)
             pdfs.append(pdf_area)
         chosen = jnp.asarray(lights.emissive, dtype=jnp.int32)[which]
-        return (chosen, select_rows(which, positions), select_rows(which, normals),
-                select_rows(which, pdfs))
+        return (
+            chosen,
+            select_rows(which, positions),
+            select_rows(which, normals),
+            select_rows(which, pdfs),
+        )
 
     def body(carry):
         depth, origin, direction, throughput, by_bounce, active, prev_pdf, prev_delta = carry
-        u = _rng.uniforms(seed, pixel_index, sample_index,
-                          FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * depth, DIMS_PER_BOUNCE)
+        u = _rng.uniforms(
+            seed,
+            pixel_index,
+            sample_index,
+            FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * depth,
+            DIMS_PER_BOUNCE,
+        )
         hits = transport.trace(origin, direction, 0.0)
         hit = active & (hits.object_index >= 0)
         escaped = active & (hits.object_index < 0) & (hits.status == int(Status.SKY))
@@ -138,12 +162,17 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
         object_index = jnp.maximum(hits.object_index, 0)
         cos_out = dot(hits.normal, -direction)
         le = emitted(jnp.where(hit, hits.object_index, -1), cos_out)
-        pdf_light = (select_pdf_of_object[object_index] / area_of_object[object_index]
-                     * hits.t ** 2 / jnp.maximum(jnp.abs(cos_out), 1e-300))
+        pdf_light = (
+            select_pdf_of_object[object_index]
+            / area_of_object[object_index]
+            * hits.t**2
+            / jnp.maximum(jnp.abs(cos_out), 1e-300)
+        )
         pdf_light = jnp.where(hit & jnp.isfinite(pdf_light), pdf_light, 0.0)
         mis_hit = jnp.where((depth == 0) | prev_delta, 1.0, _power_heuristic(prev_pdf, pdf_light))
-        contribution = contribution + jnp.where(hit[:, None], throughput * le * mis_hit[:, None],
-                                                0.0)
+        contribution = contribution + jnp.where(
+            hit[:, None], throughput * le * mis_hit[:, None], 0.0
+        )
         by_bounce = by_bounce + bounce_slot * contribution[:, None, :]
 
         scatter = hit & (depth < max_depth)
@@ -151,8 +180,7 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
         wo = to_local(-direction, s_axis, t_axis, hits.normal)
         material = material_of_object[object_index]
         # textured parameters at the hits (point lookups: no ray differentials in flat space)
-        bsdfs_here = [b.at_surface(hits.uv, jnp.zeros(hits.uv.shape[:1] + (2, 2)))
-                      for b in bsdfs]
+        bsdfs_here = [b.at_surface(hits.uv, jnp.zeros(hits.uv.shape[:1] + (2, 2))) for b in bsdfs]
 
         # next-event estimation on the area lights
         next_slot = jax.nn.one_hot(depth + 1, max_depth + 1)[None, :, None]
@@ -163,44 +191,68 @@ def trace_paths(objects, sky, transport: AbstractTransport, lights: LightTable, 
             wi_world = normalize(to_light)
             cos_light = dot(light_normal, -wi_world)
             le_light = emitted(chosen, cos_light)
-            pdf_light_sa = (select_pdf_of_object[chosen] * light_pdf_area * distance ** 2
-                            / jnp.maximum(jnp.abs(cos_light), 1e-300))
+            pdf_light_sa = (
+                select_pdf_of_object[chosen]
+                * light_pdf_area
+                * distance**2
+                / jnp.maximum(jnp.abs(cos_light), 1e-300)
+            )
             wi = to_local(wi_world, s_axis, t_axis, hits.normal)
             f = select_rows(material, [b.eval(wo, wi) for b in bsdfs_here])
             pdf_bsdf = select_rows(material, [b.pdf(wo, wi) for b in bsdfs_here])
             shadow_origin = _offset(hits.position, hits.normal, wi_world)
             shadow_distance = jnp.sqrt(dot(light_pos - shadow_origin, light_pos - shadow_origin))
-            blocked = transport.occluded(shadow_origin, wi_world, shadow_distance * (1 - 1e-7),
-                                         0.0)
+            blocked = transport.occluded(shadow_origin, wi_world, shadow_distance * (1 - 1e-7), 0.0)
             usable = scatter & ~blocked & (pdf_light_sa > 0) & (distance > 0)
-            weight = _power_heuristic(pdf_light_sa, pdf_bsdf) / jnp.where(usable, pdf_light_sa,
-                                                                           1.0)
+            weight = _power_heuristic(pdf_light_sa, pdf_bsdf) / jnp.where(usable, pdf_light_sa, 1.0)
             nee = throughput * f * jnp.abs(wi[:, 2:3]) * le_light * weight[:, None]
             nee = jnp.where(usable[:, None] & jnp.isfinite(nee), nee, 0.0)
             by_bounce = by_bounce + next_slot * nee[:, None, :]
 
         # sample the BSDF for the next direction
-        wi_next, weight_next, pdf_next, delta_next = sample_bsdf(bsdfs_here, material, wo,
-                                                                 u[:, 3:6])
+        wi_next, weight_next, pdf_next, delta_next = sample_bsdf(
+            bsdfs_here, material, wo, u[:, 3:6]
+        )
         new_direction = normalize(to_world(wi_next, s_axis, t_axis, hits.normal))
-        new_throughput, survives = russian_roulette(throughput * weight_next, depth + 1,
-                                                    rr_depth, u[:, 6])
-        alive = (scatter & survives & jnp.all(jnp.isfinite(new_throughput), axis=-1)
-                 & jnp.any(new_throughput > 0, axis=-1))
+        new_throughput, survives = russian_roulette(
+            throughput * weight_next, depth + 1, rr_depth, u[:, 6]
+        )
+        alive = (
+            scatter
+            & survives
+            & jnp.all(jnp.isfinite(new_throughput), axis=-1)
+            & jnp.any(new_throughput > 0, axis=-1)
+        )
 
-        origin = jnp.where(alive[:, None], _offset(hits.position, hits.normal, new_direction),
-                           origin)
+        origin = jnp.where(
+            alive[:, None], _offset(hits.position, hits.normal, new_direction), origin
+        )
         direction = jnp.where(alive[:, None], new_direction, direction)
         throughput = jnp.where(alive[:, None], new_throughput, 0.0)
-        return (depth + 1, origin, direction, throughput, by_bounce, alive,
-                jnp.where(alive, pdf_next, 0.0), alive & delta_next)
+        return (
+            depth + 1,
+            origin,
+            direction,
+            throughput,
+            by_bounce,
+            alive,
+            jnp.where(alive, pdf_next, 0.0),
+            alive & delta_next,
+        )
 
     def cond(carry):
         depth, active = carry[0], carry[5]
         return (depth <= max_depth) & jnp.any(active)
 
-    carry = (jnp.asarray(0, dtype=jnp.int32), origin, direction, jnp.ones((n, channels)),
-             jnp.zeros((n, max_depth + 1, channels)), jnp.ones((n,), dtype=bool), jnp.zeros((n,)),
-             jnp.zeros((n,), dtype=bool))
+    carry = (
+        jnp.asarray(0, dtype=jnp.int32),
+        origin,
+        direction,
+        jnp.ones((n, channels)),
+        jnp.zeros((n, max_depth + 1, channels)),
+        jnp.ones((n,), dtype=bool),
+        jnp.zeros((n,)),
+        jnp.zeros((n,), dtype=bool),
+    )
     by_bounce = jax.lax.while_loop(cond, body, carry)[4]
     return by_bounce.sum(axis=1), by_bounce

@@ -40,11 +40,26 @@ import OpenEXR
 
 #: Attributes OpenEXR defines itself (structure, multi-part, deep data) or that this writer
 #: sets; a user header key with one of these names is stored as ``beamtracer.<name>``.
-RESERVED_ATTRIBUTES = frozenset({
-    "channels", "compression", "dataWindow", "displayWindow", "lineOrder",
-    "pixelAspectRatio", "screenWindowCenter", "screenWindowWidth", "tiles", "type",
-    "name", "version", "chunkCount", "maxSamplesPerPixel", "view", "chromaticities",
-})
+RESERVED_ATTRIBUTES = frozenset(
+    {
+        "channels",
+        "compression",
+        "dataWindow",
+        "displayWindow",
+        "lineOrder",
+        "pixelAspectRatio",
+        "screenWindowCenter",
+        "screenWindowWidth",
+        "tiles",
+        "type",
+        "name",
+        "version",
+        "chunkCount",
+        "maxSamplesPerPixel",
+        "view",
+        "chromaticities",
+    }
+)
 
 #: CIE xy of the Rec.709 red, green, blue primaries and the D65 white (ITU-R BT.709-6, table 1).
 REC709_CHROMATICITIES = (0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290)
@@ -67,7 +82,8 @@ def atomic_output(path: str | os.PathLike) -> Iterator[str]:
     path = os.fspath(path)
     directory = os.path.dirname(os.path.abspath(path))
     descriptor, temp_path = tempfile.mkstemp(
-        dir=directory, prefix="." + os.path.basename(path) + ".", suffix=".part")
+        dir=directory, prefix="." + os.path.basename(path) + ".", suffix=".part"
+    )
     os.close(descriptor)
     try:
         yield temp_path
@@ -96,8 +112,10 @@ def _exr_header_value(key: str, value):
         return value if _INT32_MIN <= value <= _INT32_MAX else str(value)
     if isinstance(value, (float, np.floating)):
         return float(value)
-    raise TypeError(f"EXR header value {key!r} must be a str, int or float; "
-                    f"got {type(value).__name__} {value!r}")
+    raise TypeError(
+        f"EXR header value {key!r} must be a str, int or float; "
+        f"got {type(value).__name__} {value!r}"
+    )
 
 
 def _write_exr_file(path: str, header: dict, channels: dict) -> None:
@@ -105,8 +123,11 @@ def _write_exr_file(path: str, header: dict, channels: dict) -> None:
     OpenEXR.File(header, channels).write(path)
 
 
-def write_exr(path: str | os.PathLike, channels: Mapping[str, np.ndarray],
-              header: Mapping[str, str | float | int] | None = None) -> None:
+def write_exr(
+    path: str | os.PathLike,
+    channels: Mapping[str, np.ndarray],
+    header: Mapping[str, str | float | int] | None = None,
+) -> None:
     """Write a single-part scanline EXR of float32 channels, atomically.
 
     **Arguments:**
@@ -130,11 +151,13 @@ def write_exr(path: str | os.PathLike, channels: Mapping[str, np.ndarray],
             raise ValueError(f"write_exr: channel names must be non-empty strings; got {name!r}")
         array = np.ascontiguousarray(np.asarray(array), dtype=np.float32)
         if array.ndim != 2:
-            raise ValueError(f"write_exr: channel {name!r} must have shape (H, W); "
-                             f"got shape {array.shape}")
+            raise ValueError(
+                f"write_exr: channel {name!r} must have shape (H, W); got shape {array.shape}"
+            )
         if shape is not None and array.shape != shape:
-            raise ValueError(f"write_exr: channel {name!r} has shape {array.shape}, "
-                             f"the others {shape}")
+            raise ValueError(
+                f"write_exr: channel {name!r} has shape {array.shape}, the others {shape}"
+            )
         shape = array.shape
         pixels[name] = array
     if shape is None or 0 in shape:
@@ -150,8 +173,10 @@ def write_exr(path: str | os.PathLike, channels: Mapping[str, np.ndarray],
             raise ValueError(f"write_exr: header keys must be non-empty strings; got {key!r}")
         stored_key = RESERVED_PREFIX + key if key in RESERVED_ATTRIBUTES else key
         if stored_key in exr_header:
-            raise ValueError(f"write_exr: header keys {key!r} and {stored_key!r} would both be "
-                             f"stored as {stored_key!r}")
+            raise ValueError(
+                f"write_exr: header keys {key!r} and {stored_key!r} would both be "
+                f"stored as {stored_key!r}"
+            )
         exr_header[stored_key] = _exr_header_value(key, value)
 
     with atomic_output(path) as temp_path:
@@ -181,13 +206,15 @@ def read_exr(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
         exr_channels = exr_file.channels()
     except Exception as error:  # the binding raises RuntimeError / OSError variants
         raise ValueError(f"cannot read EXR file {path}: {error}") from error
-    channels = {name: np.ascontiguousarray(channel.pixels, dtype=np.float32)
-                for name, channel in exr_channels.items()}
+    channels = {
+        name: np.ascontiguousarray(channel.pixels, dtype=np.float32)
+        for name, channel in exr_channels.items()
+    }
     header = {}
     for key, value in exr_header.items():
         if key in RESERVED_ATTRIBUTES:
             continue
-        if key.startswith(RESERVED_PREFIX) and key[len(RESERVED_PREFIX):] in RESERVED_ATTRIBUTES:
-            key = key[len(RESERVED_PREFIX):]
+        if key.startswith(RESERVED_PREFIX) and key[len(RESERVED_PREFIX) :] in RESERVED_ATTRIBUTES:
+            key = key[len(RESERVED_PREFIX) :]
         header[key] = value
     return channels, header

@@ -87,8 +87,7 @@ class Geodesics(AbstractTransport):
     chart_origin: object = (0.0, 0.0, 0.0)
     chart_axes: object = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     max_segments: int = static_field(default=4096)
-    settings: IntegratorSettings = static_field(default=IntegratorSettings(rtol=1e-10,
-                                                                          atol=1e-12))
+    settings: IntegratorSettings = static_field(default=IntegratorSettings(rtol=1e-10, atol=1e-12))
 
     # ------------------------------------------------------------------ world <-> chart
     def _spherical(self) -> bool:
@@ -100,20 +99,28 @@ class Geodesics(AbstractTransport):
 
     def _chart_position(self, position):
         position = self._local(
-            position - jnp.asarray(self.chart_origin, dtype=jnp.float64)[None, :])
+            position - jnp.asarray(self.chart_origin, dtype=jnp.float64)[None, :]
+        )
         t = jnp.zeros(position.shape[:1])
         if not self._spherical():
             return jnp.concatenate([t[:, None], position], axis=-1)
         x, y, z = position[:, 0], position[:, 1], position[:, 2]
         r = jnp.sqrt(x * x + y * y + z * z)
-        return jnp.stack([t, r, jnp.arctan2(jnp.sqrt(x * x + y * y), z), jnp.arctan2(y, x)],
-                         axis=-1)
+        return jnp.stack(
+            [t, r, jnp.arctan2(jnp.sqrt(x * x + y * y), z), jnp.arctan2(y, x)], axis=-1
+        )
 
     def _world_position(self, x_up):
         if self._spherical():
             r, theta, phi = x_up[:, 1], x_up[:, 2], x_up[:, 3]
-            local = jnp.stack([r * jnp.sin(theta) * jnp.cos(phi),
-                               r * jnp.sin(theta) * jnp.sin(phi), r * jnp.cos(theta)], axis=-1)
+            local = jnp.stack(
+                [
+                    r * jnp.sin(theta) * jnp.cos(phi),
+                    r * jnp.sin(theta) * jnp.sin(phi),
+                    r * jnp.cos(theta),
+                ],
+                axis=-1,
+            )
         else:
             local = x_up[:, 1:4]
         axes = jnp.asarray(self.chart_axes, dtype=jnp.float64)
@@ -124,7 +131,8 @@ class Geodesics(AbstractTransport):
         direction = self._local(direction)
         if self._spherical():
             chart_cartesian = self._local(
-                origin - jnp.asarray(self.chart_origin, dtype=jnp.float64)[None, :])
+                origin - jnp.asarray(self.chart_origin, dtype=jnp.float64)[None, :]
+            )
             basis = _spherical_basis(chart_cartesian)
             n_local = jnp.stack([dot(direction, e) for e in basis], axis=-1)
         else:
@@ -141,30 +149,60 @@ class Geodesics(AbstractTransport):
         y0 = self._initial_state(origin, direction)
 
         def body(carry):
-            (k, y, position, travelled, done, t_hit, index, normal, uv, last_dir, first, status,
-             hit_position) = carry
-            span = jnp.where(done, 0.0, jnp.maximum(
-                self.segment_length, self.segment_fraction * self.metric.radius(y[:, :4])))
+            (
+                k,
+                y,
+                position,
+                travelled,
+                done,
+                t_hit,
+                index,
+                normal,
+                uv,
+                last_dir,
+                first,
+                status,
+                hit_position,
+            ) = carry
+            span = jnp.where(
+                done,
+                0.0,
+                jnp.maximum(
+                    self.segment_length, self.segment_fraction * self.metric.radius(y[:, :4])
+                ),
+            )
             # first step = the whole segment: exact in flat space, and the controller
             # shrinks it where curvature needs it
-            result = integrate(_hamilton, y, span, self.settings, events=events,
-                               args=self.metric, h0=jnp.maximum(span, 1e-3))
+            result = integrate(
+                _hamilton,
+                y,
+                span,
+                self.settings,
+                events=events,
+                args=self.metric,
+                h0=jnp.maximum(span, 1e-3),
+            )
             new_position = self._world_position(result.y[:, :4])
             chord = new_position - position
             length = jnp.sqrt(dot(chord, chord))
             unit = normalize(chord)
             seg_t, seg_index, seg_normal, seg_uv = nearest_hit(
-                self.objects, position, unit, jnp.where(first, t_min, 0.0), length)
+                self.objects, position, unit, jnp.where(first, t_min, 0.0), length
+            )
             hit_now = ~done & (seg_index >= 0)
             horizon = ~done & ~hit_now & (result.status == int(Status.HORIZON))
             r_new = self.metric.radius(result.y[:, :4])
             outward = self.metric.radial_velocity(result.y[:, :4], result.y[:, 4:]) > 0
-            escaped = (~done & ~hit_now & ~horizon
-                       & ((r_new > self.escape_radius) & outward
-                          | (result.status == int(Status.FAILED))))
+            escaped = (
+                ~done
+                & ~hit_now
+                & ~horizon
+                & ((r_new > self.escape_radius) & outward | (result.status == int(Status.FAILED)))
+            )
             t_hit = jnp.where(hit_now, travelled + seg_t, t_hit)
-            hit_position = jnp.where(hit_now[:, None], position + seg_t[:, None] * unit,
-                                     hit_position)
+            hit_position = jnp.where(
+                hit_now[:, None], position + seg_t[:, None] * unit, hit_position
+            )
             failed = result.status == int(Status.FAILED)
             status = jnp.where(hit_now, int(Status.SURFACE), status)
             status = jnp.where(horizon, int(Status.HORIZON), status)
@@ -179,22 +217,60 @@ class Geodesics(AbstractTransport):
             y = jnp.where(done[:, None], y, result.y)
             position = jnp.where(done[:, None], position, new_position)
             travelled = travelled + jnp.where(done, 0.0, length)
-            return (k + 1, y, position, travelled, done, t_hit, index, normal, uv, last_dir,
-                    jnp.zeros_like(first), status, hit_position)
+            return (
+                k + 1,
+                y,
+                position,
+                travelled,
+                done,
+                t_hit,
+                index,
+                normal,
+                uv,
+                last_dir,
+                jnp.zeros_like(first),
+                status,
+                hit_position,
+            )
 
         def cond(carry):
             return (carry[0] < self.max_segments) & ~jnp.all(carry[4])
 
-        carry = (jnp.int32(0), y0, origin, jnp.zeros((n,)), jnp.zeros((n,), dtype=bool),
-                 jnp.full((n,), jnp.inf), jnp.full((n,), -1, dtype=jnp.int32), jnp.zeros((n, 3)),
-                 jnp.zeros((n, 2)), direction, jnp.ones((n,), dtype=bool),
-                 jnp.full((n,), int(Status.MAX_STEPS), dtype=jnp.int32), origin)
+        carry = (
+            jnp.int32(0),
+            y0,
+            origin,
+            jnp.zeros((n,)),
+            jnp.zeros((n,), dtype=bool),
+            jnp.full((n,), jnp.inf),
+            jnp.full((n,), -1, dtype=jnp.int32),
+            jnp.zeros((n, 3)),
+            jnp.zeros((n, 2)),
+            direction,
+            jnp.ones((n,), dtype=bool),
+            jnp.full((n,), int(Status.MAX_STEPS), dtype=jnp.int32),
+            origin,
+        )
         final = jax.lax.while_loop(cond, body, carry)
         t_hit, index, normal, uv, last_dir, status, hit_position = (
-            final[5], final[6], final[7], final[8], final[9], final[11], final[12])
+            final[5],
+            final[6],
+            final[7],
+            final[8],
+            final[9],
+            final[11],
+            final[12],
+        )
         # rays still running after max_segments count as escaped with MAX_STEPS status
-        return Hits(t=t_hit, object_index=index, position=hit_position, normal=normal, uv=uv,
-                    direction=last_dir, status=status)
+        return Hits(
+            t=t_hit,
+            object_index=index,
+            position=hit_position,
+            normal=normal,
+            uv=uv,
+            direction=last_dir,
+            status=status,
+        )
 
     def occluded(self, origin, direction, distance, t_min):
         hits = self.trace(origin, direction, t_min)

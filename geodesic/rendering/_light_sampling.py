@@ -104,8 +104,9 @@ def in_support(vertex_world, side_normal, r, phi, mass=1.0):
     alone: the BSDF side applies it to its own hits (p_nee = 0 outside)."""
     y = np.stack([r * np.cos(phi), r * np.sin(phi), np.zeros_like(r)], axis=-1)
     d = y - vertex_world
-    t = np.clip(-np.sum(vertex_world * d, axis=-1) / np.maximum(np.sum(d * d, axis=-1),
-                                                                   1e-300), 0.0, 1.0)
+    t = np.clip(
+        -np.sum(vertex_world * d, axis=-1) / np.maximum(np.sum(d * d, axis=-1), 1e-300), 0.0, 1.0
+    )
     closest = np.linalg.norm(vertex_world + t[:, None] * d, axis=-1)
     return (np.sum(d * side_normal, axis=-1) > 0.0) & (closest >= HOLE_CLEARANCE * mass)
 
@@ -141,8 +142,7 @@ def nee_capable(objects):
 
 
 @jax.jit
-def vertex_bsdf_toward(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius,
-                       wi):
+def vertex_bsdf_toward(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius, wi):
     """:func:`bsdf_toward` at the vertices of :func:`geodesic.rendering._scatter.scatter` (same
     arguments), toward the tetrad directions ``wi`` (n, 3)."""
     v = vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_radius)

@@ -85,11 +85,15 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
     disk, metric = scene.disk, scene.spacetime
     m = vertex["x_up"].shape[0]
     light = np.zeros((m, 3))
-    dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * vertex["depth"])[:, None].astype(np.uint32) \
-        + np.array([1, 2], np.uint32)[None, :]
-    u = padded_call(lambda *a: _uniforms(np.uint32(settings.seed), *a),
-               vertex["pixel_index"].astype(np.uint32),
-               vertex["sample_index"].astype(np.uint32), dims)
+    dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * vertex["depth"])[:, None].astype(
+        np.uint32
+    ) + np.array([1, 2], np.uint32)[None, :]
+    u = padded_call(
+        lambda *a: _uniforms(np.uint32(settings.seed), *a),
+        vertex["pixel_index"].astype(np.uint32),
+        vertex["sample_index"].astype(np.uint32),
+        dims,
+    )
     r_y, phi_y, p_y = sample_disk(disk, u)
     sides = side_normal(vertex["world_normal"], vertex["normal"], vertex["wo"])
     mass = float(getattr(metric, "mass", 1.0))
@@ -98,9 +102,19 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
         return light
     stats.connections += int(rows.size)
     take = {k: np.asarray(v)[rows] for k, v in vertex.items()}
-    found = connect(metric, take["x_up"], take["tetrad"], take["normal"], take["level"],
-                    take["omega"], r_y[rows], phi_y[rows], connection_stops(stops),
-                    trace_settings, backend)
+    found = connect(
+        metric,
+        take["x_up"],
+        take["tetrad"],
+        take["normal"],
+        take["level"],
+        take["omega"],
+        r_y[rows],
+        phi_y[rows],
+        connection_stops(stops),
+        trace_settings,
+        backend,
+    )
     ok = np.flatnonzero(found.converged)
     stats.failures += int(rows.size - ok.size)
     stats.unconverged += int(rows.size - ok.size)
@@ -108,13 +122,27 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
     if ok.size == 0:
         return light
     sub = {k: v[ok] for k, v in take.items()}
-    hits = trace_launch(metric, sub["x_up"], sub["tetrad"], sub["normal"], sub["level"],
-                        sub["omega"], found.w[ok], plane_stops(stops), trace_settings, backend)
+    hits = trace_launch(
+        metric,
+        sub["x_up"],
+        sub["tetrad"],
+        sub["normal"],
+        sub["level"],
+        sub["omega"],
+        found.w[ok],
+        plane_stops(stops),
+        trace_settings,
+        backend,
+    )
     status = np.asarray(hits.status)
-    reached = (status == int(Status.DISK)) \
-        & (np.abs(hits.x_up[:, 1] - found.x_up[ok, 1]) <= VISIBILITY_R_TOLERANCE
-           * (1.0 + found.x_up[ok, 1])) \
+    reached = (
+        (status == int(Status.DISK))
+        & (
+            np.abs(hits.x_up[:, 1] - found.x_up[ok, 1])
+            <= VISIBILITY_R_TOLERANCE * (1.0 + found.x_up[ok, 1])
+        )
         & (np.abs(_wrap(hits.x_up[:, 3] - found.x_up[ok, 3])) <= VISIBILITY_PHI_TOLERANCE)
+    )
     blocked = status >= SHAPE_STATUS_BASE  # a shape is in the way
     stats.occluded += int(blocked.sum())
     stats.failures += int((~reached & ~blocked).sum())
@@ -123,12 +151,22 @@ def disk_next_event(scene, stops, trace_settings, backend, vertex, stats: NeeSta
         return light
     v = {k: a[seen] for k, a in sub.items()}
     from ._render_spacetime import _disk_light  # the same disk shading as the BSDF path
-    rgb, _, _ = padded_call(lambda *a: _disk_light(disk, *a), found.x_up[ok][seen],
-                       found.p_down[ok][seen], v["redshift"])
+
+    rgb, _, _ = padded_call(
+        lambda *a: _disk_light(disk, *a),
+        found.x_up[ok][seen],
+        found.p_down[ok][seen],
+        v["redshift"],
+    )
     f_cos, p_bsdf = padded_call(
         lambda *a: vertex_bsdf_toward(metric, scene.objects, *a),
-        v["x_up"], v["p_down"], v["object_index"].astype(np.int32), v["dx_up"],
-        v["footprint_radius"], found.w[ok][seen])
+        v["x_up"],
+        v["p_down"],
+        v["object_index"].astype(np.int32),
+        v["dx_up"],
+        v["footprint_radius"],
+        found.w[ok][seen],
+    )
     r_hit = found.x_up[ok][seen, 1]
     p_nee = disk_density(disk, r_hit) * found.det[ok][seen]
     weight = power_heuristic(p_nee, p_bsdf) / np.where(p_nee > 0, p_nee, np.inf)

@@ -35,16 +35,16 @@ CURVES = ("filmic", "linear")
 def linear_to_srgb(linear):
     """sRGB encoding (IEC 61966-2-1) of linear values in [0, 1]; inputs are clamped first."""
     linear = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
-    encoded = np.where(linear <= 0.0031308, 12.92 * linear,
-                       1.055 * np.power(linear, 1.0 / 2.4) - 0.055)
+    encoded = np.where(
+        linear <= 0.0031308, 12.92 * linear, 1.055 * np.power(linear, 1.0 / 2.4) - 0.055
+    )
     return np.where(linear >= 1.0, 1.0, encoded)  # exactly 1 (the formula gives 1 - 1e-16)
 
 
 def srgb_to_linear(encoded):
     """The inverse of :func:`linear_to_srgb` (sRGB decoding), for values in [0, 1]."""
     encoded = np.clip(np.asarray(encoded, dtype=np.float64), 0.0, 1.0)
-    return np.where(encoded <= 0.04045, encoded / 12.92,
-                    np.power((encoded + 0.055) / 1.055, 2.4))
+    return np.where(encoded <= 0.04045, encoded / 12.92, np.power((encoded + 0.055) / 1.055, 2.4))
 
 
 def aces_filmic(x):
@@ -61,17 +61,20 @@ def tonemap(rgb, exposure_stops: float = 0.0, curve: str = "filmic") -> np.ndarr
     """
     if curve not in CURVES:
         raise ValueError(f"unknown tone curve {curve!r}; expected one of {CURVES}")
-    rgb = np.nan_to_num(np.asarray(rgb, dtype=np.float64), nan=0.0, posinf=np.finfo(float).max,
-                        neginf=0.0)
+    rgb = np.nan_to_num(
+        np.asarray(rgb, dtype=np.float64), nan=0.0, posinf=np.finfo(float).max, neginf=0.0
+    )
     # Capped so that the exposure and the rational curve never overflow (f = 1 there anyway).
-    exposed = np.minimum(np.minimum(np.maximum(rgb, 0.0), 1e150) * 2.0 ** float(exposure_stops),
-                         1e150)
+    exposed = np.minimum(
+        np.minimum(np.maximum(rgb, 0.0), 1e150) * 2.0 ** float(exposure_stops), 1e150
+    )
     display_linear = aces_filmic(exposed) if curve == "filmic" else np.clip(exposed, 0.0, 1.0)
     return linear_to_srgb(display_linear)
 
 
-def write_png(path: str | os.PathLike, rgb_linear, exposure_stops: float = 0.0,
-              curve: str = "filmic") -> None:
+def write_png(
+    path: str | os.PathLike, rgb_linear, exposure_stops: float = 0.0, curve: str = "filmic"
+) -> None:
     """Tone-map linear radiance (H, W, 3) and write an 8-bit sRGB PNG (Pillow), atomically.
 
     Quantisation rounds to the nearest of 256 levels. The write goes to a temporary file in

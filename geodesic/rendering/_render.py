@@ -74,10 +74,15 @@ def pixel_sample_positions(pixel_index, sample_index, seed, width, spp):
 def jittered_positions(pixels, sample, seed: int, width: int, spp: int) -> np.ndarray:
     """Film positions (n, 2) of sample number ``sample`` (an int, or one per pixel) of each
     pixel in ``pixels`` (host arrays): :func:`pixel_sample_positions`."""
-    return np.asarray(_pixel_sample_positions_jit(
-        np.asarray(pixels, dtype=np.uint32),
-        np.broadcast_to(np.asarray(sample, dtype=np.uint32), (np.size(pixels),)),
-        np.uint32(seed), width, spp))
+    return np.asarray(
+        _pixel_sample_positions_jit(
+            np.asarray(pixels, dtype=np.uint32),
+            np.broadcast_to(np.asarray(sample, dtype=np.uint32), (np.size(pixels),)),
+            np.uint32(seed),
+            width,
+            spp,
+        )
+    )
 
 
 # one compiled program per batch size (eager, its dozen operations compiled one by one)
@@ -98,7 +103,7 @@ def _tile_order(width: int, height: int, tile: int) -> np.ndarray:
     order = []
     for y0 in range(0, height, tile):
         for x0 in range(0, width, tile):
-            ys, xs = np.mgrid[y0:min(y0 + tile, height), x0:min(x0 + tile, width)]
+            ys, xs = np.mgrid[y0 : min(y0 + tile, height), x0 : min(x0 + tile, width)]
             order.append((ys * width + xs).ravel())
     return np.concatenate(order)
 
@@ -138,31 +143,64 @@ def _run_batch(content, pixel_index, sample_index, weight, seed, spp, *, static:
         lens_u = _rng.uniforms(seed, pixel_index, sample_index, camera.lens_dimension, 2)
         origin, direction = lens_rays(film_xy, lens_u)
     if static.color == "spectral":
-        radiance, by_bounce = _trace_spectral(content[4], objects, sky, transport, static,
-                                              origin, direction, pixel_index, sample_index, seed)
+        radiance, by_bounce = _trace_spectral(
+            content[4],
+            objects,
+            sky,
+            transport,
+            static,
+            origin,
+            direction,
+            pixel_index,
+            sample_index,
+            seed,
+        )
     else:
-        radiance, by_bounce = trace_paths(objects, sky, transport, static.lights, origin,
-                                          direction, pixel_index, sample_index, seed,
-                                          max_depth=static.max_depth, rr_depth=static.rr_depth)
+        radiance, by_bounce = trace_paths(
+            objects,
+            sky,
+            transport,
+            static.lights,
+            origin,
+            direction,
+            pixel_index,
+            sample_index,
+            seed,
+            max_depth=static.max_depth,
+            rr_depth=static.rr_depth,
+        )
     radiance = radiance * weight[:, None]
     if not static.bounce_channels:
         return radiance, None
     return radiance, by_bounce * weight[:, None, None]
 
 
-def _trace_spectral(spectral, objects, sky, transport, static, origin, direction, pixel_index,
-                    sample_index, seed):
+def _trace_spectral(
+    spectral, objects, sky, transport, static, origin, direction, pixel_index, sample_index, seed
+):
     """:func:`trace_paths` at each path's hero wavelengths, filmed to RGB: (n, 3) and
     (n, max_depth + 1, 3)."""
     u = _rng.uniforms(seed, pixel_index, sample_index, _spectral.WAVELENGTH_DIMENSION, 1)
     wavelengths = _spectral.hero_wavelengths(u[:, 0], spectral.wavelengths)
     objects, sky = spectral.resolve(objects, sky, wavelengths)
-    radiance, by_bounce = trace_paths(objects, sky, transport, static.lights, origin, direction,
-                                      pixel_index, sample_index, seed,
-                                      max_depth=static.max_depth, rr_depth=static.rr_depth,
-                                      channels=spectral.wavelengths)
-    return (_spectral.film_rgb(wavelengths, radiance),
-            _spectral.film_rgb(wavelengths[:, None, :], by_bounce))
+    radiance, by_bounce = trace_paths(
+        objects,
+        sky,
+        transport,
+        static.lights,
+        origin,
+        direction,
+        pixel_index,
+        sample_index,
+        seed,
+        max_depth=static.max_depth,
+        rr_depth=static.rr_depth,
+        channels=spectral.wavelengths,
+    )
+    return (
+        _spectral.film_rgb(wavelengths, radiance),
+        _spectral.film_rgb(wavelengths[:, None, :], by_bounce),
+    )
 
 
 _COMPILED: dict = {}
@@ -187,8 +225,13 @@ def _batch_size(jobs: int, batch_paths: int) -> int:
     return int(min(batch_paths, max(4096, 1 << max(jobs - 1, 1).bit_length())))
 
 
-def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
-           batch_paths: int = DEFAULT_BATCH_PATHS, transport=None) -> Image:
+def render(
+    scene: Scene,
+    *,
+    progress: AbstractProgressMeter | None = None,
+    batch_paths: int = DEFAULT_BATCH_PATHS,
+    transport=None,
+) -> Image:
     """Render ``scene`` to an :class:`Image` with channels R, G, B (and bounce.k.{R,G,B}).
 
     Work is a list of (pixel, sample) jobs in tile order, cut into batches of a fixed size
@@ -201,8 +244,10 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     in a chart placed away from the scene.
     """
     if scene.settings.color == "spectral" and scene.spectral is None:
-        raise ValueError('render.color = "spectral" needs the scene\'s spectra '
-                         "(Scene.spectral): load the scene with scenes.load")
+        raise ValueError(
+            'render.color = "spectral" needs the scene\'s spectra '
+            "(Scene.spectral): load the scene with scenes.load"
+        )
     if isinstance(scene.spacetime, AbstractSphericalWormhole) and not scene.objects:
         # nothing but the two skies: every pixel is a lookup in the 1-D table
         from ._render_wormhole import render_wormhole
@@ -221,23 +266,33 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     n = _batch_size(job_pixel.size, batch_paths)
     transport = make_transport(scene) if transport is None else transport
     content: tuple = (scene.camera, scene.objects, scene.sky, transport)
-    static = _Static(settings.max_depth, settings.rr_depth, settings.bounce_channels,
-                     LightTable.build(scene.objects))
+    static = _Static(
+        settings.max_depth,
+        settings.rr_depth,
+        settings.bounce_channels,
+        LightTable.build(scene.objects),
+    )
     if settings.color == "spectral":
         content = content + (scene.spectral,)
         static = dataclasses.replace(static, color="spectral")
     seed = jnp.asarray(settings.seed, dtype=jnp.uint32)
 
     def batch(first):
-        pixel = np.resize(job_pixel[first:first + n], n)  # pad by repeating; weight 0
-        sample = np.resize(job_sample[first:first + n], n)
+        pixel = np.resize(job_pixel[first : first + n], n)  # pad by repeating; weight 0
+        sample = np.resize(job_sample[first : first + n], n)
         weight = (np.arange(n) < min(n, job_pixel.size - first)).astype(np.float64)
-        return (jnp.asarray(pixel, dtype=jnp.uint32), jnp.asarray(sample, dtype=jnp.uint32),
-                jnp.asarray(weight), seed, jnp.asarray(spp, dtype=jnp.int64))
+        return (
+            jnp.asarray(pixel, dtype=jnp.uint32),
+            jnp.asarray(sample, dtype=jnp.uint32),
+            jnp.asarray(weight),
+            seed,
+            jnp.asarray(spp, dtype=jnp.int64),
+        )
 
     # per pixel: an interrupted render stays unbiased
-    film = SampleAccumulator(width * height,
-                             settings.max_depth if settings.bounce_channels else None)
+    film = SampleAccumulator(
+        width * height, settings.max_depth if settings.bounce_channels else None
+    )
     started = time.perf_counter()
     compiled, compile_seconds = _compiled_batch(content, batch(0), static)
     complete = True
@@ -245,10 +300,13 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
     try:
         for first in range(0, job_pixel.size, n):
             count = min(n, job_pixel.size - first)
-            pixels = job_pixel[first:first + count]
+            pixels = job_pixel[first : first + count]
             radiance, by_bounce = compiled(content, *batch(first))
-            film.add(pixels, np.asarray(radiance)[:count],
-                     None if by_bounce is None else np.asarray(by_bounce)[:count])
+            film.add(
+                pixels,
+                np.asarray(radiance)[:count],
+                None if by_bounce is None else np.asarray(by_bounce)[:count],
+            )
             progress.update(count)
     except KeyboardInterrupt:  # keep what is finished: the caller decides what to write
         complete = False
@@ -262,12 +320,20 @@ def render(scene: Scene, *, progress: AbstractProgressMeter | None = None,
         channels[name] = rgb[..., c]
     for name, values in {**film.bounce_channels(), **film.statistics()}.items():
         channels[name] = values.reshape(height, width)
-    meta = {"seed": settings.seed, "spp": spp, "max_depth": settings.max_depth,
-            "color": settings.color,
-            # straight lines integrate no ODE: the flat path tracer runs on jax whatever
-            # render.backend says (docs/backends.md)
-            "backend": "jax (flat path tracer: straight lines, no ODE)",
-            "render_seconds": elapsed,
-            "compile_seconds": compile_seconds, "paths": width * height * spp,
-            "version": version(), "width": width, "height": height, "complete": complete}
+    meta = {
+        "seed": settings.seed,
+        "spp": spp,
+        "max_depth": settings.max_depth,
+        "color": settings.color,
+        # straight lines integrate no ODE: the flat path tracer runs on jax whatever
+        # render.backend says (docs/backends.md)
+        "backend": "jax (flat path tracer: straight lines, no ODE)",
+        "render_seconds": elapsed,
+        "compile_seconds": compile_seconds,
+        "paths": width * height * spp,
+        "version": version(),
+        "width": width,
+        "height": height,
+        "complete": complete,
+    }
     return Image(channels=channels, metadata=meta)

@@ -70,8 +70,9 @@ BATCH_BEAMS = 1 << 14
 
 
 def _direction(theta, phi):
-    return jnp.stack([jnp.sin(theta) * jnp.cos(phi), jnp.sin(theta) * jnp.sin(phi),
-                      jnp.cos(theta)], axis=-1)
+    return jnp.stack(
+        [jnp.sin(theta) * jnp.cos(phi), jnp.sin(theta) * jnp.sin(phi), jnp.cos(theta)], axis=-1
+    )
 
 
 @jax.jit
@@ -92,12 +93,16 @@ def _disk_light(disk, x_up, p_down, camera_energy):
 def _camera_beams(camera, pixel_xy, radius_scale):
     beams = camera.beams(pixel_xy)
     energy = camera.frequency_ratio(pixel_xy)
-    return Beams(x_up=beams.x_up, p_down=beams.p_down, dx_up=beams.dx_up,
-                 dp_down=beams.dp_down, pixel_radius=beams.pixel_radius * radius_scale), energy
+    return Beams(
+        x_up=beams.x_up,
+        p_down=beams.p_down,
+        dx_up=beams.dx_up,
+        dp_down=beams.dp_down,
+        pixel_radius=beams.pixel_radius * radius_scale,
+    ), energy
 
 
-_CHANNELS = ("sky.theta", "sky.phi", "beam.major", "beam.minor", "beam.angle",
-             "magnification")
+_CHANNELS = ("sky.theta", "sky.phi", "beam.major", "beam.minor", "beam.angle", "magnification")
 
 
 class _Paths:
@@ -121,8 +126,9 @@ class _Paths:
         parts = [p for p in parts if p.path.size]
         if not parts:
             return None
-        return _Paths(**{k: np.concatenate([getattr(p, k) for p in parts])
-                         for k in parts[0].__dict__})
+        return _Paths(
+            **{k: np.concatenate([getattr(p, k) for p in parts]) for k in parts[0].__dict__}
+        )
 
 
 def _trace_paths(scene, paths, stops, trace_settings, backend, nee=False):
@@ -131,9 +137,21 @@ def _trace_paths(scene, paths, stops, trace_settings, backend, nee=False):
     that leave a next-event vertex (``paths.mis``) are traced as beams (their deviation
     vectors give the NEE density of their direction) and stop on the whole equatorial plane
     (:func:`geodesic.rendering._connect.plane_stops`: their first crossing decides their class)."""
-    fields = ("x_up", "p_down", "status", "steps", "constraint", "dx_up", "dp_down",
-              "sky_theta", "sky_phi", "beam_major", "beam_minor", "beam_angle",
-              "magnification")
+    fields = (
+        "x_up",
+        "p_down",
+        "status",
+        "steps",
+        "constraint",
+        "dx_up",
+        "dp_down",
+        "sky_theta",
+        "sky_phi",
+        "beam_major",
+        "beam_minor",
+        "beam_angle",
+        "magnification",
+    )
     out = {}
     groups = [(paths.beam, stops, True), (~paths.beam & ~paths.mis, stops, False)]
     if nee:
@@ -143,29 +161,47 @@ def _trace_paths(scene, paths, stops, trace_settings, backend, nee=False):
         if rows.size == 0:
             continue
         part = paths.take(rows)
-        beams = Beams(x_up=part.x_up, p_down=part.p_down, dx_up=part.dx_up,
-                      dp_down=part.dp_down, pixel_radius=part.pixel_radius)
+        beams = Beams(
+            x_up=part.x_up,
+            p_down=part.p_down,
+            dx_up=part.dx_up,
+            dp_down=part.dp_down,
+            pixel_radius=part.pixel_radius,
+        )
         settings = dataclasses.replace(trace_settings, beams=is_beam)
-        if backend.name == "jax" and rows.size < trace_settings.slots and \
-                trace_settings.min_rays < trace_settings.slots:
+        if (
+            backend.name == "jax"
+            and rows.size < trace_settings.slots
+            and trace_settings.min_rays < trace_settings.slots
+        ):
             # jax compiles one program per padded batch shape below ``slots``: re-tracing
             # the few rays that go on padded (by repeats) to ``slots`` reuses one program
             # (not needed when the trace pads to ``min_rays`` itself: its padding rays cost
             # nothing, these repeats are traced in full)
             traced = np.resize(np.arange(rows.size), trace_settings.slots)
             beams = jax.tree_util.tree_map(lambda a: np.asarray(a)[traced], beams)
-        hits = to_numpy(trace_on(scene.spacetime, beams, group_stops, settings,
-                                 backend=backend))
+        hits = to_numpy(trace_on(scene.spacetime, beams, group_stops, settings, backend=backend))
         for name in fields:
-            value = np.asarray(getattr(hits, name))[:rows.size]
+            value = np.asarray(getattr(hits, name))[: rows.size]
             if name not in out:
                 out[name] = np.zeros((paths.path.size,) + value.shape[1:], value.dtype)
             out[name][rows] = value
     return out
 
 
-def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_settings,
-                 backend, pixel_index=None, sample_index=0, nee=None, emitters=None):
+def _shade_batch(
+    scene,
+    pixel_xy,
+    radius_scale,
+    footprint_scale,
+    stops,
+    trace_settings,
+    backend,
+    pixel_index=None,
+    sample_index=0,
+    nee=None,
+    emitters=None,
+):
     """Radiance (n, 3), the light per number of scatterings (n, max_depth + 1, 3), and the
     lensing-map channels (dict of (n,)) of the paths through ``pixel_xy``.
 
@@ -195,27 +231,49 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
     # (geodesic.rendering._spectral_paths)
     spectral = scene.spectral if settings.color == "spectral" else None
     n_channels = 3 if spectral is None else spectral.wavelengths
-    wavelengths = (np.zeros((n, 0)) if spectral is None else
-                   _spectral_paths.path_wavelengths(settings.seed, pixel_index,
-                                                    sample_index, n_channels))
+    wavelengths = (
+        np.zeros((n, 0))
+        if spectral is None
+        else _spectral_paths.path_wavelengths(settings.seed, pixel_index, sample_index, n_channels)
+    )
     radiance = np.zeros((n, n_channels))
     by_bounce = np.zeros((n, max_depth + 1, n_channels))
-    channels = {"status": np.full(n, float(Status.FAILED)), "redshift": np.ones(n),
-                "hit.r": np.zeros(n), "hit.phi": np.zeros(n), "hit.object": np.full(n, -1.0),
-                "steps": np.zeros(n), "constraint": np.zeros(n)}
+    channels = {
+        "status": np.full(n, float(Status.FAILED)),
+        "redshift": np.ones(n),
+        "hit.r": np.zeros(n),
+        "hit.phi": np.zeros(n),
+        "hit.object": np.full(n, -1.0),
+        "steps": np.zeros(n),
+        "constraint": np.zeros(n),
+    }
     channels.update({name: np.zeros(n) for name in _CHANNELS})
-    paths = _Paths(path=np.arange(n), x_up=beams.x_up, p_down=beams.p_down,
-                   dx_up=beams.dx_up, dp_down=beams.dp_down,
-                   pixel_radius=np.broadcast_to(beams.pixel_radius, (n,)).copy(),
-                   throughput=np.ones((n, n_channels)), camera_energy=np.asarray(camera_energy),
-                   wavelengths=wavelengths,
-                   depth=np.zeros(n, np.int64), crossings=np.zeros(n, np.int64),
-                   beam=np.ones(n, bool), mis=np.zeros(n, bool), bsdf_pdf=np.zeros(n),
-                   vertex_world=np.zeros((n, 3)), vertex_side=np.zeros((n, 3)),
-                   mis_emitter=np.zeros(n, bool), vertex_x=np.zeros((n, 4)),
-                   vertex_tetrad=np.zeros((n, 4, 4)), vertex_normal=np.zeros((n, 3)),
-                   vertex_frame_side=np.zeros((n, 3)), vertex_level=np.zeros(n),
-                   vertex_omega=np.zeros(n), vertex_wi=np.zeros((n, 3)))
+    paths = _Paths(
+        path=np.arange(n),
+        x_up=beams.x_up,
+        p_down=beams.p_down,
+        dx_up=beams.dx_up,
+        dp_down=beams.dp_down,
+        pixel_radius=np.broadcast_to(beams.pixel_radius, (n,)).copy(),
+        throughput=np.ones((n, n_channels)),
+        camera_energy=np.asarray(camera_energy),
+        wavelengths=wavelengths,
+        depth=np.zeros(n, np.int64),
+        crossings=np.zeros(n, np.int64),
+        beam=np.ones(n, bool),
+        mis=np.zeros(n, bool),
+        bsdf_pdf=np.zeros(n),
+        vertex_world=np.zeros((n, 3)),
+        vertex_side=np.zeros((n, 3)),
+        mis_emitter=np.zeros(n, bool),
+        vertex_x=np.zeros((n, 4)),
+        vertex_tetrad=np.zeros((n, 4, 4)),
+        vertex_normal=np.zeros((n, 3)),
+        vertex_frame_side=np.zeros((n, 3)),
+        vertex_level=np.zeros(n),
+        vertex_omega=np.zeros(n),
+        vertex_wi=np.zeros((n, 3)),
+    )
     first_emission = np.ones(n, bool)
 
     def add(rows, light):
@@ -229,37 +287,55 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
 
     first_segment = True  # the camera's beams: their first stop is the status channel
     while paths is not None:
-        hits = _trace_paths(scene, paths, stops, trace_settings, backend,
-                            nee is not None and scene.disk is not None)
+        hits = _trace_paths(
+            scene, paths, stops, trace_settings, backend, nee is not None and scene.disk is not None
+        )
         status = hits["status"]
         if first_segment:
-            channels["status"][paths.path] = np.where(status >= SHAPE_STATUS_BASE,
-                                                      float(Status.SURFACE), status)
+            channels["status"][paths.path] = np.where(
+                status >= SHAPE_STATUS_BASE, float(Status.SURFACE), status
+            )
         channels["steps"][paths.path] += hits["steps"]
-        channels["constraint"][paths.path] = np.maximum(channels["constraint"][paths.path],
-                                                        hits["constraint"])
+        channels["constraint"][paths.path] = np.maximum(
+            channels["constraint"][paths.path], hits["constraint"]
+        )
         going_on = []
 
         sky = np.flatnonzero(status == int(Status.SKY))
         if sky.size:
             filtered = paths.beam[sky] & bool(settings.beams)
-            footprint = (hits["sky_theta"][sky], hits["sky_phi"][sky],
-                         hits["beam_major"][sky] * footprint_scale,
-                         hits["beam_minor"][sky] * footprint_scale, hits["beam_angle"][sky],
-                         hits["magnification"][sky])
+            footprint = (
+                hits["sky_theta"][sky],
+                hits["sky_phi"][sky],
+                hits["beam_major"][sky] * footprint_scale,
+                hits["beam_minor"][sky] * footprint_scale,
+                hits["beam_angle"][sky],
+                hits["magnification"][sky],
+            )
             side_of = getattr(scene.spacetime, "side", None)  # a wormhole: two skies
-            lower = (np.zeros(sky.size, bool) if side_of is None
-                     else np.asarray(side_of(hits["x_up"][sky])) < 0)
+            lower = (
+                np.zeros(sky.size, bool)
+                if side_of is None
+                else np.asarray(side_of(hits["x_up"][sky])) < 0
+            )
             light = np.zeros((sky.size, 3))
             lower_sky = scene.sky if scene.sky_lower is None else scene.sky_lower
             for rows, sky_there in ((~lower, scene.sky), (lower, lower_sky)):
                 if np.any(rows):
-                    light[rows] = padded_call(lambda f, *fp, s=sky_there: _sky_light(s, fp, f),
-                                            filtered[rows], *(a[rows] for a in footprint))
+                    light[rows] = padded_call(
+                        lambda f, *fp, s=sky_there: _sky_light(s, fp, f),
+                        filtered[rows],
+                        *(a[rows] for a in footprint),
+                    )
             if spectral is not None:  # the sky's spectrum, shifted from infinity
-                light = np.asarray(_spectral_paths.sky_light(
-                    spectral, paths.camera_energy[sky], -hits["p_down"][sky, 0],
-                    paths.wavelengths[sky]))
+                light = np.asarray(
+                    _spectral_paths.sky_light(
+                        spectral,
+                        paths.camera_energy[sky],
+                        -hits["p_down"][sky, 0],
+                        paths.wavelengths[sky],
+                    )
+                )
             if side_of is not None:  # and the camera's Doppler boost, as the table path
                 light = light * (paths.camera_energy[sky] ** 4)[:, None]
                 camera_lower = float(scene.camera.l) < 0
@@ -267,29 +343,47 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
                 channels["status"][paths.path[sky[far]]] = float(Status.FAR_SKY)
             add(sky, paths.throughput[sky] * light)
             camera = sky[paths.beam[sky]]  # the lensing map: the camera's own beams
-            for name, key in zip(_CHANNELS, ("sky_theta", "sky_phi", "beam_major",
-                                             "beam_minor", "beam_angle", "magnification")):
+            for name, key in zip(
+                _CHANNELS,
+                ("sky_theta", "sky_phi", "beam_major", "beam_minor", "beam_angle", "magnification"),
+            ):
                 channels[name][paths.path[camera]] = hits[key][camera]
 
         disk = np.flatnonzero(status == int(Status.DISK))
         if disk.size and scene.disk is not None:
-            rgb, alpha, g = padded_call(lambda *a: _disk_light(scene.disk, *a),
-                                      hits["x_up"][disk], hits["p_down"][disk],
-                                      paths.camera_energy[disk])
+            rgb, alpha, g = padded_call(
+                lambda *a: _disk_light(scene.disk, *a),
+                hits["x_up"][disk],
+                hits["p_down"][disk],
+                paths.camera_energy[disk],
+            )
             mis = disk[paths.mis[disk]]  # first crossings after an NEE vertex
             if mis.size:
                 on = on_disk(scene.disk, hits["x_up"][mis, 1])
-                weight = bsdf_hit_weight(scene, hits["x_up"][mis], hits["p_down"][mis],
-                                         hits["dx_up"][mis], paths.vertex_world[mis],
-                                         paths.vertex_side[mis], paths.bsdf_pdf[mis])
+                weight = bsdf_hit_weight(
+                    scene,
+                    hits["x_up"][mis],
+                    hits["p_down"][mis],
+                    hits["dx_up"][mis],
+                    paths.vertex_world[mis],
+                    paths.vertex_side[mis],
+                    paths.bsdf_pdf[mis],
+                )
                 factor = np.ones(disk.size)
                 factor[paths.mis[disk]] = np.where(on, weight, 1.0)
                 rgb = rgb * factor[:, None]
             add(disk, paths.throughput[disk] * rgb)
             on = on_disk(scene.disk, hits["x_up"][disk, 1])
             seen = disk[on]  # (NEE's whole-plane stops also report crossings off it)
-            _first_emission(channels, first_emission, paths.path[seen], g[on],
-                            hits["x_up"][seen, 1], hits["x_up"][seen, 3], -1)
+            _first_emission(
+                channels,
+                first_emission,
+                paths.path[seen],
+                g[on],
+                hits["x_up"][seen, 1],
+                hits["x_up"][seen, 3],
+                -1,
+            )
             # the transmitted part goes on from the crossing (just past the plane)
             through = paths.take(disk)
             through.throughput = through.throughput * (1.0 - alpha)[:, None]
@@ -305,21 +399,39 @@ def _shade_batch(scene, pixel_xy, radius_scale, footprint_scale, stops, trace_se
             # past a crossing of the plane off the disk the ray is still the vertex's
             # BSDF sample (the emitter class's trace crosses there too), not past the disk
             through.mis_emitter = through.mis_emitter & ~on
-            keep = ((through.throughput.max(axis=1) > 1e-4)
-                    & (through.crossings <= settings.max_crossings))
+            keep = (through.throughput.max(axis=1) > 1e-4) & (
+                through.crossings <= settings.max_crossings
+            )
             going_on.append(through.take(np.flatnonzero(keep)))
 
         shape = np.flatnonzero(status >= SHAPE_STATUS_BASE)
         if shape.size:
-            going_on.append(_scatter_paths(scene, paths, hits, shape, max_depth, add,
-                                           channels, first_emission, pixel_index,
-                                           sample_index, nee, add_next, stops,
-                                           trace_settings, backend, emitters))
+            going_on.append(
+                _scatter_paths(
+                    scene,
+                    paths,
+                    hits,
+                    shape,
+                    max_depth,
+                    add,
+                    channels,
+                    first_emission,
+                    pixel_index,
+                    sample_index,
+                    nee,
+                    add_next,
+                    stops,
+                    trace_settings,
+                    backend,
+                    emitters,
+                )
+            )
         paths = _Paths.concat(going_on)
         first_segment = False
     if spectral is not None:  # the film: camera-frame spectra to Rec.709
-        radiance, by_bounce = (np.asarray(a) for a in _spectral_paths.film(
-            wavelengths, radiance, by_bounce))
+        radiance, by_bounce = (
+            np.asarray(a) for a in _spectral_paths.film(wavelengths, radiance, by_bounce)
+        )
     return radiance, by_bounce, channels
 
 
@@ -334,9 +446,24 @@ def _first_emission(channels, first_emission, path, g, r, phi, obj):
     first_emission[rows] = False
 
 
-def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emission,
-                   pixel_index, sample_index, nee=None, add_next=None, stops=None,
-                   trace_settings=None, backend=None, emitters=None):
+def _scatter_paths(
+    scene,
+    paths,
+    hits,
+    rows,
+    max_depth,
+    add,
+    channels,
+    first_emission,
+    pixel_index,
+    sample_index,
+    nee=None,
+    add_next=None,
+    stops=None,
+    trace_settings=None,
+    backend=None,
+    emitters=None,
+):
     """The vertex of the rows ``rows`` that stopped on a shape: add their emission (and, with
     ``nee``, the disk light found by next-event estimation through ``add_next``), and the
     scattered paths that go on (a :class:`_Paths`)."""
@@ -347,52 +474,108 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     spectral = scene.spectral if settings.color == "spectral" else None
     extra = () if spectral is None else (paths.wavelengths[rows],)  # camera-frame nm
     out = padded_call(
-        lambda *a: scatter(scene.spacetime, scene.objects, np.uint32(settings.seed), *a[:10],
-                           max_depth=max_depth, rr_depth=settings.rr_depth, spectral=spectral,
-                           wavelengths=a[10] if extra else None),
-        hits["x_up"][rows], hits["p_down"][rows], object_index.astype(np.int32),
-        paths.throughput[rows], paths.camera_energy[rows], paths.depth[rows],
+        lambda *a: scatter(
+            scene.spacetime,
+            scene.objects,
+            np.uint32(settings.seed),
+            *a[:10],
+            max_depth=max_depth,
+            rr_depth=settings.rr_depth,
+            spectral=spectral,
+            wavelengths=a[10] if extra else None,
+        ),
+        hits["x_up"][rows],
+        hits["p_down"][rows],
+        object_index.astype(np.int32),
+        paths.throughput[rows],
+        paths.camera_energy[rows],
+        paths.depth[rows],
         pixel_index[paths.path[rows]].astype(np.uint32),
-        sample_index[paths.path[rows]].astype(np.uint32), dx_vertex,
-        paths.pixel_radius[rows] * TEXTURE_FOOTPRINT_SCALE, *extra)
+        sample_index[paths.path[rows]].astype(np.uint32),
+        dx_vertex,
+        paths.pixel_radius[rows] * TEXTURE_FOOTPRINT_SCALE,
+        *extra,
+    )
     if emitters is not None:  # MIS of BSDF samples that met an emitter in NEE's class
-        met = np.flatnonzero(paths.mis_emitter[rows]
-                             & (emitters.select[object_index] > 0))
+        met = np.flatnonzero(paths.mis_emitter[rows] & (emitters.select[object_index] > 0))
         if met.size:
             at = rows[met]
-            vertex = {"x_up": paths.vertex_x[at], "tetrad": paths.vertex_tetrad[at],
-                      "normal": paths.vertex_normal[at], "side": paths.vertex_frame_side[at],
-                      "level": paths.vertex_level[at], "omega": paths.vertex_omega[at]}
-            weight = emitter_hit_weight(scene, emitters, stops, trace_settings, backend,
-                                        vertex, paths.vertex_wi[at], paths.bsdf_pdf[at],
-                                        object_index[met], out["world"][met],
-                                        out["world_normal"][met])
+            vertex = {
+                "x_up": paths.vertex_x[at],
+                "tetrad": paths.vertex_tetrad[at],
+                "normal": paths.vertex_normal[at],
+                "side": paths.vertex_frame_side[at],
+                "level": paths.vertex_level[at],
+                "omega": paths.vertex_omega[at],
+            }
+            weight = emitter_hit_weight(
+                scene,
+                emitters,
+                stops,
+                trace_settings,
+                backend,
+                vertex,
+                paths.vertex_wi[at],
+                paths.bsdf_pdf[at],
+                object_index[met],
+                out["world"][met],
+                out["world_normal"][met],
+            )
             out["emitted"][met] *= weight[:, None]
     add(rows, out["emitted"])
-    _first_emission(channels, first_emission, paths.path[rows], out["redshift"],
-                    hits["x_up"][rows, 1], hits["x_up"][rows, 3], object_index)
+    _first_emission(
+        channels,
+        first_emission,
+        paths.path[rows],
+        out["redshift"],
+        hits["x_up"][rows, 1],
+        hits["x_up"][rows, 3],
+        object_index,
+    )
     eligible = np.zeros(rows.size, bool)
     if nee is not None:
-        eligible = (nee_capable(scene.objects)[object_index] & (paths.depth[rows] < max_depth)
-                    & (out["redshift"] > 0))
+        eligible = (
+            nee_capable(scene.objects)[object_index]
+            & (paths.depth[rows] < max_depth)
+            & (out["redshift"] > 0)
+        )
         at = np.flatnonzero(eligible)
         if at.size:
-            vertex = {name: out[name][at] for name in ("tetrad", "normal", "wo", "level",
-                                                        "omega", "world", "world_normal",
-                                                        "redshift")}
-            vertex.update(x_up=hits["x_up"][rows[at]], p_down=hits["p_down"][rows[at]],
-                          object_index=object_index[at], dx_up=dx_vertex[at],
-                          footprint_radius=paths.pixel_radius[rows[at]]
-                          * TEXTURE_FOOTPRINT_SCALE,
-                          throughput=paths.throughput[rows[at]], depth=paths.depth[rows[at]],
-                          pixel_index=pixel_index[paths.path[rows[at]]],
-                          sample_index=sample_index[paths.path[rows[at]]])
+            vertex = {
+                name: out[name][at]
+                for name in (
+                    "tetrad",
+                    "normal",
+                    "wo",
+                    "level",
+                    "omega",
+                    "world",
+                    "world_normal",
+                    "redshift",
+                )
+            }
+            vertex.update(
+                x_up=hits["x_up"][rows[at]],
+                p_down=hits["p_down"][rows[at]],
+                object_index=object_index[at],
+                dx_up=dx_vertex[at],
+                footprint_radius=paths.pixel_radius[rows[at]] * TEXTURE_FOOTPRINT_SCALE,
+                throughput=paths.throughput[rows[at]],
+                depth=paths.depth[rows[at]],
+                pixel_index=pixel_index[paths.path[rows[at]]],
+                sample_index=sample_index[paths.path[rows[at]]],
+            )
             if scene.disk is not None:
-                add_next(rows[at], disk_next_event(scene, stops, trace_settings, backend,
-                                                   vertex, nee))
+                add_next(
+                    rows[at], disk_next_event(scene, stops, trace_settings, backend, vertex, nee)
+                )
             if emitters is not None:
-                add_next(rows[at], emitter_next_event(scene, emitters, stops, trace_settings,
-                                                      backend, vertex, nee))
+                add_next(
+                    rows[at],
+                    emitter_next_event(
+                        scene, emitters, stops, trace_settings, backend, vertex, nee
+                    ),
+                )
     alive = np.flatnonzero(out["alive"])
     scattered = paths.take(rows[alive])
     scattered.x_up = out["x_up"][alive]
@@ -411,19 +594,26 @@ def _scatter_paths(scene, paths, hits, rows, max_depth, add, channels, first_emi
     scattered.vertex_x = hits["x_up"][rows[alive]]
     for name in ("tetrad", "normal", "level", "omega", "wi"):
         setattr(scattered, "vertex_" + name, out[name][alive])
-    scattered.vertex_frame_side = side_normal(out["normal"][alive], out["normal"][alive],
-                                              out["wo"][alive])
+    scattered.vertex_frame_side = side_normal(
+        out["normal"][alive], out["normal"][alive], out["wo"][alive]
+    )
     scattered.bsdf_pdf = out["pdf"][alive]
     scattered.vertex_world = out["world"][alive]
-    scattered.vertex_side = side_normal(out["world_normal"][alive], out["normal"][alive],
-                                        out["wo"][alive])
+    scattered.vertex_side = side_normal(
+        out["world_normal"][alive], out["normal"][alive], out["wo"][alive]
+    )
     mis = np.flatnonzero(scattered.mis)
     if mis.size:
         at = alive[mis]
         x_new, p_new, dp, _, _ = padded_call(
-            lambda *a: launch_beams(scene.spacetime, *a), hits["x_up"][rows[at]],
-            out["tetrad"][at], out["normal"][at], out["level"][at], out["omega"][at],
-            out["wi"][at])
+            lambda *a: launch_beams(scene.spacetime, *a),
+            hits["x_up"][rows[at]],
+            out["tetrad"][at],
+            out["normal"][at],
+            out["level"][at],
+            out["omega"][at],
+            out["wi"][at],
+        )
         scattered.x_up[mis], scattered.p_down[mis], scattered.dp_down[mis] = x_new, p_new, dp
         scattered.pixel_radius[mis] = BEAM_RADIUS  # the polar-axis treatment's offset
     return scattered
@@ -442,11 +632,13 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     camera = scene.camera
     width, height, spp = int(camera.width), int(camera.height), settings.spp
     disk = scene.disk
-    stops = Stops(r_escape=settings.escape_radius,
-                  disk=None if disk is None else DiskStop(float(disk.inner_edge()),
-                                                          float(disk.outer_radius),
-                                                          terminal=True),
-                  shapes=tuple(obj.shape for obj in scene.objects))
+    stops = Stops(
+        r_escape=settings.escape_radius,
+        disk=None
+        if disk is None
+        else DiskStop(float(disk.inner_edge()), float(disk.outer_radius), terminal=True),
+        shapes=tuple(obj.shape for obj in scene.objects),
+    )
     # Mino-time Kerr flow at the tolerance that keeps sky directions within 1e-6 rad of a
     # tight reference, rays skimming the photon orbit aside (RENDER_TRACE_SETTINGS)
     trace_settings = RENDER_TRACE_SETTINGS if trace_settings is None else trace_settings
@@ -458,8 +650,13 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     film = SampleAccumulator(width * height, settings.max_depth if scene.objects else 0)
     lights = EmitterLights.build(scene.objects) if scene.objects else None
     emissive = lights is not None and bool(lights.emissive)
-    nee = (NeeStats() if getattr(settings, "light_sampling", "bsdf") == "nee"
-           and (disk is not None or emissive) and scene.objects else None)
+    nee = (
+        NeeStats()
+        if getattr(settings, "light_sampling", "bsdf") == "nee"
+        and (disk is not None or emissive)
+        and scene.objects
+        else None
+    )
     emitters = lights if nee is not None and emissive else None
     maps: dict[str, np.ndarray] = {}
     started, compiled_before = time.perf_counter(), _compile_clock.seconds()
@@ -467,11 +664,20 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     complete = True
     try:
         for first in range(0, order.size, BATCH_BEAMS):
-            pixels = order[first:first + BATCH_BEAMS]
+            pixels = order[first : first + BATCH_BEAMS]
             radiance, by_bounce, channels = _shade_batch(
-                scene, centres[first:first + BATCH_BEAMS], 1.0, footprint_scale, stops,
-                trace_settings, backend, pixel_index=pixels, sample_index=0, nee=nee,
-                emitters=emitters)
+                scene,
+                centres[first : first + BATCH_BEAMS],
+                1.0,
+                footprint_scale,
+                stops,
+                trace_settings,
+                backend,
+                pixel_index=pixels,
+                sample_index=0,
+                nee=nee,
+                emitters=emitters,
+            )
             for name, values in channels.items():
                 maps.setdefault(name, np.zeros(width * height))[pixels] = values
             progress.update(pixels.size)
@@ -489,9 +695,18 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
                 rows_sample = np.repeat(samples, pixels.size)
                 xy = jittered_positions(rows_pixel, rows_sample, settings.seed, width, spp)
                 radiance, by_bounce, _ = _shade_batch(
-                    scene, xy, 1.0 / math.sqrt(spp), footprint_scale, stops, trace_settings,
-                    backend, pixel_index=rows_pixel, sample_index=rows_sample, nee=nee,
-                    emitters=emitters)
+                    scene,
+                    xy,
+                    1.0 / math.sqrt(spp),
+                    footprint_scale,
+                    stops,
+                    trace_settings,
+                    backend,
+                    pixel_index=rows_pixel,
+                    sample_index=rows_sample,
+                    nee=nee,
+                    emitters=emitters,
+                )
                 for k in range(samples.size):  # sample by sample: the film's sum order
                     part = slice(k * pixels.size, (k + 1) * pixels.size)
                     film.add(pixels, radiance[part], by_bounce[part], unique=True)
@@ -506,15 +721,26 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
         maps.update(film.bounce_channels())
     elapsed = time.perf_counter() - started
     compile_seconds = _compile_clock.seconds() - compiled_before
-    meta = {"seed": settings.seed, "spp": spp, "backend": settings.backend,
-            "render_seconds": elapsed, "compile_seconds": compile_seconds,
-            "paths": width * height * spp, "version": version(), "width": width,
-            "height": height, "complete": complete}
+    meta = {
+        "seed": settings.seed,
+        "spp": spp,
+        "backend": settings.backend,
+        "render_seconds": elapsed,
+        "compile_seconds": compile_seconds,
+        "paths": width * height * spp,
+        "version": version(),
+        "width": width,
+        "height": height,
+        "complete": complete,
+    }
     if nee is not None:
-        meta.update(nee_connections=nee.connections, nee_failures=nee.failures,
-                    nee_unconverged=nee.unconverged, nee_occluded=nee.occluded,
-                    nee_newton_traces=nee.iterations,
-                    nee_emitter_connections=nee.emitter_connections,
-                    nee_emitter_found=nee.emitter_found)
+        meta.update(
+            nee_connections=nee.connections,
+            nee_failures=nee.failures,
+            nee_unconverged=nee.unconverged,
+            nee_occluded=nee.occluded,
+            nee_newton_traces=nee.iterations,
+            nee_emitter_connections=nee.emitter_connections,
+            nee_emitter_found=nee.emitter_found,
+        )
     return assemble_image(rgb, maps, width, height, meta)
-

@@ -86,7 +86,9 @@ CHUNK_AREA_BUDGET = BATCH_PIXELS * 0.02**2
 #: the general (reference) path's integrator: 8th order, tight tolerances (|H| < 1e-9)
 REFERENCE_TRACE = TraceSettings(
     integrator=IntegratorSettings(method="dop853", rtol=1e-12, atol=1e-14, max_steps=200_000),
-    beams=True, max_step_fraction=0.5)
+    beams=True,
+    max_step_fraction=0.5,
+)
 
 
 @pytree_dataclass
@@ -105,8 +107,14 @@ class MirroredSky(AbstractSky):
         return self.sky.incoming(direction * jnp.asarray([1.0, -1.0, 1.0]))
 
     def incoming_beam(self, theta, phi, major, minor, angle, magnification=None):
-        return self.sky.incoming_beam(theta, jnp.mod(-phi, 2.0 * math.pi), major, -minor,
-                                      jnp.mod(-angle, math.pi), magnification)
+        return self.sky.incoming_beam(
+            theta,
+            jnp.mod(-phi, 2.0 * math.pi),
+            major,
+            -minor,
+            jnp.mod(-angle, math.pi),
+            magnification,
+        )
 
 
 # ------------------------------------------------------------------------------- the table
@@ -134,8 +142,9 @@ def spherical_table_for(metric, camera):
         _TABLES[key] = table
     f64 = lambda v: jnp.asarray(v, jnp.float64)  # noqa: E731
     table = _TABLES[key]
-    return dataclasses.replace(table, camera_theta=f64(camera.theta),
-                               camera_phi=f64(camera.phi)), seconds
+    return dataclasses.replace(
+        table, camera_theta=f64(camera.theta), camera_phi=f64(camera.phi)
+    ), seconds
 
 
 # ------------------------------------------------------------------------------ fast path
@@ -154,12 +163,18 @@ def _fast_map(table, camera, pixel_xy, radius_scale):
     parity = jnp.where(orientation == 0, -1.0, -orientation)
     static_radius = g * radius * radius_scale
     status = jnp.where(hit.side == table.camera_side, float(Status.SKY), float(Status.FAR_SKY))
-    return {"side": hit.side, "status": status, "sky.theta": hit.theta,
-            "sky.phi": jnp.mod(hit.phi, 2.0 * math.pi), "direction": hit.direction,
-            "beam.major": hit.major * static_radius,
-            "beam.minor": parity * hit.minor * static_radius,
-            "beam.angle": jnp.mod(hit.angle, math.pi),
-            "magnification": hit.magnification / g**2, "redshift": g}
+    return {
+        "side": hit.side,
+        "status": status,
+        "sky.theta": hit.theta,
+        "sky.phi": jnp.mod(hit.phi, 2.0 * math.pi),
+        "direction": hit.direction,
+        "beam.major": hit.major * static_radius,
+        "beam.minor": parity * hit.minor * static_radius,
+        "beam.angle": jnp.mod(hit.angle, math.pi),
+        "magnification": hit.magnification / g**2,
+        "redshift": g,
+    }
 
 
 @functools.partial(jax.jit, static_argnames=("filtered",))
@@ -179,22 +194,31 @@ def _shade_side(sky, rows, maps, footprint_scale, filtered):
     order = np.argsort(major, kind="stable")
     minor = maps["beam.minor"][rows] * footprint_scale
     minor = np.sign(minor) * np.minimum(np.abs(minor), major)
-    fields = (maps["sky.theta"][rows], maps["sky.phi"][rows], major, minor,
-              maps["beam.angle"][rows], maps["magnification"][rows], maps["direction"][rows])
+    fields = (
+        maps["sky.theta"][rows],
+        maps["sky.phi"][rows],
+        major,
+        minor,
+        maps["beam.angle"][rows],
+        maps["magnification"][rows],
+        maps["direction"][rows],
+    )
     major_sorted = major[order] if filtered else np.zeros(rows.size)
     first = 0
     while first < rows.size:
         for chunk in CHUNK_SIZES:
-            if chunk == CHUNK_SIZES[-1] or chunk * major_sorted[
-                    min(first + chunk, rows.size) - 1] ** 2 <= CHUNK_AREA_BUDGET:
+            if (
+                chunk == CHUNK_SIZES[-1]
+                or chunk * major_sorted[min(first + chunk, rows.size) - 1] ** 2 <= CHUNK_AREA_BUDGET
+            ):
                 break
         # a short tail is padded to a power of two (>= 1024): few compiled shapes
         chunk = min(chunk, max(min(1024, chunk), 1 << max(rows.size - first - 1, 0).bit_length()))
-        pick = order[first:first + chunk]
+        pick = order[first : first + chunk]
         padded = np.resize(pick, chunk)
         args = [jnp.asarray(f[padded]) for f in fields]
         light = np.asarray(_sky_light(sky, *args, filtered=bool(filtered)))
-        out[pick] = light[:pick.size]
+        out[pick] = light[: pick.size]
         first += pick.size
     return out
 
@@ -229,8 +253,9 @@ def _camera_beams(camera, pixel_xy, radius_scale):
 
 
 def _unit_direction(theta, phi):
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)],
-                    axis=-1)
+    return np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
 
 
 def _general_batch(scene, pixel_xy, radius_scale, backend, trace_settings):
@@ -242,16 +267,26 @@ def _general_batch(scene, pixel_xy, radius_scale, backend, trace_settings):
     escaped = status == int(Status.SKY)
     side = np.where(escaped, np.asarray(metric.side(jnp.asarray(hits.x_up))), 0.0)
     camera_side = 1.0 if float(scene.camera.l) >= 0 else -1.0
-    maps = {"sky.theta": hits.sky_theta, "sky.phi": hits.sky_phi,
-            "beam.major": hits.beam_major, "beam.minor": hits.beam_minor,
-            "beam.angle": hits.beam_angle, "magnification": hits.magnification}
-    maps = {name: np.where(escaped, np.asarray(v, dtype=np.float64), 0.0)
-            for name, v in maps.items()}
-    maps["direction"] = np.where(escaped[:, None],
-                                 _unit_direction(maps["sky.theta"], maps["sky.phi"]), 0.0)
+    maps = {
+        "sky.theta": hits.sky_theta,
+        "sky.phi": hits.sky_phi,
+        "beam.major": hits.beam_major,
+        "beam.minor": hits.beam_minor,
+        "beam.angle": hits.beam_angle,
+        "magnification": hits.magnification,
+    }
+    maps = {
+        name: np.where(escaped, np.asarray(v, dtype=np.float64), 0.0) for name, v in maps.items()
+    }
+    maps["direction"] = np.where(
+        escaped[:, None], _unit_direction(maps["sky.theta"], maps["sky.phi"]), 0.0
+    )
     maps["side"] = side
-    maps["status"] = np.where(escaped, np.where(side == camera_side, float(Status.SKY),
-                                                float(Status.FAR_SKY)), status.astype(float))
+    maps["status"] = np.where(
+        escaped,
+        np.where(side == camera_side, float(Status.SKY), float(Status.FAR_SKY)),
+        status.astype(float),
+    )
     maps["redshift"] = np.asarray(g)
     maps["steps"] = np.asarray(hits.steps, dtype=np.float64)
     maps["constraint"] = np.asarray(hits.constraint, dtype=np.float64)
@@ -259,8 +294,20 @@ def _general_batch(scene, pixel_xy, radius_scale, backend, trace_settings):
 
 
 # ------------------------------------------------------------------------------- the frame
-CHANNELS = ("status", "sky.theta", "sky.phi", "beam.major", "beam.minor", "beam.angle",
-            "magnification", "redshift", "hit.r", "hit.phi", "steps", "constraint")
+CHANNELS = (
+    "status",
+    "sky.theta",
+    "sky.phi",
+    "beam.major",
+    "beam.minor",
+    "beam.angle",
+    "magnification",
+    "redshift",
+    "hit.r",
+    "hit.phi",
+    "steps",
+    "constraint",
+)
 
 
 def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
@@ -299,7 +346,7 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
     complete = True
     try:
         for first in range(0, n_pixels, batch):
-            rows = index[first:first + batch]
+            rows = index[first : first + batch]
             maps = maps_of(centres[rows], 1.0)
             for name in CHANNELS:
                 if name in maps:
@@ -310,8 +357,11 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
                 continue
             for sample in range(spp):
                 xy = jittered_positions(rows, sample, settings.seed, width, spp)
-                film.add(rows, _radiance(scene, maps_of(xy, 1.0 / math.sqrt(spp)),
-                                         footprint_scale), unique=True)
+                film.add(
+                    rows,
+                    _radiance(scene, maps_of(xy, 1.0 / math.sqrt(spp)), footprint_scale),
+                    unique=True,
+                )
                 progress.update(rows.size)
     except KeyboardInterrupt:
         complete = False
@@ -321,8 +371,18 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
     channels.update(film.statistics())
     elapsed = time.perf_counter() - started
     compile_seconds = _compile_clock.seconds() - compiled_before
-    meta = {"seed": settings.seed, "spp": spp, "backend": settings.backend,
-            "render_seconds": elapsed, "compile_seconds": compile_seconds,
-            "table_seconds": table_seconds, "fast_path": fast, "paths": n_pixels * spp,
-            "version": version(), "width": width, "height": height, "complete": complete}
+    meta = {
+        "seed": settings.seed,
+        "spp": spp,
+        "backend": settings.backend,
+        "render_seconds": elapsed,
+        "compile_seconds": compile_seconds,
+        "table_seconds": table_seconds,
+        "fast_path": fast,
+        "paths": n_pixels * spp,
+        "version": version(),
+        "width": width,
+        "height": height,
+        "complete": complete,
+    }
     return assemble_image(rgb, channels, width, height, meta)

@@ -55,23 +55,34 @@ def vertex_setup(metric, objects, x_up, p_down, object_index, dx_up, footprint_r
     world_normal = normalize(select_rows(object_index, [s.normal for s in surface]))
     uv = select_rows(object_index, [s.uv for s in surface])
     level = select_rows(object_index, [obj.shape.level(world) for obj in objects])
-    omega = select_rows(object_index, [jnp.broadcast_to(jnp.asarray(obj.angular_velocity,
-                                                                    jnp.float64), (n,))
-                                       for obj in objects])
+    omega = select_rows(
+        object_index,
+        [jnp.broadcast_to(jnp.asarray(obj.angular_velocity, jnp.float64), (n,)) for obj in objects],
+    )
     tetrad, normal, wo_frame, energy = surface_frame(metric, x_up, p_down, world_normal, omega)
-    footprint = footprint_on_surface(metric, x_up, p_down, dx_up, world_normal) \
+    footprint = (
+        footprint_on_surface(metric, x_up, p_down, dx_up, world_normal)
         * footprint_radius[:, None, None]
+    )
 
     def uv_at(world_point):
-        return select_rows(object_index, [obj.shape.surface_at(world_point).uv
-                                          for obj in objects])
+        return select_rows(object_index, [obj.shape.surface_at(world_point).uv for obj in objects])
 
-    duv = jnp.stack([jax.jvp(uv_at, (world,), (footprint[:, k],))[1] for k in range(2)],
-                    axis=1)
+    duv = jnp.stack([jax.jvp(uv_at, (world,), (footprint[:, k],))[1] for k in range(2)], axis=1)
     bsdfs = [bsdf.at_surface(uv, duv) for bsdf in bsdfs]
-    return {"tetrad": tetrad, "normal": normal, "wo": wo_frame, "energy": energy,
-            "level": level, "omega": omega, "bsdfs": bsdfs, "material": material, "uv": uv,
-            "world": world, "world_normal": world_normal}
+    return {
+        "tetrad": tetrad,
+        "normal": normal,
+        "wo": wo_frame,
+        "energy": energy,
+        "level": level,
+        "omega": omega,
+        "bsdfs": bsdfs,
+        "material": material,
+        "uv": uv,
+        "world": world,
+        "world_normal": world_normal,
+    }
 
 
 def vertex_redshift(v, camera_energy):
@@ -84,9 +95,26 @@ def vertex_redshift(v, camera_energy):
 
 
 @functools.partial(jax.jit, static_argnames=("max_depth", "rr_depth"))
-def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camera_energy,
-            depth, pixel_index, sample_index, dx_up, footprint_radius, *, max_depth: int,
-            rr_depth: int, spectral=None, wavelengths=None):
+def scatter(
+    metric,
+    objects,
+    seed,
+    x_up,
+    p_down,
+    object_index,
+    throughput,
+    camera_energy,
+    depth,
+    pixel_index,
+    sample_index,
+    dx_up,
+    footprint_radius,
+    *,
+    max_depth: int,
+    rr_depth: int,
+    spectral=None,
+    wavelengths=None,
+):
     """One vertex for n rays that stopped on shape ``object_index`` (n,) at (``x_up``,
     ``p_down``) (n, 4) with path ``throughput`` (n, 3), ``camera_energy`` (n,) and
     ``depth`` (n,) scatterings so far; ``dx_up`` (n, 2, 4) the beam's deviation vectors at
@@ -121,28 +149,48 @@ def scatter(metric, objects, seed, x_up, p_down, object_index, throughput, camer
         local, factor = shifted(redshift, wavelengths)
         objects_here = spectral.resolve_objects(objects, local)
         bsdfs, _ = materials(objects_here)
-        light = throughput * factor * emitted(objects_here, object_index,
-                                              dot(normal, wo_frame),
-                                              channels=wavelengths.shape[-1])
+        light = (
+            throughput
+            * factor
+            * emitted(
+                objects_here, object_index, dot(normal, wo_frame), channels=wavelengths.shape[-1]
+            )
+        )
 
-    dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * depth)[:, None].astype(jnp.uint32) \
-        + jnp.arange(DIMS_PER_BOUNCE, dtype=jnp.uint32)[None, :]
+    dims = (FIRST_BOUNCE_DIM + DIMS_PER_BOUNCE * depth)[:, None].astype(jnp.uint32) + jnp.arange(
+        DIMS_PER_BOUNCE, dtype=jnp.uint32
+    )[None, :]
     u = _rng.uniform(seed, pixel_index[:, None], sample_index[:, None], dims)
     s_axis, t_axis = orthonormal_basis(normal)
     wo = to_local(wo_frame, s_axis, t_axis, normal)
     wi, weight, pdf, delta = sample_bsdf(bsdfs, material, wo, u[:, 3:6])
     wi_frame = normalize(to_world(wi, s_axis, t_axis, normal))
-    new_throughput, survives = russian_roulette(throughput * weight, depth + 1, rr_depth,
-                                                u[:, 6])
-    alive = ((depth < max_depth) & survives & (energy > 0)
-             & jnp.all(jnp.isfinite(new_throughput), axis=-1)
-             & jnp.any(new_throughput > 0, axis=-1))
+    new_throughput, survives = russian_roulette(throughput * weight, depth + 1, rr_depth, u[:, 6])
+    alive = (
+        (depth < max_depth)
+        & survives
+        & (energy > 0)
+        & jnp.all(jnp.isfinite(new_throughput), axis=-1)
+        & jnp.any(new_throughput > 0, axis=-1)
+    )
     x_next, p_next = leave_surface(metric, x_up, tetrad, normal, wi_frame, level, omega)
     alive = alive & jnp.all(jnp.isfinite(p_next), axis=-1)
-    return {"emitted": jnp.where(jnp.isfinite(light), light, 0.0),
-            "redshift": jnp.where(jnp.isfinite(redshift), redshift, 0.0),
-            "x_up": x_next, "p_down": p_next,
-            "throughput": jnp.where(alive[:, None], new_throughput, 0.0), "alive": alive,
-            "uv": uv, "world": world, "wi": wi_frame, "pdf": pdf, "delta": delta,
-            "tetrad": tetrad, "normal": normal, "wo": wo_frame, "level": level, "omega": omega,
-            "world_normal": v["world_normal"]}
+    return {
+        "emitted": jnp.where(jnp.isfinite(light), light, 0.0),
+        "redshift": jnp.where(jnp.isfinite(redshift), redshift, 0.0),
+        "x_up": x_next,
+        "p_down": p_next,
+        "throughput": jnp.where(alive[:, None], new_throughput, 0.0),
+        "alive": alive,
+        "uv": uv,
+        "world": world,
+        "wi": wi_frame,
+        "pdf": pdf,
+        "delta": delta,
+        "tetrad": tetrad,
+        "normal": normal,
+        "wo": wo_frame,
+        "level": level,
+        "omega": omega,
+        "world_normal": v["world_normal"],
+    }

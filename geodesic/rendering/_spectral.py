@@ -74,8 +74,7 @@ def xyz_to_rgb_matrix() -> np.ndarray:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         import colour
-    return np.asarray(colour.RGB_COLOURSPACES["ITU-R BT.709"].matrix_XYZ_to_RGB,
-                      dtype=np.float64)
+    return np.asarray(colour.RGB_COLOURSPACES["ITU-R BT.709"].matrix_XYZ_to_RGB, dtype=np.float64)
 
 
 @functools.lru_cache(maxsize=1)
@@ -98,8 +97,9 @@ def hero_wavelengths(u, count: int = HERO_WAVELENGTHS):
     cdf, pdf = jnp.asarray(cdf), jnp.asarray(pdf)
     bin_index = jnp.clip(jnp.searchsorted(cdf, v, side="right") - 1, 0, pdf.size - 1)
     offset = (v - cdf[bin_index]) / pdf[bin_index]
-    return jnp.minimum(LAMBDA_MIN + bin_index + jnp.clip(offset, 0.0, 1.0),
-                       jnp.nextafter(LAMBDA_MAX, LAMBDA_MIN))
+    return jnp.minimum(
+        LAMBDA_MIN + bin_index + jnp.clip(offset, 0.0, 1.0), jnp.nextafter(LAMBDA_MAX, LAMBDA_MIN)
+    )
 
 
 def wavelength_pdf(wavelengths):
@@ -117,8 +117,10 @@ def cmf(wavelengths):
     0 outside 360-830 nm."""
     nodes, values = cmf_table()
     wavelengths = jnp.asarray(wavelengths, dtype=jnp.float64)
-    return jnp.stack([jnp.interp(wavelengths, nodes, values[:, c], left=0.0, right=0.0)
-                      for c in range(3)], axis=-1)
+    return jnp.stack(
+        [jnp.interp(wavelengths, nodes, values[:, c], left=0.0, right=0.0) for c in range(3)],
+        axis=-1,
+    )
 
 
 def film_rgb(wavelengths, radiance):

@@ -41,8 +41,7 @@ def path_wavelengths(seed, pixel_index, sample_index, count: int) -> np.ndarray:
     (n,), sample ``sample_index``: the flat path tracer's (same RNG dimension and map)."""
     pixel_index = np.asarray(pixel_index, dtype=np.uint32)
     sample = np.full(pixel_index.shape, sample_index, dtype=np.uint32)
-    return np.asarray(_wavelengths(np.uint32(seed), pixel_index, sample,
-                                   np.zeros((1, count))))
+    return np.asarray(_wavelengths(np.uint32(seed), pixel_index, sample, np.zeros((1, count))))
 
 
 def shifted(g, wavelengths):
@@ -50,7 +49,7 @@ def shifted(g, wavelengths):
     g <= 0 or non-finite (no frame there) gives wavelength 0 and factor 0."""
     g = jnp.asarray(g, dtype=jnp.float64)
     g = jnp.where(jnp.isfinite(g) & (g > 0), g, 0.0)
-    return g[:, None] * wavelengths, (g ** 5)[:, None]
+    return g[:, None] * wavelengths, (g**5)[:, None]
 
 
 @jax.jit
@@ -66,5 +65,7 @@ def sky_light(spectral, camera_energy, energy, wavelengths):
 @jax.jit
 def film(wavelengths, radiance, by_bounce):
     """Rec.709 (n, 3) and (n, k, 3) of per-path spectral sums at camera-frame wavelengths."""
-    return (_spectral.film_rgb(wavelengths, radiance),
-            _spectral.film_rgb(wavelengths[:, None, :], by_bounce))
+    return (
+        _spectral.film_rgb(wavelengths, radiance),
+        _spectral.film_rgb(wavelengths[:, None, :], by_bounce),
+    )

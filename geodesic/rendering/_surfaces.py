@@ -34,6 +34,7 @@ from ._vec import dot, normalize
 
 def _world_jacobian(metric, x_up):
     """dX^k / dx^mu (n, 3, 4) of the world map at ``x_up`` (n, 4)."""
+
     def one(x):
         return world_position(metric, x[None, :])[0]
 
@@ -106,7 +107,9 @@ def footprint_on_surface(metric, x_up, p_down, dx_up, world_normal):
     velocity = jnp.einsum("nkm,nm->nk", jac, p_up)
     along = jnp.einsum("nkm,njm->njk", jac, dx_up)
     n_dot_v = dot(world_normal, velocity)
-    slide = jnp.einsum("njk,nk->nj", along, world_normal) / jnp.where(
-        jnp.abs(n_dot_v) > 1e-300, n_dot_v, 1.0)[:, None]
+    slide = (
+        jnp.einsum("njk,nk->nj", along, world_normal)
+        / jnp.where(jnp.abs(n_dot_v) > 1e-300, n_dot_v, 1.0)[:, None]
+    )
     onto = along - slide[:, :, None] * velocity[:, None, :]
     return jnp.where(jnp.isfinite(onto), onto, 0.0)

@@ -78,13 +78,21 @@ class StraightLines(AbstractTransport):
     objects: tuple[SceneObject, ...]
 
     def trace(self, origin, direction, t_min):
-        best_t, best_index, best_normal, best_uv = nearest_hit(self.objects, origin, direction,
-                                                               t_min)
+        best_t, best_index, best_normal, best_uv = nearest_hit(
+            self.objects, origin, direction, t_min
+        )
         found = jnp.isfinite(best_t)
         position = origin + jnp.where(found, best_t, 0.0)[:, None] * direction
         status = jnp.where(found, int(Status.SURFACE), int(Status.SKY)).astype(jnp.int32)
-        return Hits(t=best_t, object_index=best_index, position=position, normal=best_normal,
-                    uv=best_uv, direction=direction, status=status)
+        return Hits(
+            t=best_t,
+            object_index=best_index,
+            position=position,
+            normal=best_normal,
+            uv=best_uv,
+            direction=direction,
+            status=status,
+        )
 
     def occluded(self, origin, direction, distance, t_min):
         blocked = jnp.zeros(origin.shape[:1], dtype=bool)

@@ -41,8 +41,11 @@ def emitted(objects, object_index, cos_out, g=None, *, channels: int = 3):
     le = jnp.zeros((object_index.shape[0], channels))
     for i, obj in enumerate(objects):
         if obj.emitter is not None:
-            light = (obj.emitter.emitted(cos_out) if g is None
-                     else obj.emitter.emitted_shifted(cos_out, g))
+            light = (
+                obj.emitter.emitted(cos_out)
+                if g is None
+                else obj.emitter.emitted_shifted(cos_out, g)
+            )
             le = jnp.where((object_index == i)[:, None], light, le)
     return le
 
@@ -56,8 +59,9 @@ def sample_bsdf(bsdfs, material, wo, u):
     wi = select_rows(material, [s.wi for s in samples])
     weight = select_rows(material, [s.weight for s in samples])
     pdf = select_rows(material, [s.pdf for s in samples])
-    delta = select_rows(material, [jnp.broadcast_to(jnp.asarray(s.is_delta, bool), (n,))
-                                   for s in samples])
+    delta = select_rows(
+        material, [jnp.broadcast_to(jnp.asarray(s.is_delta, bool), (n,)) for s in samples]
+    )
     return wi, weight, pdf, delta
 
 
@@ -65,7 +69,8 @@ def russian_roulette(throughput, scatterings, rr_depth, u):
     """Russian roulette (unbiased) once ``scatterings`` (the path's count including this
     vertex) reaches ``rr_depth``: survival probability min(1, max channel of
     ``throughput``). Returns (the reweighted throughput, survives (n,) bool)."""
-    survive_p = jnp.where(scatterings >= rr_depth, jnp.minimum(1.0, jnp.max(throughput, axis=-1)),
-                          1.0)
+    survive_p = jnp.where(
+        scatterings >= rr_depth, jnp.minimum(1.0, jnp.max(throughput, axis=-1)), 1.0
+    )
     survives = u < survive_p
     return throughput / jnp.where(survive_p > 0, survive_p, 1.0)[:, None], survives

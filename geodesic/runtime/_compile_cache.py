@@ -56,6 +56,9 @@ def worker_environment() -> dict[str, str]:
     directory = jax.config.jax_compilation_cache_dir
     if not directory:
         return {}
-    return {"JAX_COMPILATION_CACHE_DIR": str(directory),
-            "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS":
-                str(jax.config.jax_persistent_cache_min_compile_time_secs)}
+    return {
+        "JAX_COMPILATION_CACHE_DIR": str(directory),
+        "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": str(
+            jax.config.jax_persistent_cache_min_compile_time_secs
+        ),
+    }

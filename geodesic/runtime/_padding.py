@@ -32,13 +32,12 @@ def padded_call(fn, *arrays):
     n = int(np.shape(arrays[0])[0])
     pieces = []
     for start in range(0, max(n, 1), MAX_ROWS):
-        part = [np.asarray(a)[start:start + MAX_ROWS] for a in arrays]
+        part = [np.asarray(a)[start : start + MAX_ROWS] for a in arrays]
         rows = int(part[0].shape[0])
         size = max(MIN_ROWS, 1 << max(rows - 1, 0).bit_length())
         out = fn(*(jnp.asarray(pad_with_first_row(a, size)) for a in part))
         # cut on the host: slicing the jax array would compile one program per row count
-        pieces.append(jax.tree_util.tree_map(lambda v, k=rows: np.array(np.asarray(v)[:k]),
-                                             out))
+        pieces.append(jax.tree_util.tree_map(lambda v, k=rows: np.array(np.asarray(v)[:k]), out))
     if len(pieces) == 1:
         return pieces[0]
     return jax.tree_util.tree_map(lambda *v: np.concatenate(v), *pieces)

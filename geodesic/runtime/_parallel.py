@@ -71,8 +71,15 @@ def run_in_threads(run, y0, span, threads: int, min_part: int, progress=None):
 
     part_progress = _summed_progress(progress, parts, n)
     with ThreadPoolExecutor(max_workers=parts) as pool:
-        futures = [pool.submit(run, y0[k * size:(k + 1) * size], span[k * size:(k + 1) * size],
-                               part_progress(k)) for k in range(parts)]
+        futures = [
+            pool.submit(
+                run,
+                y0[k * size : (k + 1) * size],
+                span[k * size : (k + 1) * size],
+                part_progress(k),
+            )
+            for k in range(parts)
+        ]
         results = [future.result() for future in futures]
     return jax.tree_util.tree_map(lambda *a: np.concatenate(a)[:n], *results)
 
@@ -110,7 +117,7 @@ def balanced_rows(span, parts: int) -> list[np.ndarray]:
     idle = np.flatnonzero(span == 0)
     rows, used = [], 0
     for run in (work[k::parts] for k in range(parts)):
-        fill = idle[used:used + size - run.size]
+        fill = idle[used : used + size - run.size]
         used += fill.size
         rows.append(np.concatenate([run, fill]))
     return rows
@@ -137,15 +144,18 @@ def run_in_processes(job, run, y0, span, workers: int, progress=None):
     try:
         pickle.dumps((function, args), protocol=pickle.HIGHEST_PROTOCOL)
     except Exception as exc:  # e.g. a LevelSet whose fn is a lambda
-        warnings.warn(f"tracing in threads, not processes: the job does not pickle ({exc})",
-                      RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"tracing in threads, not processes: the job does not pickle ({exc})",
+            RuntimeWarning,
+            stacklevel=3,
+        )
         return run_in_threads(run, y0, span, workers, 1, progress)
     rows = balanced_rows(span, workers)
     size = max(r.size for r in rows)
     inputs = []
     for r in rows:
         span_part = np.zeros(size)
-        span_part[:r.size] = span[r]
+        span_part[: r.size] = span[r]
         inputs.append((pad_with_first_row(y0[r], size), span_part))
     pool = _workers.shared_pool()
     try:
@@ -167,8 +177,9 @@ def run_in_processes(job, run, y0, span, workers: int, progress=None):
         traced here, whose compiles this process counts itself)"""
         y_part, span_part = inputs[k]
         try:
-            payload = pickle.dumps((function, args, y_part, span_part),
-                                   protocol=pickle.HIGHEST_PROTOCOL)
+            payload = pickle.dumps(
+                (function, args, y_part, span_part), protocol=pickle.HIGHEST_PROTOCOL
+            )
             return handed[k].run(payload, part_progress(k))
         except _workers.WorkerLost as exc:
             if cancelled.is_set():
@@ -195,8 +206,11 @@ def run_in_processes(job, run, y0, span, workers: int, progress=None):
         pool.release()
     executor.shutdown(wait=True)
     if problems:
-        warnings.warn("traced a part here instead of in a worker process: "
-                      + "; ".join(problems), RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            "traced a part here instead of in a worker process: " + "; ".join(problems),
+            RuntimeWarning,
+            stacklevel=3,
+        )
     for _, error in outcomes:
         if error is not None:
             raise error
@@ -209,7 +223,7 @@ def run_in_processes(job, run, y0, span, workers: int, progress=None):
         first = np.asarray(parts[0])
         out = np.empty((n,) + first.shape[1:], first.dtype)
         for r, part in zip(rows, parts):
-            out[r] = np.asarray(part)[:r.size]
+            out[r] = np.asarray(part)[: r.size]
         return out
 
     return jax.tree_util.tree_map(merge, *results)

@@ -93,15 +93,18 @@ class Worker:
         self.cpu = int(cpu)
         to_worker_read, to_worker_write = os.pipe()
         from_worker_read, from_worker_write = os.pipe()
-        env = dict(os.environ, NPROC="1", JAX_PLATFORMS="cpu", JAX_ENABLE_X64="1",
-                   **worker_environment())  # the parent's on-disk program cache, if any
-        code = _BOOTSTRAP.format(cpu=self.cpu, read_fd=to_worker_read,
-                                 write_fd=from_worker_write)
+        env = dict(
+            os.environ, NPROC="1", JAX_PLATFORMS="cpu", JAX_ENABLE_X64="1", **worker_environment()
+        )  # the parent's on-disk program cache, if any
+        code = _BOOTSTRAP.format(cpu=self.cpu, read_fd=to_worker_read, write_fd=from_worker_write)
         try:
             self.process = subprocess.Popen(
-                [sys.executable, "-c", code, json.dumps(sys.path)], env=env,
-                pass_fds=(to_worker_read, from_worker_write), stdin=subprocess.DEVNULL,
-                stdout=sys.__stderr__.fileno() if sys.__stderr__ else subprocess.DEVNULL)
+                [sys.executable, "-c", code, json.dumps(sys.path)],
+                env=env,
+                pass_fds=(to_worker_read, from_worker_write),
+                stdin=subprocess.DEVNULL,
+                stdout=sys.__stderr__.fileno() if sys.__stderr__ else subprocess.DEVNULL,
+            )
         except BaseException:
             for fd in (to_worker_read, to_worker_write, from_worker_read, from_worker_write):
                 os.close(fd)
@@ -152,8 +155,10 @@ class Worker:
         except (OSError, EOFError, ValueError, pickle.UnpicklingError, struct.error) as exc:
             # ValueError: a stream closed under us
             self.broken = True
-            raise WorkerLost(f"worker {self.pid} lost ({type(exc).__name__}: {exc}; exit "
-                             f"code {self.process.poll()})") from exc
+            raise WorkerLost(
+                f"worker {self.pid} lost ({type(exc).__name__}: {exc}; exit "
+                f"code {self.process.poll()})"
+            ) from exc
 
     def close(self, kill: bool = False) -> None:
         """EOF to the worker (it exits), or SIGKILL; reap it and close the pipes."""

@@ -60,11 +60,16 @@ class BlinnPhong(AbstractBSDF):
     ```
     """
 
-    diffuse_reflectance: object = param((0.5, 0.5, 0.5), kind="rgb_or_texture",
-                                        doc="diffuse albedo kd, or a texture of it", min=0.0,
-                                        max=1.0)
-    specular_reflectance: object = param((0.2, 0.2, 0.2), kind="rgb",
-                                         doc="specular reflectance ks", min=0.0, max=1.0)
+    diffuse_reflectance: object = param(
+        (0.5, 0.5, 0.5),
+        kind="rgb_or_texture",
+        doc="diffuse albedo kd, or a texture of it",
+        min=0.0,
+        max=1.0,
+    )
+    specular_reflectance: object = param(
+        (0.2, 0.2, 0.2), kind="rgb", doc="specular reflectance ks", min=0.0, max=1.0
+    )
     exponent: object = param(30.0, kind="float", doc="Blinn-Phong exponent n", min=0.0)
 
     def _upper(self, wo, wi):

@@ -124,13 +124,22 @@ class Dichromatic(AbstractBSDF):
     ```
     """
 
-    body_reflectance: object = param((0.5, 0.5, 0.5), kind="rgb_or_texture",
-                                     doc="body colour rho, or a texture of it", min=0.0,
-                                     max=1.0)
-    roughness: object = param(0.1, kind="float", doc="GGX alpha of the interface",
-                              min=0.001, max=1.0)
-    ior: object = param(1.5, kind="float", doc="refractive index of the body under the "
-                        "interface (outside is 1)", min=1.0)
+    body_reflectance: object = param(
+        (0.5, 0.5, 0.5),
+        kind="rgb_or_texture",
+        doc="body colour rho, or a texture of it",
+        min=0.0,
+        max=1.0,
+    )
+    roughness: object = param(
+        0.1, kind="float", doc="GGX alpha of the interface", min=0.001, max=1.0
+    )
+    ior: object = param(
+        1.5,
+        kind="float",
+        doc="refractive index of the body under the interface (outside is 1)",
+        min=1.0,
+    )
 
     def _upper(self, wo, wi):
         sign = side_sign(wo)
@@ -169,8 +178,9 @@ class Dichromatic(AbstractBSDF):
         wo_up, wi_up = self._upper(wo, wi)
         p_spec = self._p_spec(jnp.interp(jnp.abs(wo[..., 2]), mu_nodes, e_nodes), batch)
         h = normalize(wo_up + wi_up)
-        pdf_spec = safe_divide(mf.ggx_g1(wo_up, self.roughness) * mf.ggx_d(h, self.roughness),
-                               4.0 * wo_up[..., 2])
+        pdf_spec = safe_divide(
+            mf.ggx_g1(wo_up, self.roughness) * mf.ggx_d(h, self.roughness), 4.0 * wo_up[..., 2]
+        )
         p = p_spec * pdf_spec + (1.0 - p_spec) * jnp.abs(wi[..., 2]) * INV_PI
         return jnp.where(same_side(wo, wi), p, 0.0)
 
@@ -194,5 +204,4 @@ class Dichromatic(AbstractBSDF):
         wi = flip_z(wi_up, sign)
         pdf = self._pdf(wo, wi, table)
         weight = self._eval(wo, wi, table) * safe_divide(jnp.abs(wi[..., 2]), pdf)[..., None]
-        return BSDFSample(wi=wi, weight=weight, pdf=pdf,
-                          is_delta=jnp.zeros(batch, dtype=bool))
+        return BSDFSample(wi=wi, weight=weight, pdf=pdf, is_delta=jnp.zeros(batch, dtype=bool))

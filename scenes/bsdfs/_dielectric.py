@@ -58,8 +58,9 @@ class Dielectric(AbstractBSDF):
 
     is_delta_only: ClassVar[bool] = True
 
-    int_ior: object = param(1.5, kind="float", doc="refractive index inside (normal points out)",
-                            min=1.0)
+    int_ior: object = param(
+        1.5, kind="float", doc="refractive index inside (normal points out)", min=1.0
+    )
     ext_ior: object = param(1.0, kind="float", doc="refractive index outside", min=1.0)
 
     def eval(self, wo, wi):
@@ -82,10 +83,17 @@ class Dielectric(AbstractBSDF):
         eta_t_over_o = jnp.where(cos_o >= 0.0, eta, 1.0 / eta)
         eta_t_over_o = jnp.broadcast_to(eta_t_over_o, batch)
         is_reflection = u[..., 0] < fresnel
-        wi = jnp.where(is_reflection[..., None], reflect_about_normal(wo),
-                       refract_about_normal(wo, eta_t_over_o, cos_t))
+        wi = jnp.where(
+            is_reflection[..., None],
+            reflect_about_normal(wo),
+            refract_about_normal(wo, eta_t_over_o, cos_t),
+        )
         scale = jnp.where(is_reflection, 1.0, 1.0 / (eta_t_over_o * eta_t_over_o))
         scale = jnp.where(cos_o != 0.0, scale, 0.0)
         weight = jnp.broadcast_to(scale[..., None], batch + (3,))
-        return BSDFSample(wi=wi, weight=weight, pdf=jnp.where(cos_o != 0.0, 1.0, 0.0),
-                          is_delta=jnp.ones(batch, dtype=bool))
+        return BSDFSample(
+            wi=wi,
+            weight=weight,
+            pdf=jnp.where(cos_o != 0.0, 1.0, 0.0),
+            is_delta=jnp.ones(batch, dtype=bool),
+        )

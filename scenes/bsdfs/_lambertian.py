@@ -39,9 +39,13 @@ class Lambertian(AbstractBSDF):
     eval / pdf / sample.
     """
 
-    reflectance: object = param((0.5, 0.5, 0.5), kind="rgb_or_texture",
-                                doc="albedo rho per channel, or a texture of it", min=0.0,
-                                max=1.0)
+    reflectance: object = param(
+        (0.5, 0.5, 0.5),
+        kind="rgb_or_texture",
+        doc="albedo rho per channel, or a texture of it",
+        min=0.0,
+        max=1.0,
+    )
 
     def eval(self, wo, wi):
         rho = rgb(self.reflectance, wo.shape[:-1])
@@ -54,5 +58,9 @@ class Lambertian(AbstractBSDF):
         wi = flip_z(square_to_cosine_hemisphere(u[..., :2]), side_sign(wo))
         ok = same_side(wo, wi)
         rho = rgb(self.reflectance, wo.shape[:-1])
-        return BSDFSample(wi=wi, weight=jnp.where(ok[..., None], rho, 0.0),
-                          pdf=self.pdf(wo, wi), is_delta=jnp.zeros(wo.shape[:-1], dtype=bool))
+        return BSDFSample(
+            wi=wi,
+            weight=jnp.where(ok[..., None], rho, 0.0),
+            pdf=self.pdf(wo, wi),
+            is_delta=jnp.zeros(wo.shape[:-1], dtype=bool),
+        )

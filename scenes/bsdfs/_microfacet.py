@@ -59,8 +59,9 @@ def specular_term(distribution, wo_up, wi_up, alpha):
     Fresnel factor is left to the caller). G2 is the height-correlated Smith term."""
     h = normalize(wo_up + wi_up)
     d = distribution_d(distribution, h, alpha)
-    g2 = mf.smith_g2(distribution_g1(distribution, wo_up, alpha),
-                     distribution_g1(distribution, wi_up, alpha))
+    g2 = mf.smith_g2(
+        distribution_g1(distribution, wo_up, alpha), distribution_g1(distribution, wi_up, alpha)
+    )
     value = safe_divide(d * g2, 4.0 * wo_up[..., 2] * wi_up[..., 2])
     return value, dot(wo_up, h)
 
@@ -109,15 +110,28 @@ class Microfacet(AbstractBSDF):
     ```
     """
 
-    distribution: str = param("ggx", kind="choice", doc="microfacet normal distribution",
-                              choices=("ggx", "beckmann"), static=True)
+    distribution: str = param(
+        "ggx",
+        kind="choice",
+        doc="microfacet normal distribution",
+        choices=("ggx", "beckmann"),
+        static=True,
+    )
     roughness: object = param(0.2, kind="float", doc="roughness alpha", min=0.001, max=1.0)
-    specular_reflectance: object = param((0.9, 0.9, 0.9), kind="rgb",
-                                         doc="Fresnel F0 at normal incidence (Schlick)",
-                                         min=0.0, max=1.0)
-    diffuse_reflectance: object = param((0.0, 0.0, 0.0), kind="rgb_or_texture",
-                                        doc="albedo of an added Lambertian term, or a texture "
-                                        "of it", min=0.0, max=1.0)
+    specular_reflectance: object = param(
+        (0.9, 0.9, 0.9),
+        kind="rgb",
+        doc="Fresnel F0 at normal incidence (Schlick)",
+        min=0.0,
+        max=1.0,
+    )
+    diffuse_reflectance: object = param(
+        (0.0, 0.0, 0.0),
+        kind="rgb_or_texture",
+        doc="albedo of an added Lambertian term, or a texture of it",
+        min=0.0,
+        max=1.0,
+    )
 
     def __post_init__(self):
         if self.distribution not in ("ggx", "beckmann"):
@@ -129,8 +143,9 @@ class Microfacet(AbstractBSDF):
 
     def _p_spec(self, wo_up):
         batch = wo_up.shape[:-1]
-        ws = jnp.mean(fresnel_schlick(wo_up[..., 2], rgb(self.specular_reflectance, batch)),
-                      axis=-1)
+        ws = jnp.mean(
+            fresnel_schlick(wo_up[..., 2], rgb(self.specular_reflectance, batch)), axis=-1
+        )
         wd = jnp.mean(rgb(self.diffuse_reflectance, batch), axis=-1)
         total = ws + wd
         return jnp.where(total > 0.0, ws / jnp.where(total > 0.0, total, 1.0), 1.0)
@@ -146,8 +161,10 @@ class Microfacet(AbstractBSDF):
     def pdf(self, wo, wi):
         wo_up, wi_up = self._upper(wo, wi)
         p_spec = self._p_spec(wo_up)
-        p = (p_spec * reflection_pdf(self.distribution, wo_up, wi_up, self.roughness)
-             + (1.0 - p_spec) * jnp.abs(wi[..., 2]) * INV_PI)
+        p = (
+            p_spec * reflection_pdf(self.distribution, wo_up, wi_up, self.roughness)
+            + (1.0 - p_spec) * jnp.abs(wi[..., 2]) * INV_PI
+        )
         return jnp.where(same_side(wo, wi), p, 0.0)
 
     def sample(self, wo, u):

@@ -86,8 +86,14 @@ def sample_ggx_visible_normal(wo, u, alpha):
     len2 = v_h[..., 0] ** 2 + v_h[..., 1] ** 2
     inv_len = jnp.where(len2 > 0.0, 1.0 / jnp.sqrt(jnp.where(len2 > 0.0, len2, 1.0)), 0.0)
     # at normal incidence any tangent does: take x
-    t1 = jnp.stack([jnp.where(len2 > 0.0, -v_h[..., 1] * inv_len, 1.0),
-                    v_h[..., 0] * inv_len, jnp.zeros_like(len2)], axis=-1)
+    t1 = jnp.stack(
+        [
+            jnp.where(len2 > 0.0, -v_h[..., 1] * inv_len, 1.0),
+            v_h[..., 0] * inv_len,
+            jnp.zeros_like(len2),
+        ],
+        axis=-1,
+    )
     t2 = jnp.cross(v_h, t1)
     r = jnp.sqrt(u[..., 0])
     phi = 2.0 * jnp.pi * u[..., 1]
@@ -97,8 +103,11 @@ def sample_ggx_visible_normal(wo, u, alpha):
     p2 = (1.0 - s) * jnp.sqrt(jnp.maximum(0.0, 1.0 - p1 * p1)) + s * p2
     p3 = jnp.sqrt(jnp.maximum(0.0, 1.0 - p1 * p1 - p2 * p2))
     n_h = p1[..., None] * t1 + p2[..., None] * t2 + p3[..., None] * v_h
-    return normalize(jnp.stack([alpha * n_h[..., 0], alpha * n_h[..., 1],
-                                jnp.maximum(n_h[..., 2], 0.0)], axis=-1))
+    return normalize(
+        jnp.stack(
+            [alpha * n_h[..., 0], alpha * n_h[..., 1], jnp.maximum(n_h[..., 2], 0.0)], axis=-1
+        )
+    )
 
 
 def sample_beckmann_normal(u, alpha):

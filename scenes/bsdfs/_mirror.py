@@ -36,8 +36,9 @@ class Mirror(AbstractBSDF):
 
     is_delta_only: ClassVar[bool] = True
 
-    reflectance: object = param((1.0, 1.0, 1.0), kind="rgb", doc="reflectance R per channel",
-                                min=0.0, max=1.0)
+    reflectance: object = param(
+        (1.0, 1.0, 1.0), kind="rgb", doc="reflectance R per channel", min=0.0, max=1.0
+    )
 
     def eval(self, wo, wi):
         return jnp.zeros(wo.shape[:-1] + (channels(self.reflectance),))
@@ -49,5 +50,9 @@ class Mirror(AbstractBSDF):
         batch = wo.shape[:-1]
         ok = wo[..., 2] != 0.0
         weight = jnp.where(ok[..., None], rgb(self.reflectance, batch), 0.0)
-        return BSDFSample(wi=reflect_about_normal(wo), weight=weight,
-                          pdf=jnp.where(ok, 1.0, 0.0), is_delta=jnp.ones(batch, dtype=bool))
+        return BSDFSample(
+            wi=reflect_about_normal(wo),
+            weight=weight,
+            pdf=jnp.where(ok, 1.0, 0.0),
+            is_delta=jnp.ones(batch, dtype=bool),
+        )

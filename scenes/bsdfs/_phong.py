@@ -57,12 +57,20 @@ class Phong(AbstractBSDF):
     ```
     """
 
-    diffuse_reflectance: object = param((0.5, 0.5, 0.5), kind="rgb_or_texture",
-                                        doc="diffuse albedo kd, or a texture of it", min=0.0,
-                                        max=1.0)
-    specular_reflectance: object = param((0.2, 0.2, 0.2), kind="rgb",
-                                         doc="specular albedo ks (kd + ks <= 1 conserves energy)",
-                                         min=0.0, max=1.0)
+    diffuse_reflectance: object = param(
+        (0.5, 0.5, 0.5),
+        kind="rgb_or_texture",
+        doc="diffuse albedo kd, or a texture of it",
+        min=0.0,
+        max=1.0,
+    )
+    specular_reflectance: object = param(
+        (0.2, 0.2, 0.2),
+        kind="rgb",
+        doc="specular albedo ks (kd + ks <= 1 conserves energy)",
+        min=0.0,
+        max=1.0,
+    )
     exponent: object = param(30.0, kind="float", doc="Phong exponent n", min=0.0)
 
     def _cos_alpha(self, wo, wi):
@@ -78,7 +86,8 @@ class Phong(AbstractBSDF):
 
     def sample(self, wo, u):
         def about_mirror(wo_up, u2):  # a cos^n lobe about the mirror direction
-            return rotate_to_axis(square_to_cosine_power(u2, self.exponent),
-                                  reflect_about_normal(wo_up))
+            return rotate_to_axis(
+                square_to_cosine_power(u2, self.exponent), reflect_about_normal(wo_up)
+            )
 
         return mixture_sample(self, wo, u, about_mirror)

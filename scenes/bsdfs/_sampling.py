@@ -26,8 +26,9 @@ def square_to_concentric_disk(u):
     a_safe = jnp.where(a == 0.0, 1.0, a)
     b_safe = jnp.where(b == 0.0, 1.0, b)
     r = jnp.where(use_a, a, b)
-    theta = jnp.where(use_a, (jnp.pi / 4.0) * (b / a_safe),
-                      jnp.pi / 2.0 - (jnp.pi / 4.0) * (a / b_safe))
+    theta = jnp.where(
+        use_a, (jnp.pi / 4.0) * (b / a_safe), jnp.pi / 2.0 - (jnp.pi / 4.0) * (a / b_safe)
+    )
     return jnp.stack([r * jnp.cos(theta), r * jnp.sin(theta)], axis=-1)
 
 
@@ -94,8 +95,10 @@ def rgb(value, batch_shape):
     (*batch_shape, 3). In spectral mode (scenes/_spectral_scene.py) the parameter holds its
     spectrum at each path's N wavelengths, (n, N), and keeps its N channels."""
     if callable(getattr(value, "lookup", None)):
-        raise TypeError(f"a textured parameter ({type(value).__name__}) has no value without "
-                        "a surface point: evaluate bsdf.at_surface(uv, duv) instead")
+        raise TypeError(
+            f"a textured parameter ({type(value).__name__}) has no value without "
+            "a surface point: evaluate bsdf.at_surface(uv, duv) instead"
+        )
     value = jnp.asarray(value, dtype=jnp.float64)
     return jnp.broadcast_to(value, tuple(batch_shape) + (channels(value),))
 
@@ -135,5 +138,4 @@ def finish_sample(bsdf, wo, wi):
     pdf = bsdf.pdf(wo, wi)
     f = bsdf.eval(wo, wi)
     weight = f * safe_divide(jnp.abs(wi[..., 2]), pdf)[..., None]
-    return BSDFSample(wi=wi, weight=weight, pdf=pdf,
-                      is_delta=jnp.zeros(wo.shape[:-1], dtype=bool))
+    return BSDFSample(wi=wi, weight=weight, pdf=pdf, is_delta=jnp.zeros(wo.shape[:-1], dtype=bool))

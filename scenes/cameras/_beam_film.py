@@ -17,18 +17,32 @@ from .._registry import param
 
 
 def up_param():
-    return param((0.0, -1.0, 0.0), kind="vec3",
-                 doc="the direction that appears up, camera legs (default north)")
+    return param(
+        (0.0, -1.0, 0.0),
+        kind="vec3",
+        doc="the direction that appears up, camera legs (default north)",
+    )
 
 
 def projection_param():
-    return param("pinhole", kind="choice", choices=("pinhole", "equirectangular"),
-                 doc="pinhole perspective or full-sky equirectangular", static=True)
+    return param(
+        "pinhole",
+        kind="choice",
+        choices=("pinhole", "equirectangular"),
+        doc="pinhole perspective or full-sky equirectangular",
+        static=True,
+    )
 
 
 def fov_param():
-    return param(math.radians(60.0), kind="angle", unit="deg",
-                 doc="pinhole: horizontal field of view", min=1e-6, max=math.pi - 1e-6)
+    return param(
+        math.radians(60.0),
+        kind="angle",
+        unit="deg",
+        doc="pinhole: horizontal field of view",
+        min=1e-6,
+        max=math.pi - 1e-6,
+    )
 
 
 def size_param(default: int, axis: str):

@@ -71,11 +71,17 @@ FRAMES = ("static", "zamo", "circular-orbit")
 #: the metric charts of black holes (a horizon, a ZAMO frame)
 BLACK_HOLE_CHARTS = ("boyer_lindquist", "schwarzschild")
 #: the names of the position's elements in each setting, for messages
-AXES = {"flat": ("x", "y", "z"), "black_hole": ("r", "theta", "phi"),
-        "wormhole": ("l", "theta", "phi")}
+AXES = {
+    "flat": ("x", "y", "z"),
+    "black_hole": ("r", "theta", "phi"),
+    "wormhole": ("l", "theta", "phi"),
+}
 #: the frames each setting's camera supports (the first is the default)
-SUPPORTED_FRAMES = {"flat": ("static", "zamo"), "black_hole": ("zamo", "static", "circular-orbit"),
-                    "wormhole": ("static", "zamo")}
+SUPPORTED_FRAMES = {
+    "flat": ("static", "zamo"),
+    "black_hole": ("zamo", "static", "circular-orbit"),
+    "wormhole": ("static", "zamo"),
+}
 _DIRECTION_DEFAULT = (0.0, 0.0, 1.0)
 
 
@@ -91,7 +97,7 @@ class CameraSettingError(ValueError):
 
 
 def spacetime_setting(spacetime) -> str:
-    """"flat", "black_hole", "wormhole" or "other": which camera ``spacetime`` gets."""
+    """ "flat", "black_hole", "wormhole" or "other": which camera ``spacetime`` gets."""
     if spacetime is None or isinstance(spacetime, Minkowski):
         return "flat"
     if isinstance(spacetime, AbstractSphericalWormhole):
@@ -107,20 +113,34 @@ def _field_default(cls, name):
 
 def _defaults():
     """Today's defaults of each setting, from the concrete cameras."""
-    def curved(cls, first, frame):
-        return {"position": (_field_default(cls, first), _field_default(cls, "theta"),
-                             _field_default(cls, "phi")),
-                "frame": frame, "up": tuple(_field_default(cls, "up")),
-                "fov": _field_default(cls, "fov"), "width": _field_default(cls, "width"),
-                "height": _field_default(cls, "height")}
 
-    flat = {"position": tuple(_field_default(PinholeCamera, "position")), "frame": "static",
-            "up": tuple(_field_default(PinholeCamera, "up")),
-            "fov": _field_default(PinholeCamera, "fov"),
-            "width": _field_default(PinholeCamera, "width"),
-            "height": _field_default(PinholeCamera, "height")}
-    return {"flat": flat, "black_hole": curved(KerrCamera, "r", "zamo"),
-            "wormhole": curved(WormholeCamera, "l", "static")}
+    def curved(cls, first, frame):
+        return {
+            "position": (
+                _field_default(cls, first),
+                _field_default(cls, "theta"),
+                _field_default(cls, "phi"),
+            ),
+            "frame": frame,
+            "up": tuple(_field_default(cls, "up")),
+            "fov": _field_default(cls, "fov"),
+            "width": _field_default(cls, "width"),
+            "height": _field_default(cls, "height"),
+        }
+
+    flat = {
+        "position": tuple(_field_default(PinholeCamera, "position")),
+        "frame": "static",
+        "up": tuple(_field_default(PinholeCamera, "up")),
+        "fov": _field_default(PinholeCamera, "fov"),
+        "width": _field_default(PinholeCamera, "width"),
+        "height": _field_default(PinholeCamera, "height"),
+    }
+    return {
+        "flat": flat,
+        "black_hole": curved(KerrCamera, "r", "zamo"),
+        "wormhole": curved(WormholeCamera, "l", "static"),
+    }
 
 
 DEFAULTS = _defaults()
@@ -142,14 +162,24 @@ def _g(x) -> str:
 
 
 def _position_field():
-    return param(None, kind="coordinates", static=True,
-                 doc="the spacetime's chart: (r, theta, phi) near a black hole, (l, theta, "
-                 "phi) at a wormhole, [x, y, z] in flat space; angles as \"90 deg\" or radians")
+    return param(
+        None,
+        kind="coordinates",
+        static=True,
+        doc="the spacetime's chart: (r, theta, phi) near a black hole, (l, theta, "
+        "phi) at a wormhole, [x, y, z] in flat space; angles as \"90 deg\" or radians",
+    )
 
 
 def _fov_field():
-    return param(None, kind="angle", unit="deg", min=1e-6, max=math.pi - 1e-6,
-                 doc="horizontal field of view (default 40 deg flat, 60 deg curved)")
+    return param(
+        None,
+        kind="angle",
+        unit="deg",
+        min=1e-6,
+        max=math.pi - 1e-6,
+        doc="horizontal field of view (default 40 deg flat, 60 deg curved)",
+    )
 
 
 def _width_field():
@@ -157,8 +187,13 @@ def _width_field():
 
 
 def _height_field():
-    return param(None, kind="int", min=1, max=65536,
-                 doc="image height in pixels (default 256 flat, 128 curved)")
+    return param(
+        None,
+        kind="int",
+        min=1,
+        max=65536,
+        doc="image height in pixels (default 256 flat, 128 curved)",
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,25 +203,48 @@ class CameraSpec:
     projection = None  # the projection's name (the registered type); set by each subclass
 
     position: object = _position_field()
-    frame: object = param(None, kind="choice", choices=FRAMES, static=True,
-                          doc='the observer: "zamo", "static" or "circular-orbit" (default '
-                          '"zamo" near a black hole, else "static")')
-    speed: float = param(0.0, kind="float", min=0.0, max=MAX_SPEED,
-                         doc="boost relative to the frame (c); curved spacetimes")
-    direction: object = param(_DIRECTION_DEFAULT, kind="vec3", static=True,
-                              doc="direction of the boost, the frame's (r, theta, phi)-hat "
-                              "(wormhole: (l, theta, phi)-hat) legs")
-    look_at: object = param("center", kind="vec3_or_choice", choices=("center",), static=True,
-                            doc='"center" (the hole, the throat; flat: the origin), or a '
-                            "direction on the camera's legs (flat: a point [x, y, z])")
-    up: object = param(None, kind="vec3", static=True,
-                       doc="the direction that appears up: camera legs (default north, "
-                       "[0, -1, 0]); flat: a world direction (default [0, 1, 0])")
+    frame: object = param(
+        None,
+        kind="choice",
+        choices=FRAMES,
+        static=True,
+        doc='the observer: "zamo", "static" or "circular-orbit" (default '
+        '"zamo" near a black hole, else "static")',
+    )
+    speed: float = param(
+        0.0,
+        kind="float",
+        min=0.0,
+        max=MAX_SPEED,
+        doc="boost relative to the frame (c); curved spacetimes",
+    )
+    direction: object = param(
+        _DIRECTION_DEFAULT,
+        kind="vec3",
+        static=True,
+        doc="direction of the boost, the frame's (r, theta, phi)-hat "
+        "(wormhole: (l, theta, phi)-hat) legs",
+    )
+    look_at: object = param(
+        "center",
+        kind="vec3_or_choice",
+        choices=("center",),
+        static=True,
+        doc='"center" (the hole, the throat; flat: the origin), or a '
+        "direction on the camera's legs (flat: a point [x, y, z])",
+    )
+    up: object = param(
+        None,
+        kind="vec3",
+        static=True,
+        doc="the direction that appears up: camera legs (default north, "
+        "[0, -1, 0]); flat: a world direction (default [0, 1, 0])",
+    )
 
     #: the cells of the scene reference's default column for the defaults per spacetime
     default_texts = {
         "position": "[0, 0, 5] flat; [6.03, \"90 deg\", \"0 deg\"] black hole; [6.255, "
-                    "\"90 deg\", \"0 deg\"] wormhole",
+        "\"90 deg\", \"0 deg\"] wormhole",
         "frame": '"zamo" black hole, else "static"',
         "up": "[0, 1, 0] flat, [0, -1, 0] curved",
         "fov": '"40 deg" flat, "60 deg" curved',
@@ -229,8 +287,10 @@ class CameraSpec:
         space). Raises :class:`CameraSettingError` for a key that does not fit it."""
         setting = spacetime_setting(spacetime)
         if setting == "other":
-            raise CameraSettingError(("type",), reason=f"no camera is implemented for a "
-                                     f"{type(spacetime).__name__} spacetime yet")
+            raise CameraSettingError(
+                ("type",),
+                reason=f"no camera is implemented for a {type(spacetime).__name__} spacetime yet",
+            )
         values = self.resolved(spacetime)
         self._check_frame(setting, values)
         position = self._check_position(setting, values["position"])
@@ -243,39 +303,55 @@ class CameraSpec:
         frame = values["frame"]
         supported = SUPPORTED_FRAMES[setting]
         if frame not in supported:
-            where = "in flat space" if setting == "flat" else "at a wormhole (no gravity holds " \
-                "a camera on one)"
+            where = (
+                "in flat space"
+                if setting == "flat"
+                else "at a wormhole (no gravity holds a camera on one)"
+            )
             raise CameraSettingError(
-                ("frame",), expected=" or ".join(f'"{f}"' for f in supported),
-                reason=f'no circular orbit exists {where}: use frame = "{supported[0]}"')
-        changed = {"speed": float(values["speed"]) != 0.0,
-                   "direction": tuple(values["direction"]) != _DIRECTION_DEFAULT}
+                ("frame",),
+                expected=" or ".join(f'"{f}"' for f in supported),
+                reason=f'no circular orbit exists {where}: use frame = "{supported[0]}"',
+            )
+        changed = {
+            "speed": float(values["speed"]) != 0.0,
+            "direction": tuple(values["direction"]) != _DIRECTION_DEFAULT,
+        }
         for key in ("speed", "direction"):
             if not changed[key]:
                 continue
             if setting == "flat" and key == "speed":
                 raise CameraSettingError(
-                    ("speed",), expected="0 in flat space",
+                    ("speed",),
+                    expected="0 in flat space",
                     reason="a moving camera in flat space is not supported yet (the flat "
-                    "cameras have no boost): set speed = 0, or remove camera.speed")
+                    "cameras have no boost): set speed = 0, or remove camera.speed",
+                )
             if setting == "flat":
                 raise CameraSettingError(
-                    ("direction",), expected="its default [0, 0, 1] in flat space",
+                    ("direction",),
+                    expected="its default [0, 0, 1] in flat space",
                     reason="this value would be ignored: the flat cameras do not move; remove "
-                    "camera.direction")
+                    "camera.direction",
+                )
             if setting == "black_hole" and frame != "zamo":
                 raise CameraSettingError(
-                    (key,), expected=f'its default (camera.{key} applies to frame = "zamo" '
+                    (key,),
+                    expected=f'its default (camera.{key} applies to frame = "zamo" '
                     f'only (frame "{frame}" fixes the camera\'s velocity))',
                     reason=f'this value would be ignored: set frame = "zamo" to move the '
-                    f"camera, or remove camera.{key}")
+                    f"camera, or remove camera.{key}",
+                )
 
     def _check_position(self, setting, position):
         """The position as three floats, each element's unit checked against the chart."""
         axes = AXES[setting]
         if len(position) != 3:
-            raise CameraSettingError(("position",), expected=f"[{', '.join(axes)}]",
-                                     reason=f"{len(position)} elements, need 3")
+            raise CameraSettingError(
+                ("position",),
+                expected=f"[{', '.join(axes)}]",
+                reason=f"{len(position)} elements, need 3",
+            )
         dimensions = getattr(position, "dimensions", (None,) * 3)
         values = tuple(float(x) for x in position)
         chart = f"({', '.join(axes)})"
@@ -284,28 +360,33 @@ class CameraSpec:
                 continue
             if setting == "flat":
                 raise CameraSettingError(
-                    ("position", index), expected="a plain number (flat space: Cartesian "
-                    "[x, y, z] in scene units)",
+                    ("position", index),
+                    expected="a plain number (flat space: Cartesian [x, y, z] in scene units)",
                     reason=f"{describe_dimension(dimension)}: the position is [x, y, z] in "
                     "flat space; angles only near a black hole or a wormhole, (r or l, theta, "
-                    "phi)")
+                    "phi)",
+                )
             wanted = "length" if index == 0 else "angle"
             if dimension != wanted:
                 raise CameraSettingError(
-                    ("position", index), expected=f"{axes[index]}: a number or "
+                    ("position", index),
+                    expected=f"{axes[index]}: a number or "
                     + ("a length" if wanted == "length" else 'an angle like "90 deg"'),
                     reason=f"{describe_dimension(dimension)}, but element {index} of the "
-                    f"position {chart} is {axes[index]}")
+                    f"position {chart} is {axes[index]}",
+                )
         if setting != "flat":
             r_or_l, theta, _ = values
             if setting == "black_hole" and r_or_l < 0.0:
-                raise CameraSettingError(("position", 0), expected="r >= 0 M",
-                                         reason="a negative Boyer-Lindquist radius")
+                raise CameraSettingError(
+                    ("position", 0), expected="r >= 0 M", reason="a negative Boyer-Lindquist radius"
+                )
             if not 0.0 <= theta <= math.pi:
                 raise CameraSettingError(
-                    ("position", 1), expected="theta between 0 and 180 deg",
-                    reason=f"theta = {_g(math.degrees(theta))} deg is off the chart's polar "
-                    "range")
+                    ("position", 1),
+                    expected="theta between 0 and 180 deg",
+                    reason=f"theta = {_g(math.degrees(theta))} deg is off the chart's polar range",
+                )
         return values
 
     # ---------------------------------------------------------------------------- cameras
@@ -322,13 +403,17 @@ class CameraSpec:
         forward = np.subtract(target, position)
         if not np.any(forward):
             raise CameraSettingError(
-                ("look_at",), expected="a point other than the camera's position",
-                reason="the camera would look at itself: move look_at or the camera")
+                ("look_at",),
+                expected="a point other than the camera's position",
+                reason="the camera would look at itself: move look_at or the camera",
+            )
         up = np.asarray(values["up"], dtype=np.float64)
         if not np.any(np.cross(forward, up)):
             raise CameraSettingError(
-                ("up",), expected="a direction not parallel to the view (look_at - position)",
-                reason="up along the viewing direction leaves the image's right undefined")
+                ("up",),
+                expected="a direction not parallel to the view (look_at - position)",
+                reason="up along the viewing direction leaves the image's right undefined",
+            )
         common = dict(position=_vector(position), look_at=_vector(target), up=_vector(up))
         return self._flat_class(common, self._film(values), values)
 
@@ -338,24 +423,33 @@ class CameraSpec:
     def _curved_camera(self, setting, spacetime, values, position):
         if self.projection not in ("pinhole", "equirectangular"):
             raise CameraSettingError(
-                ("type",), expected='"pinhole" or "equirectangular" in a curved spacetime',
-                reason=f"{self.projection} in curved spacetime is not supported yet; use "
-                "pinhole")
+                ("type",),
+                expected='"pinhole" or "equirectangular" in a curved spacetime',
+                reason=f"{self.projection} in curved spacetime is not supported yet; use pinhole",
+            )
         look_at = values["look_at"]
         view = {"look_at": "center"}
         if not isinstance(look_at, str):
             if not np.any(np.asarray(look_at, dtype=np.float64)):
                 raise CameraSettingError(
-                    ("look_at",), expected='"center" or a non-zero direction on the camera\'s '
-                    "legs", reason="a zero vector is no direction")
+                    ("look_at",),
+                    expected='"center" or a non-zero direction on the camera\'s legs',
+                    reason="a zero vector is no direction",
+                )
             view = {"look_at": "direction", "look_direction": _vector(look_at)}
         cls = KerrCamera if setting == "black_hole" else WormholeCamera
         # a vector at the camera's default is passed as that default (the pytree the
         # per-spacetime camera types of old gave a table without it)
-        common = dict(theta=position[1], phi=position[2], speed=float(values["speed"]),
-                      direction=_vector_or_default(values["direction"], cls, "direction"),
-                      up=_vector_or_default(values["up"], cls, "up"),
-                      projection=self.projection, **view, **self._film(values))
+        common = dict(
+            theta=position[1],
+            phi=position[2],
+            speed=float(values["speed"]),
+            direction=_vector_or_default(values["direction"], cls, "direction"),
+            up=_vector_or_default(values["up"], cls, "up"),
+            projection=self.projection,
+            **view,
+            **self._film(values),
+        )
         if setting == "black_hole":
             camera = KerrCamera(r=position[0], frame=values["frame"], **common)
         else:
@@ -449,14 +543,20 @@ class ThinLensSpec(CameraSpec):
     fov: float = _fov_field()
     width: int = _width_field()
     height: int = _height_field()
-    aperture: float = param(0.0, kind="float", min=0.0,
-                            doc="lens radius (scene units); 0: a pinhole")
-    focus_distance: float = param(1.0, kind="float", min=1e-12,
-                                  doc="distance of the plane in focus from the lens")
+    aperture: float = param(
+        0.0, kind="float", min=0.0, doc="lens radius (scene units); 0: a pinhole"
+    )
+    focus_distance: float = param(
+        1.0, kind="float", min=1e-12, doc="distance of the plane in focus from the lens"
+    )
 
     def _flat_class(self, common, film, values):
-        return ThinLensCamera(**common, **film, aperture=float(values["aperture"]),
-                              focus_distance=float(values["focus_distance"]))
+        return ThinLensCamera(
+            **common,
+            **film,
+            aperture=float(values["aperture"]),
+            focus_distance=float(values["focus_distance"]),
+        )
 
 
 #: the keys of the old camera types, and what to write instead (unknown-key messages)
@@ -490,16 +590,30 @@ def old_spelling(table) -> str | None:
 
     projection = table.get("projection", "pinhole")
     projection = projection if projection in ("pinhole", "equirectangular") else "pinhole"
-    position = (f"[{text(first, _g(first_default))}, {text('theta', dump_value('90 deg'))}, "
-                f"{text('phi', dump_value('0 deg'))}]")
+    position = (
+        f"[{text(first, _g(first_default))}, {text('theta', dump_value('90 deg'))}, "
+        f"{text('phi', dump_value('0 deg'))}]"
+    )
     replaced = [key for key in (first, "theta", "phi", "projection") if key in table]
-    instead = (" instead of " + ", ".join(replaced[:-1]) + (" and " if len(replaced) > 1 else "")
-               + replaced[-1]) if replaced else ""
-    parts = [f'write type = "{projection}" (its projection) and position = {position} '
-             f"({first}, theta, phi){instead}"]
+    instead = (
+        (
+            " instead of "
+            + ", ".join(replaced[:-1])
+            + (" and " if len(replaced) > 1 else "")
+            + replaced[-1]
+        )
+        if replaced
+        else ""
+    )
+    parts = [
+        f'write type = "{projection}" (its projection) and position = {position} '
+        f"({first}, theta, phi){instead}"
+    ]
     if table.get("look_at") == "direction":
-        parts.append(f"look_at = {text('look_direction', '[-1.0, 0.0, 0.0]')} (the direction) "
-                     'instead of look_at = "direction" and look_direction')
+        parts.append(
+            f"look_at = {text('look_direction', '[-1.0, 0.0, 0.0]')} (the direction) "
+            'instead of look_at = "direction" and look_direction'
+        )
     elif "look_direction" in table:
         parts.append("remove look_direction")
     if "spin" in table:

@@ -101,9 +101,11 @@ def view_basis(forward, up):
     forward = normalize(forward)
     right = jnp.cross(forward, normalize(up))
     fallback = jnp.cross(forward, jnp.broadcast_to(jnp.asarray([0.0, 0.0, 1.0]), forward.shape))
-    fallback = jnp.where((dot(fallback, fallback) > 1e-12)[..., None], fallback,
-                         jnp.cross(forward, jnp.broadcast_to(jnp.asarray([1.0, 0.0, 0.0]),
-                                                             forward.shape)))
+    fallback = jnp.where(
+        (dot(fallback, fallback) > 1e-12)[..., None],
+        fallback,
+        jnp.cross(forward, jnp.broadcast_to(jnp.asarray([1.0, 0.0, 0.0]), forward.shape)),
+    )
     right = normalize(jnp.where((dot(right, right) > 1e-20)[..., None], right, fallback))
     return forward, right, jnp.cross(right, forward)
 

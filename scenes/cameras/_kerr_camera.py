@@ -117,22 +117,38 @@ class KerrCamera(BeamFilm, AbstractBeamCamera):
     """
 
     r: float = param(6.03, kind="float", doc="Boyer-Lindquist radius r (M)", min=0.0)
-    theta: float = param(math.pi / 2, kind="angle", unit="deg", doc="Boyer-Lindquist theta",
-                         min=0.0, max=math.pi)
+    theta: float = param(
+        math.pi / 2, kind="angle", unit="deg", doc="Boyer-Lindquist theta", min=0.0, max=math.pi
+    )
     phi: float = param(0.0, kind="angle", unit="deg", doc="Boyer-Lindquist phi")
-    spin: float = param(0.0, kind="float", doc="a/M of the hole (copy of [spacetime].spin)",
-                        min=0.0, max=1.0)
-    frame: str = param("zamo", kind="choice", choices=("zamo", "static", "circular-orbit"),
-                       doc="the camera's motion: FIDO (+ speed), static, or circular orbit",
-                       static=True)
-    speed: float = param(0.0, kind="float", doc="zamo frame: speed relative to the FIDO (c)",
-                         min=0.0, max=MAX_SPEED)
-    direction: object = param((0.0, 0.0, 1.0), kind="vec3",
-                              doc="zamo frame: direction of motion, FIDO (r, theta, phi)-hat")
-    look_at: str = param("center", kind="choice", choices=("center", "direction"),
-                         doc='"center" (the hole) or "direction" (look_direction)', static=True)
-    look_direction: object = param((-1.0, 0.0, 0.0), kind="vec3",
-                                   doc="forward direction, camera (r', theta', phi') legs")
+    spin: float = param(
+        0.0, kind="float", doc="a/M of the hole (copy of [spacetime].spin)", min=0.0, max=1.0
+    )
+    frame: str = param(
+        "zamo",
+        kind="choice",
+        choices=("zamo", "static", "circular-orbit"),
+        doc="the camera's motion: FIDO (+ speed), static, or circular orbit",
+        static=True,
+    )
+    speed: float = param(
+        0.0, kind="float", doc="zamo frame: speed relative to the FIDO (c)", min=0.0, max=MAX_SPEED
+    )
+    direction: object = param(
+        (0.0, 0.0, 1.0),
+        kind="vec3",
+        doc="zamo frame: direction of motion, FIDO (r, theta, phi)-hat",
+    )
+    look_at: str = param(
+        "center",
+        kind="choice",
+        choices=("center", "direction"),
+        doc='"center" (the hole) or "direction" (look_direction)',
+        static=True,
+    )
+    look_direction: object = param(
+        (-1.0, 0.0, 0.0), kind="vec3", doc="forward direction, camera (r', theta', phi') legs"
+    )
     up: object = up_param()
     projection: str = projection_param()
     fov: float = fov_param()
@@ -184,17 +200,20 @@ class KerrCamera(BeamFilm, AbstractBeamCamera):
         beta, b_hat = self.velocity()
         gamma = 1.0 / jnp.sqrt(1.0 - beta**2)
         v = beta * b_hat
-        return gamma * jnp.stack([
-            1.0 / jnp.maximum(q.alpha, 1e-300),
-            v[0] * jnp.sqrt(jnp.maximum(q.delta, 0.0)) / q.rho,
-            v[1] / q.rho,
-            q.omega / q.alpha + v[2] / jnp.maximum(q.varpi, 1e-300),  # finite on the axis
-        ])
+        return gamma * jnp.stack(
+            [
+                1.0 / jnp.maximum(q.alpha, 1e-300),
+                v[0] * jnp.sqrt(jnp.maximum(q.delta, 0.0)) / q.rho,
+                v[1] / q.rho,
+                q.omega / q.alpha + v[2] / jnp.maximum(q.varpi, 1e-300),  # finite on the axis
+            ]
+        )
 
     # --------------------------------------------------------------------- ray directions
     def _view(self):
-        forward = (jnp.asarray([-1.0, 0.0, 0.0]) if self.look_at == "center"
-                   else _f64(self.look_direction))
+        forward = (
+            jnp.asarray([-1.0, 0.0, 0.0]) if self.look_at == "center" else _f64(self.look_direction)
+        )
         return view_basis(forward, _f64(self.up))
 
     def camera_direction(self, pixel_xy):
@@ -210,8 +229,14 @@ class KerrCamera(BeamFilm, AbstractBeamCamera):
         triad_from_camera = dngr_camera_basis(self.velocity()[1])
         to_legs = lambda v: jnp.einsum("ij,...j->...i", triad_from_camera, v)  # noqa: E731
         zero = jnp.zeros_like(phi_cs)
-        t_theta = jnp.stack([jnp.cos(theta_cs) * jnp.cos(phi_cs),
-                             jnp.cos(theta_cs) * jnp.sin(phi_cs), -jnp.sin(theta_cs)], axis=-1)
+        t_theta = jnp.stack(
+            [
+                jnp.cos(theta_cs) * jnp.cos(phi_cs),
+                jnp.cos(theta_cs) * jnp.sin(phi_cs),
+                -jnp.sin(theta_cs),
+            ],
+            axis=-1,
+        )
         t_phi = jnp.stack([-jnp.sin(phi_cs), jnp.cos(phi_cs), zero], axis=-1)
         return to_legs(sky_direction(theta_cs, phi_cs)), to_legs(t_theta), to_legs(t_phi)
 
@@ -234,9 +259,15 @@ class KerrCamera(BeamFilm, AbstractBeamCamera):
         e_fido = self._fido_energy(n_fido)
         sqrt_delta = jnp.sqrt(jnp.maximum(q.delta, 1e-300))
         p_t = -jnp.ones_like(e_fido)
-        return jnp.stack([p_t, e_fido * q.rho / sqrt_delta * n_fido[..., 0],
-                          e_fido * q.rho * n_fido[..., 1],
-                          e_fido * q.varpi * n_fido[..., 2]], axis=-1)
+        return jnp.stack(
+            [
+                p_t,
+                e_fido * q.rho / sqrt_delta * n_fido[..., 0],
+                e_fido * q.rho * n_fido[..., 1],
+                e_fido * q.varpi * n_fido[..., 2],
+            ],
+            axis=-1,
+        )
 
     def _frequency_ratio_of(self, look):
         beta, b_hat = self.velocity()
@@ -252,8 +283,13 @@ class KerrCamera(BeamFilm, AbstractBeamCamera):
         p_down, dp_1 = jax.jvp(state, (look,), (t_1,))
         _, dp_2 = jax.jvp(state, (look,), (t_2,))
         dp_down = jnp.stack([dp_1, dp_2], axis=-2)
-        return Beams(x_up=x_up, p_down=p_down, dx_up=jnp.zeros_like(dp_down), dp_down=dp_down,
-                     pixel_radius=radius)
+        return Beams(
+            x_up=x_up,
+            p_down=p_down,
+            dx_up=jnp.zeros_like(dp_down),
+            dp_down=dp_down,
+            pixel_radius=radius,
+        )
 
     def beams(self, pixel_xy):
         """Primary beams through film positions ``pixel_xy`` (*b, 2) (pixels, x right, y down
@@ -266,8 +302,7 @@ class KerrCamera(BeamFilm, AbstractBeamCamera):
         """Beams for DNGR camera-sky angles (theta_cs, phi_cs) (*b,) (A.8, DNGR's basis), the
         deviation vectors along unit increases of theta_cs and of the angle sin(theta_cs) phi_cs."""
         look, t_theta, t_phi = self.camera_direction_from_sky_angles(theta_cs, phi_cs)
-        return self._beams_of(look, t_theta, t_phi, jnp.broadcast_to(_f64(radius),
-                                                                     look.shape[:-1]))
+        return self._beams_of(look, t_theta, t_phi, jnp.broadcast_to(_f64(radius), look.shape[:-1]))
 
     def frequency_ratio(self, pixel_xy):
         """DNGR (A.16): f_camera / f' (*b,), the camera-measured frequency over that emitted by
@@ -277,8 +312,7 @@ class KerrCamera(BeamFilm, AbstractBeamCamera):
 
     def frequency_ratio_from_sky_angles(self, theta_cs, phi_cs):
         """:meth:`frequency_ratio` for DNGR camera-sky angles (theta_cs, phi_cs)."""
-        return self._frequency_ratio_of(
-            self.camera_direction_from_sky_angles(theta_cs, phi_cs)[0])
+        return self._frequency_ratio_of(self.camera_direction_from_sky_angles(theta_cs, phi_cs)[0])
 
     def constants(self, pixel_xy):
         """DNGR (A.12): (b, q), each (*b,): b = p_phi (axial angular momentum over energy) and

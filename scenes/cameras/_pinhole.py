@@ -41,8 +41,14 @@ class PinholeCamera(AbstractCamera):
     position: object = param((0.0, 0.0, 5.0), kind="vec3", doc="the pinhole (world units)")
     look_at: object = param((0.0, 0.0, 0.0), kind="vec3", doc="the point seen at the image centre")
     up: object = param((0.0, 1.0, 0.0), kind="vec3", doc="the world direction that appears up")
-    fov: float = param(math.radians(40.0), kind="angle", unit="deg",
-                       doc="horizontal field of view", min=1e-6, max=math.pi - 1e-6)
+    fov: float = param(
+        math.radians(40.0),
+        kind="angle",
+        unit="deg",
+        doc="horizontal field of view",
+        min=1e-6,
+        max=math.pi - 1e-6,
+    )
     width: int = param(256, kind="int", doc="image width in pixels", min=1, max=65536)
     height: int = param(256, kind="int", doc="image height in pixels", min=1, max=65536)
 
@@ -63,8 +69,11 @@ class PinholeCamera(AbstractCamera):
         half_w, half_h = self._film_extent()
         ndc_x = 2.0 * pixel_xy[..., 0] / self.width - 1.0
         ndc_y = 1.0 - 2.0 * pixel_xy[..., 1] / self.height
-        direction = normalize(forward[None, :] + (ndc_x * half_w)[..., None] * right[None, :]
-                              + (ndc_y * half_h)[..., None] * true_up[None, :])
+        direction = normalize(
+            forward[None, :]
+            + (ndc_x * half_w)[..., None] * right[None, :]
+            + (ndc_y * half_h)[..., None] * true_up[None, :]
+        )
         origin = jnp.broadcast_to(position, direction.shape)
         return origin, direction
 

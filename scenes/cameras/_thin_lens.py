@@ -65,8 +65,14 @@ class ThinLensCamera(AbstractCamera):
 
     def pinhole(self) -> PinholeCamera:
         """The pinhole camera at the lens centre (the rays of ``aperture = 0``)."""
-        return PinholeCamera(position=self.position, look_at=self.look_at, up=self.up,
-                             fov=self.fov, width=self.width, height=self.height)
+        return PinholeCamera(
+            position=self.position,
+            look_at=self.look_at,
+            up=self.up,
+            fov=self.fov,
+            width=self.width,
+            height=self.height,
+        )
 
     def generate_rays(self, pixel_xy):
         """The rays through the lens centre: the pinhole camera's."""
@@ -81,8 +87,11 @@ class ThinLensCamera(AbstractCamera):
         disc = square_to_concentric_disk(jnp.asarray(lens_u, dtype=jnp.float64))
         radius = jnp.asarray(self.aperture, dtype=jnp.float64)
         lead = (1,) * (disc.ndim - 1) + (3,)
-        return (position.reshape(lead) + radius * disc[..., 0:1] * right.reshape(lead)
-                + radius * disc[..., 1:2] * true_up.reshape(lead))
+        return (
+            position.reshape(lead)
+            + radius * disc[..., 0:1] * right.reshape(lead)
+            + radius * disc[..., 1:2] * true_up.reshape(lead)
+        )
 
     def generate_lens_rays(self, pixel_xy, lens_u):
         """(origin, direction), each (*b, 3): the ray of film position ``pixel_xy`` (*b, 2)
@@ -96,5 +105,7 @@ class ThinLensCamera(AbstractCamera):
         in_focus = origin + direction * (focus / dot(direction, forward))[..., None]
         lens = self.lens_points(lens_u)
         thin = jnp.asarray(self.aperture, dtype=jnp.float64) > 0.0
-        return (jnp.where(thin, lens, origin),
-                jnp.where(thin, normalize(in_focus - lens), direction))
+        return (
+            jnp.where(thin, lens, origin),
+            jnp.where(thin, normalize(in_focus - lens), direction),
+        )

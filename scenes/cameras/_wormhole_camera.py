@@ -88,18 +88,26 @@ class WormholeCamera(BeamFilm, AbstractBeamCamera):
     """
 
     l: float = param(6.255, kind="float", doc="proper radial distance l (metric units, rho)")
-    theta: float = param(math.pi / 2, kind="angle", unit="deg", doc="polar angle theta",
-                         min=0.0, max=math.pi)
+    theta: float = param(
+        math.pi / 2, kind="angle", unit="deg", doc="polar angle theta", min=0.0, max=math.pi
+    )
     phi: float = param(0.0, kind="angle", unit="deg", doc="azimuth phi")
-    speed: float = param(0.0, kind="float", doc="speed relative to the static observer (c)",
-                         min=0.0, max=MAX_SPEED)
-    direction: object = param((0.0, 0.0, 1.0), kind="vec3",
-                              doc="direction of motion, static (l, theta, phi)-hat legs")
-    look_at: str = param("center", kind="choice", choices=("center", "direction"),
-                         doc='"center" (the throat) or "direction" (look_direction)',
-                         static=True)
-    look_direction: object = param((-1.0, 0.0, 0.0), kind="vec3",
-                                   doc="forward direction, camera (l, theta, phi)-hat legs")
+    speed: float = param(
+        0.0, kind="float", doc="speed relative to the static observer (c)", min=0.0, max=MAX_SPEED
+    )
+    direction: object = param(
+        (0.0, 0.0, 1.0), kind="vec3", doc="direction of motion, static (l, theta, phi)-hat legs"
+    )
+    look_at: str = param(
+        "center",
+        kind="choice",
+        choices=("center", "direction"),
+        doc='"center" (the throat) or "direction" (look_direction)',
+        static=True,
+    )
+    look_direction: object = param(
+        (-1.0, 0.0, 0.0), kind="vec3", doc="forward direction, camera (l, theta, phi)-hat legs"
+    )
     up: object = up_param()
     projection: str = projection_param()
     fov: float = fov_param()
@@ -127,8 +135,9 @@ class WormholeCamera(BeamFilm, AbstractBeamCamera):
         """(beta, b_hat): speed (clipped below 1) and unit direction (3,) in static legs."""
         d = _f64(self.direction)
         norm = jnp.sqrt(dot(d, d))
-        b_hat = jnp.where(norm > 0, d / jnp.where(norm > 0, norm, 1.0),
-                          jnp.asarray([0.0, 0.0, 1.0]))
+        b_hat = jnp.where(
+            norm > 0, d / jnp.where(norm > 0, norm, 1.0), jnp.asarray([0.0, 0.0, 1.0])
+        )
         return jnp.clip(_f64(self.speed), 0.0, MAX_SPEED), b_hat
 
     # --------------------------------------------------------------------- ray directions
@@ -171,8 +180,9 @@ class WormholeCamera(BeamFilm, AbstractBeamCamera):
         r = self._radius()
         sin_theta = jnp.sin(_f64(self.theta))
         p_t = -jnp.ones_like(n_static[..., 0])
-        return jnp.stack([p_t, n_static[..., 0], r * n_static[..., 1],
-                          r * sin_theta * n_static[..., 2]], axis=-1)
+        return jnp.stack(
+            [p_t, n_static[..., 0], r * n_static[..., 1], r * sin_theta * n_static[..., 2]], axis=-1
+        )
 
     def beams(self, pixel_xy):
         """Primary beams through film positions ``pixel_xy`` (*b, 2): x_up, p_down, deviation
@@ -186,8 +196,13 @@ class WormholeCamera(BeamFilm, AbstractBeamCamera):
         p_down, dp_1 = jax.jvp(state, (look,), (t_right,))
         _, dp_2 = jax.jvp(state, (look,), (t_up,))
         dp_down = jnp.stack([dp_1, dp_2], axis=-2)
-        return Beams(x_up=x_up, p_down=p_down, dx_up=jnp.zeros_like(dp_down), dp_down=dp_down,
-                     pixel_radius=self.pixel_radius(pixel_xy))
+        return Beams(
+            x_up=x_up,
+            p_down=p_down,
+            dx_up=jnp.zeros_like(dp_down),
+            dp_down=dp_down,
+            pixel_radius=self.pixel_radius(pixel_xy),
+        )
 
     def frequency_ratio(self, pixel_xy):
         """g = f_camera / f_static (*b,) (= f_camera / f_infinity: g_tt = -1)."""

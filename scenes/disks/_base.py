@@ -57,9 +57,15 @@ _EDGE_TOLERANCE = 1e-12
 def inner_radius_param():
     # number_or_choice: a plain TOML number (as the texture disk's docstring shows) or a
     # string; parse_inner_radius reads the strings ("isco", "6.5", "6 M") in from_params
-    return param("isco", kind="number_or_choice", choices=("isco",), min=0.0, static=True,
-                 doc='inner edge: "isco" (the prograde ISCO of the spacetime) or a number (M), '
-                     'never inside the ISCO')
+    return param(
+        "isco",
+        kind="number_or_choice",
+        choices=("isco",),
+        min=0.0,
+        static=True,
+        doc='inner edge: "isco" (the prograde ISCO of the spacetime) or a number (M), '
+        'never inside the ISCO',
+    )
 
 
 def outer_radius_param(default=20.0):
@@ -67,28 +73,44 @@ def outer_radius_param(default=20.0):
 
 
 def opacity_param():
-    return param(1.0, kind="float", min=0.0, max=1.0,
-                 doc="alpha: 0 transparent ... 1 opaque (rays continue through the rest)")
+    return param(
+        1.0,
+        kind="float",
+        min=0.0,
+        max=1.0,
+        doc="alpha: 0 transparent ... 1 opaque (rays continue through the rest)",
+    )
 
 
 def brightness_param():
-    return param(1.0, kind="float", min=0.0, doc="radiance scale (luminance of the rest-frame "
-                                                  "emission at its brightest)")
+    return param(
+        1.0,
+        kind="float",
+        min=0.0,
+        doc="radiance scale (luminance of the rest-frame emission at its brightest)",
+    )
 
 
 def doppler_color_param():
-    return param(False, kind="bool", static=True,
-                 doc="shift the colour temperature T -> g T")
+    return param(False, kind="bool", static=True, doc="shift the colour temperature T -> g T")
 
 
 def beaming_param():
-    return param(False, kind="bool", static=True,
-                 doc="scale the radiance by g^4 (bolometric intensity, I_nu/nu^3 invariant)")
+    return param(
+        False,
+        kind="bool",
+        static=True,
+        doc="scale the radiance by g^4 (bolometric intensity, I_nu/nu^3 invariant)",
+    )
 
 
 def gravitational_shift_param():
-    return param(True, kind="bool", static=True,
-                 doc="include the direction-independent part 1/u^t of g in the shifts")
+    return param(
+        True,
+        kind="bool",
+        static=True,
+        doc="include the direction-independent part 1/u^t of g in the shifts",
+    )
 
 
 #: the parameter rows every disk shares, for the plugins' docstring tables
@@ -151,8 +173,9 @@ def parse_inner_radius(value):
         try:
             number = float(text)
         except ValueError:
-            raise ValueError(f'inner_radius: expected "isco" or a number of M; got {value!r}'
-                             ) from None
+            raise ValueError(
+                f'inner_radius: expected "isco" or a number of M; got {value!r}'
+            ) from None
     elif isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f'inner_radius: expected "isco" or a number of M; got {value!r}')
     else:
@@ -182,22 +205,27 @@ class AbstractDisk(geodesic_base.AbstractDisk):
         disk = cls(**params)
         inner = disk.inner_radius
         if inner != "isco" and not float(disk.outer_radius) > float(inner):
-            raise ValueError(f"outer_radius ({disk.outer_radius}) must exceed inner_radius "
-                             f"({inner})")
+            raise ValueError(
+                f"outer_radius ({disk.outer_radius}) must exceed inner_radius ({inner})"
+            )
         return disk
 
     def for_spacetime(self, metric):
         """This disk around ``metric``'s hole: a copy with its ``spin`` (0 if it has none) and
         ``mass`` (1 if none). A numeric ``inner_radius`` inside that hole's ISCO is cut at
         the ISCO (no stable circular orbits inside it), with a warning saying so."""
-        disk = dataclasses.replace(self, spin=getattr(metric, "spin", 0.0),
-                                   mass=getattr(metric, "mass", 1.0))
+        disk = dataclasses.replace(
+            self, spin=getattr(metric, "spin", 0.0), mass=getattr(metric, "mass", 1.0)
+        )
         if disk.inner_radius != "isco":
             r_isco = float(isco_radius(float(disk.spin))) * float(disk.mass)
             if float(disk.inner_radius) < r_isco * (1.0 - _EDGE_TOLERANCE):
-                warnings.warn(f"disk inner_radius {float(disk.inner_radius):g} M is inside the "
-                              f"ISCO ({r_isco:.4g} M at spin {float(disk.spin):g}): the disk "
-                              f"starts at the ISCO", stacklevel=2)
+                warnings.warn(
+                    f"disk inner_radius {float(disk.inner_radius):g} M is inside the "
+                    f"ISCO ({r_isco:.4g} M at spin {float(disk.spin):g}): the disk "
+                    f"starts at the ISCO",
+                    stacklevel=2,
+                )
         return disk
 
     def inner_edge(self):

@@ -63,10 +63,12 @@ def keplerian_orbit(r, spin, mass=1.0) -> KeplerianOrbit:
     omega = jnp.where(finite_positive, 1.0 / (r32 + a), 0.0) / mass
     u_t_up = jnp.where(valid, (r32 + a) / denominator, 0.0)
     energy = jnp.where(valid, (r32 - 2.0 * sqrt_r + a) / denominator, 0.0)
-    angular_momentum = jnp.where(valid, (r_m**2 - 2.0 * a * sqrt_r + a**2) / denominator,
-                                 0.0) * mass
-    return KeplerianOrbit(omega=omega, u_t_up=u_t_up, energy=energy,
-                          angular_momentum=angular_momentum, valid=valid)
+    angular_momentum = (
+        jnp.where(valid, (r_m**2 - 2.0 * a * sqrt_r + a**2) / denominator, 0.0) * mass
+    )
+    return KeplerianOrbit(
+        omega=omega, u_t_up=u_t_up, energy=energy, angular_momentum=angular_momentum, valid=valid
+    )
 
 
 @jax.jit

@@ -42,8 +42,9 @@ class PageThorneDisk(_base.AbstractDisk):
     ```
     """
 
-    peak_temperature: object = param(6000.0, kind="temperature", min=0.0,
-                                     doc="effective temperature at the flux maximum (K)")
+    peak_temperature: object = param(
+        6000.0, kind="temperature", min=0.0, doc="effective temperature at the flux maximum (K)"
+    )
 
     def peak_flux(self):
         """F_max, the flux at its peak radius (units of Mdot / M^2)."""

@@ -39,8 +39,11 @@ _BISECTION_STEPS = 80
 def _roots(a):
     """The three roots x1 > x2 > x3 of x^3 - 3 x + 2 a (a in [0, 1])."""
     third = jnp.arccos(jnp.clip(a, -1.0, 1.0)) / 3.0
-    return (2.0 * jnp.cos(third - math.pi / 3.0), 2.0 * jnp.cos(third + math.pi / 3.0),
-            -2.0 * jnp.cos(third))
+    return (
+        2.0 * jnp.cos(third - math.pi / 3.0),
+        2.0 * jnp.cos(third + math.pi / 3.0),
+        -2.0 * jnp.cos(third),
+    )
 
 
 @jax.jit
@@ -61,8 +64,9 @@ def page_thorne_flux(r, spin, mass=1.0):
         denominator = x_i * (x_i - others[0]) * (x_i - others[1])
         # at a = 0, x2 = 0 and (x2 - a)^2 / x2 -> 0 (x2 ~ 2a/3); avoid 0/0 there
         small = jnp.abs(denominator) < 1e-300
-        coefficient = jnp.where(small, 0.0,
-                                3.0 * (x_i - a) ** 2 / jnp.where(small, 1.0, denominator))
+        coefficient = jnp.where(
+            small, 0.0, 3.0 * (x_i - a) ** 2 / jnp.where(small, 1.0, denominator)
+        )
         bracket = bracket - coefficient * jnp.log((x - x_i) / (x0 - x_i))
     flux = 3.0 / (8.0 * math.pi) * bracket / (x**4 * (x**3 - 3.0 * x + 2.0 * a)) / mass**2
     # rounding of x0^2 makes F a few 1e-16 negative at the ISCO itself

@@ -18,8 +18,14 @@ from . import _base
 #: linear Rec.709 paint colours of the procedural swatches (red, orange, yellow, green, cyan,
 #: blue, violet, white), each a clearly different hue at a mid luminance
 SWATCH_PALETTE = (
-    (0.80, 0.06, 0.04), (0.90, 0.35, 0.02), (0.85, 0.75, 0.05), (0.10, 0.60, 0.10),
-    (0.05, 0.60, 0.70), (0.08, 0.15, 0.85), (0.50, 0.10, 0.70), (0.85, 0.85, 0.85),
+    (0.80, 0.06, 0.04),
+    (0.90, 0.35, 0.02),
+    (0.85, 0.75, 0.05),
+    (0.10, 0.60, 0.10),
+    (0.05, 0.60, 0.70),
+    (0.08, 0.15, 0.85),
+    (0.50, 0.10, 0.70),
+    (0.85, 0.85, 0.85),
 )
 
 
@@ -71,8 +77,12 @@ class TextureDisk(_base.AbstractDisk):
     ```
     """
 
-    path: object = param(None, kind="path", static=True,
-                         doc="image on (phi, r): EXR, PNG or JPEG; none for the swatches")
+    path: object = param(
+        None,
+        kind="path",
+        static=True,
+        doc="image on (phi, r): EXR, PNG or JPEG; none for the swatches",
+    )
     rings: int = param(6, kind="int", min=1, static=True, doc="swatch rings")
     sectors: int = param(24, kind="int", min=1, static=True, doc="swatch sectors")
     #: linear Rec.709 texels (H, W, 3); from ``path`` or the swatches if not given
@@ -80,8 +90,11 @@ class TextureDisk(_base.AbstractDisk):
 
     def __post_init__(self):
         if self.texels is None:
-            texels = (swatch_texels(self.rings, self.sectors) if self.path is None
-                      else load_environment_image(self.path))
+            texels = (
+                swatch_texels(self.rings, self.sectors)
+                if self.path is None
+                else load_environment_image(self.path)
+            )
             object.__setattr__(self, "texels", jnp.asarray(texels, dtype=jnp.float64))
 
     def texture(self, r, phi):
@@ -95,8 +108,9 @@ class TextureDisk(_base.AbstractDisk):
         return bilinear_lookup(self.texels, u, v)
 
     def rest_frame(self, r, phi):
-        neutral = blackbody_rgb_fast(_base.NEUTRAL_TEMPERATURE_K, white_balance=True,
-                                     clip_negative=True)
+        neutral = blackbody_rgb_fast(
+            _base.NEUTRAL_TEMPERATURE_K, white_balance=True, clip_negative=True
+        )
         temperature_k = jnp.full(jnp.shape(r), _base.NEUTRAL_TEMPERATURE_K)
         texels = self.texture(r, phi)
         return texels / jnp.reshape(neutral, (1,) * (texels.ndim - 1) + (3,)), temperature_k

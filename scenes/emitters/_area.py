@@ -31,8 +31,9 @@ class AreaEmitter(AbstractEmitter):
     units (W sr^-1 m^-2 per channel, up to a constant).
     """
 
-    radiance: object = param((1.0, 1.0, 1.0), kind="radiance",
-                             doc="emitted radiance on the front side (linear Rec.709)")
+    radiance: object = param(
+        (1.0, 1.0, 1.0), kind="radiance", doc="emitted radiance on the front side (linear Rec.709)"
+    )
     two_sided: bool = param(False, kind="bool", doc="also emit from the back side", static=True)
 
     def emitted(self, cos_theta_out):

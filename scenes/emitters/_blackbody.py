@@ -52,14 +52,17 @@ class BlackbodyEmitter(AbstractEmitter):
         """scale x the luminance-1 blackbody colour where the front (or back) side faces."""
         emits = self._emits(cos_theta_out)
         rgb = jnp.asarray(self.scale, dtype=jnp.float64) * blackbody_rgb_fast(
-            jnp.asarray(self.temperature, dtype=jnp.float64), clip_negative=True)
+            jnp.asarray(self.temperature, dtype=jnp.float64), clip_negative=True
+        )
         return jnp.where(emits[..., None], jnp.broadcast_to(rgb, emits.shape + (3,)), 0.0)
 
     def emitted_shifted(self, cos_theta_out, g):
         """The colour a blackbody at g T shows, times the luminance ratio Y(g T) / Y(T)."""
         emits = self._emits(cos_theta_out)
-        temperature = jnp.broadcast_to(jnp.asarray(self.temperature, dtype=jnp.float64),
-                                       emits.shape)
+        temperature = jnp.broadcast_to(
+            jnp.asarray(self.temperature, dtype=jnp.float64), emits.shape
+        )
         rgb = jnp.asarray(self.scale, dtype=jnp.float64) * blackbody_rgb_shifted_fast(
-            temperature, g)
+            temperature, g
+        )
         return jnp.where(emits[..., None], rgb, 0.0)

@@ -28,8 +28,9 @@ def as_vec3(v, like):
 
 def _cross(a, b):
     # explicit components: cheaper to compile than jnp.cross for single 3-vectors
-    return jnp.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                      a[0] * b[1] - a[1] * b[0]])
+    return jnp.stack(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def inverse(world_from_object):
@@ -105,8 +106,9 @@ def object_z0_normal(world_from_object, flip_normals, shape):
     return jnp.broadcast_to((-1.0 if flip_normals else 1.0) * n, shape)
 
 
-def intersect_object_z0_region(world_from_object, flip_normals, origin, direction, t_min,
-                               inside, uv_of):
+def intersect_object_z0_region(
+    world_from_object, flip_normals, origin, direction, t_min, inside, uv_of
+):
     """The :class:`SurfaceHit` of a region of the object z = 0 plane (rectangle, disk).
 
     ``inside(p)`` (*b,) says which object-space crossings p (*b, 3) are on the shape and
@@ -116,9 +118,11 @@ def intersect_object_z0_region(world_from_object, flip_normals, origin, directio
     origin = jnp.asarray(origin, dtype=jnp.float64)
     t, p, crosses = intersect_object_z0(world_from_object, origin, direction, t_min)
     hit = crosses & inside(p)
-    normal = jnp.where(hit[..., None], object_z0_normal(world_from_object, flip_normals,
-                                                        origin.shape),
-                       miss_normal(origin.shape))
+    normal = jnp.where(
+        hit[..., None],
+        object_z0_normal(world_from_object, flip_normals, origin.shape),
+        miss_normal(origin.shape),
+    )
     uv = jnp.where(hit[..., None], jnp.clip(uv_of(p), 0.0, 1.0), 0.0)
     return SurfaceHit(t=jnp.where(hit, t, jnp.inf), normal=normal, uv=uv)
 
@@ -159,8 +163,9 @@ def object_z0_plane_coordinates(world_from_object, position):
     column is that unit normal instead of A e_z: the same as the object (x, y, 0) on the plane,
     but h is a true world distance and (u, v) do not depend on the object z scale or shear."""
     n = object_z0_normal(world_from_object, False, (3,))
-    frame = jnp.concatenate([world_from_object[:3, :2], n[:, None], world_from_object[:3, 3:]],
-                            axis=1)
+    frame = jnp.concatenate(
+        [world_from_object[:3, :2], n[:, None], world_from_object[:3, 3:]], axis=1
+    )
     frame = jnp.concatenate([frame, world_from_object[3:]], axis=0)
     q = apply_point(inverse(frame), jnp.asarray(position, dtype=jnp.float64))
     return q[..., 0], q[..., 1], q[..., 2]
@@ -189,6 +194,7 @@ def segment_distance(p, a, b):
     ((3,) each, distinct): to the nearest point a + s (b - a), s clipped to [0, 1]."""
     ab = b - a
     ap = p - jnp.broadcast_to(a, jnp.shape(p))
-    s = jnp.clip(jnp.sum(ap * jnp.broadcast_to(ab, jnp.shape(p)), axis=-1) / jnp.dot(ab, ab),
-                 0.0, 1.0)
+    s = jnp.clip(
+        jnp.sum(ap * jnp.broadcast_to(ab, jnp.shape(p)), axis=-1) / jnp.dot(ab, ab), 0.0, 1.0
+    )
     return length(ap - s[..., None] * jnp.broadcast_to(ab, jnp.shape(p)))

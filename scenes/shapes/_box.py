@@ -26,9 +26,13 @@ from ._affine import (
 
 def _face_areas(world_from_object):
     """World areas (3,) of one face normal to object axis k = 0, 1, 2: 4 |A e_i x A e_j|."""
-    return 4.0 * jnp.stack([plane_area_factor(world_from_object, 1, 2),
-                            plane_area_factor(world_from_object, 2, 0),
-                            plane_area_factor(world_from_object, 0, 1)])
+    return 4.0 * jnp.stack(
+        [
+            plane_area_factor(world_from_object, 1, 2),
+            plane_area_factor(world_from_object, 2, 0),
+            plane_area_factor(world_from_object, 0, 1),
+        ]
+    )
 
 
 @register("shape", "box")
@@ -60,8 +64,9 @@ class Box(AbstractShape):
     """
 
     to_world: object = param(IDENTITY, kind="transform", doc="world_from_object 4x4 matrix")
-    flip_normals: bool = param(False, kind="bool", doc="report inward-pointing normals",
-                               static=True)
+    flip_normals: bool = param(
+        False, kind="bool", doc="report inward-pointing normals", static=True
+    )
 
     def _sign(self):
         return -1.0 if self.flip_normals else 1.0
@@ -96,8 +101,9 @@ class Box(AbstractShape):
         # entering through the face the ray comes from (-sign d), leaving through the other
         face_sign = jnp.where(use_enter, -1.0, 1.0) * jnp.sign(d_axis)
         t_safe = jnp.where(hit, t, 0.0)
-        normal, uv = self._face_normal_uv(object_from_world, o + t_safe[..., None] * d, axis,
-                                          face_sign)
+        normal, uv = self._face_normal_uv(
+            object_from_world, o + t_safe[..., None] * d, axis, face_sign
+        )
         normal = jnp.where(hit[..., None], normal, miss_normal(origin.shape))
         uv = jnp.where(hit[..., None], uv, 0.0)
         return SurfaceHit(t=t, normal=normal, uv=uv)
@@ -129,8 +135,9 @@ class Box(AbstractShape):
         u = jnp.asarray(u, dtype=jnp.float64)
         world_from_object = as_matrix(self.to_world)
         areas = _face_areas(world_from_object)
-        face_probability = jnp.stack([areas[0], areas[0], areas[1], areas[1], areas[2],
-                                      areas[2]]) / (2.0 * jnp.sum(areas))
+        face_probability = jnp.stack(
+            [areas[0], areas[0], areas[1], areas[1], areas[2], areas[2]]
+        ) / (2.0 * jnp.sum(areas))
         cdf = jnp.cumsum(face_probability)
         # face = number of CDF steps at or below u0 (an empty interval is never chosen)
         steps = jnp.broadcast_to(cdf[:5], u.shape[:-1] + (5,))
@@ -141,11 +148,12 @@ class Box(AbstractShape):
         axis = face // 2
         side = jnp.where(face % 2 == 0, 1.0, -1.0)
         n_object = side[..., None] * jax.nn.one_hot(axis, 3, dtype=jnp.float64)
-        p_object = (n_object
-                    + (2.0 * u0 - 1.0)[..., None] * jax.nn.one_hot((axis + 1) % 3, 3,
-                                                                   dtype=jnp.float64)
-                    + (2.0 * u[..., 1] - 1.0)[..., None] * jax.nn.one_hot((axis + 2) % 3, 3,
-                                                                          dtype=jnp.float64))
+        p_object = (
+            n_object
+            + (2.0 * u0 - 1.0)[..., None] * jax.nn.one_hot((axis + 1) % 3, 3, dtype=jnp.float64)
+            + (2.0 * u[..., 1] - 1.0)[..., None]
+            * jax.nn.one_hot((axis + 2) % 3, 3, dtype=jnp.float64)
+        )
         position = apply_point(world_from_object, p_object)
         normal = self._sign() * normal_to_world(inverse(world_from_object), n_object)
         pdf = jnp.broadcast_to(1.0 / self.area(), u.shape[:-1])
@@ -201,6 +209,7 @@ class Box(AbstractShape):
         p, faces = self._face_levels(position)
         axis = jnp.argmax(faces, axis=-1)
         p_axis = jnp.take_along_axis(p, axis[..., None], axis=-1)[..., 0]
-        normal, uv = self._face_normal_uv(inverse(as_matrix(self.to_world)), p, axis,
-                                          jnp.where(p_axis >= 0, 1.0, -1.0))
+        normal, uv = self._face_normal_uv(
+            inverse(as_matrix(self.to_world)), p, axis, jnp.where(p_axis >= 0, 1.0, -1.0)
+        )
         return SurfaceHit(t=jnp.zeros(position.shape[:-1]), normal=normal, uv=uv)

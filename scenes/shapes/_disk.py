@@ -60,11 +60,13 @@ class Disk(AbstractShape):
     world shape is an elliptical annulus, and that is what is sampled).
     """
 
-    inner_radius: object = param(0.0, kind="float", doc="radius of the hole (object units, < 1)",
-                                 min=0.0, max=1.0)
+    inner_radius: object = param(
+        0.0, kind="float", doc="radius of the hole (object units, < 1)", min=0.0, max=1.0
+    )
     to_world: object = param(IDENTITY, kind="transform", doc="world_from_object 4x4 matrix")
-    flip_normals: bool = param(False, kind="bool", doc="report the object -z side as the normal",
-                               static=True)
+    flip_normals: bool = param(
+        False, kind="bool", doc="report the object -z side as the normal", static=True
+    )
 
     def _world_normal(self, shape):
         return object_z0_normal(as_matrix(self.to_world), self.flip_normals, shape)
@@ -78,9 +80,15 @@ class Disk(AbstractShape):
             r2 = p[..., 0] ** 2 + p[..., 1] ** 2
             return (r2 <= 1.0) & (r2 >= inner**2)
 
-        return intersect_object_z0_region(as_matrix(self.to_world), self.flip_normals, origin,
-                                          direction, t_min, inside,
-                                          lambda p: _uv(p[..., 0], p[..., 1]))
+        return intersect_object_z0_region(
+            as_matrix(self.to_world),
+            self.flip_normals,
+            origin,
+            direction,
+            t_min,
+            inside,
+            lambda p: _uv(p[..., 0], p[..., 1]),
+        )
 
     @jax.jit
     def sample_area(self, u):
@@ -143,6 +151,8 @@ class Disk(AbstractShape):
         [0, 1]), as :meth:`intersect` reports them at a hit."""
         position = jnp.asarray(position, dtype=jnp.float64)
         u, v, _ = object_z0_plane_coordinates(as_matrix(self.to_world), position)
-        return SurfaceHit(t=jnp.zeros(position.shape[:-1]),
-                          normal=self._world_normal(position.shape),
-                          uv=jnp.clip(_uv(u, v), 0.0, 1.0))
+        return SurfaceHit(
+            t=jnp.zeros(position.shape[:-1]),
+            normal=self._world_normal(position.shape),
+            uv=jnp.clip(_uv(u, v), 0.0, 1.0),
+        )

@@ -86,8 +86,10 @@ class Plane(AbstractShape):
 
     def bounding_sphere(self):
         """(``point`` (3,), +inf): an unbounded shape."""
-        return (jnp.reshape(jnp.asarray(self.point, dtype=jnp.float64), (3,)),
-                jnp.asarray(jnp.inf, dtype=jnp.float64))
+        return (
+            jnp.reshape(jnp.asarray(self.point, dtype=jnp.float64), (3,)),
+            jnp.asarray(jnp.inf, dtype=jnp.float64),
+        )
 
     @jax.jit
     def level(self, position):
@@ -115,5 +117,6 @@ class Plane(AbstractShape):
         position = jnp.asarray(position, dtype=jnp.float64)
         n = as_vec3(normalize(jnp.asarray(self.normal, dtype=jnp.float64)), position)
         uv = _uv(position - as_vec3(self.point, position), n)
-        return SurfaceHit(t=jnp.zeros(position.shape[:-1]), normal=self._unit_normal(position),
-                          uv=uv)
+        return SurfaceHit(
+            t=jnp.zeros(position.shape[:-1]), normal=self._unit_normal(position), uv=uv
+        )

@@ -52,8 +52,9 @@ class Rectangle(AbstractShape):
     """
 
     to_world: object = param(IDENTITY, kind="transform", doc="world_from_object 4x4 matrix")
-    flip_normals: bool = param(False, kind="bool", doc="report the object -z side as the normal",
-                               static=True)
+    flip_normals: bool = param(
+        False, kind="bool", doc="report the object -z side as the normal", static=True
+    )
 
     def _world_normal(self, shape):
         return object_z0_normal(as_matrix(self.to_world), self.flip_normals, shape)
@@ -62,9 +63,14 @@ class Rectangle(AbstractShape):
     def intersect(self, origin, direction, t_min) -> SurfaceHit:
         """Nearest hit with t > t_min of ``origin + t direction`` (*b, 3); t = +inf on a miss."""
         return intersect_object_z0_region(
-            as_matrix(self.to_world), self.flip_normals, origin, direction, t_min,
+            as_matrix(self.to_world),
+            self.flip_normals,
+            origin,
+            direction,
+            t_min,
             inside=lambda p: (jnp.abs(p[..., 0]) <= 1.0) & (jnp.abs(p[..., 1]) <= 1.0),
-            uv_of=lambda p: _uv(p[..., 0], p[..., 1]))
+            uv_of=lambda p: _uv(p[..., 0], p[..., 1]),
+        )
 
     @jax.jit
     def sample_area(self, u):
@@ -112,10 +118,14 @@ class Rectangle(AbstractShape):
         m = as_matrix(self.to_world)
         position = jnp.asarray(position, dtype=jnp.float64)
         u, v, h = object_z0_plane_coordinates(m, position)
-        corners = [apply_point(m, jnp.array(c)) for c in
-                   ((-1.0, -1.0, 0.0), (1.0, -1.0, 0.0), (1.0, 1.0, 0.0), (-1.0, 1.0, 0.0))]
-        to_edges = jnp.min(jnp.stack([segment_distance(position, corners[k], corners[k - 1])
-                                      for k in range(4)]), axis=0)
+        corners = [
+            apply_point(m, jnp.array(c))
+            for c in ((-1.0, -1.0, 0.0), (1.0, -1.0, 0.0), (1.0, 1.0, 0.0), (-1.0, 1.0, 0.0))
+        ]
+        to_edges = jnp.min(
+            jnp.stack([segment_distance(position, corners[k], corners[k - 1]) for k in range(4)]),
+            axis=0,
+        )
         over = (jnp.abs(u) <= 1.0) & (jnp.abs(v) <= 1.0)
         return jnp.where(over, jnp.abs(h), to_edges)
 
@@ -125,6 +135,8 @@ class Rectangle(AbstractShape):
         [0, 1]), as :meth:`intersect` reports them at a hit."""
         position = jnp.asarray(position, dtype=jnp.float64)
         u, v, _ = object_z0_plane_coordinates(as_matrix(self.to_world), position)
-        return SurfaceHit(t=jnp.zeros(position.shape[:-1]),
-                          normal=self._world_normal(position.shape),
-                          uv=jnp.clip(_uv(u, v), 0.0, 1.0))
+        return SurfaceHit(
+            t=jnp.zeros(position.shape[:-1]),
+            normal=self._world_normal(position.shape),
+            uv=jnp.clip(_uv(u, v), 0.0, 1.0),
+        )

@@ -59,8 +59,9 @@ class Sphere(AbstractShape):
 
     center: object = param((0.0, 0.0, 0.0), kind="vec3", doc="centre of the sphere (world space)")
     radius: object = param(1.0, kind="float", doc="radius (> 0)", min=0.0)
-    flip_normals: bool = param(False, kind="bool", doc="report inward-pointing normals",
-                               static=True)
+    flip_normals: bool = param(
+        False, kind="bool", doc="report inward-pointing normals", static=True
+    )
 
     def _sign(self):
         return -1.0 if self.flip_normals else 1.0
@@ -118,16 +119,19 @@ class Sphere(AbstractShape):
 
     def bounding_sphere(self):
         """(center (3,), radius): the sphere itself (world space)."""
-        return (jnp.reshape(jnp.asarray(self.center, dtype=jnp.float64), (3,)),
-                jnp.asarray(self.radius, dtype=jnp.float64))
+        return (
+            jnp.reshape(jnp.asarray(self.center, dtype=jnp.float64), (3,)),
+            jnp.asarray(self.radius, dtype=jnp.float64),
+        )
 
     @jax.jit
     def level(self, position):
         """Signed distance |x - center| - radius (*b,) of world points (*b, 3): negative
         inside, world lengths (scene units, or M). The same with ``flip_normals``."""
         position = jnp.asarray(position, dtype=jnp.float64)
-        return (_length(position - as_vec3(self.center, position))
-                - jnp.asarray(self.radius, dtype=jnp.float64))
+        return _length(position - as_vec3(self.center, position)) - jnp.asarray(
+            self.radius, dtype=jnp.float64
+        )
 
     @jax.jit
     def level_where(self, position):
@@ -146,7 +150,9 @@ class Sphere(AbstractShape):
         position = jnp.asarray(position, dtype=jnp.float64)
         f = position - as_vec3(self.center, position)
         r = _length(f)
-        outward = jnp.where((r > 0)[..., None], f / jnp.where(r > 0, r, 1.0)[..., None],
-                            miss_normal(position.shape))
-        return SurfaceHit(t=jnp.zeros(position.shape[:-1]), normal=self._sign() * outward,
-                          uv=_uv(outward))
+        outward = jnp.where(
+            (r > 0)[..., None], f / jnp.where(r > 0, r, 1.0)[..., None], miss_normal(position.shape)
+        )
+        return SurfaceHit(
+            t=jnp.zeros(position.shape[:-1]), normal=self._sign() * outward, uv=_uv(outward)
+        )

@@ -45,7 +45,7 @@ def ballesteros_temperature(b_minus_v):
 
 def _field(line: str, first: int, last: int) -> str:
     """Bytes first..last (1-based, inclusive) of a fixed-width line, stripped."""
-    return line[first - 1:last].strip()
+    return line[first - 1 : last].strip()
 
 
 @functools.lru_cache(maxsize=4)
@@ -67,8 +67,7 @@ def read_bsc5(path: str | os.PathLike = BSC5_PATH) -> dict[str, np.ndarray]:
             line = line.rstrip("\n").ljust(114)
             ra_h, ra_m, ra_s = _field(line, 76, 77), _field(line, 78, 79), _field(line, 80, 83)
             sign = _field(line, 84, 84)
-            dec_d, dec_m, dec_s = (_field(line, 85, 86), _field(line, 87, 88),
-                                   _field(line, 89, 90))
+            dec_d, dec_m, dec_s = (_field(line, 85, 86), _field(line, 87, 88), _field(line, 89, 90))
             magnitude = _field(line, 103, 107)
             if not (ra_h and ra_m and ra_s and dec_d and dec_m and dec_s and magnitude):
                 continue
@@ -80,9 +79,14 @@ def read_bsc5(path: str | os.PathLike = BSC5_PATH) -> dict[str, np.ndarray]:
             v.append(float(magnitude))
             colour = _field(line, 110, 114)
             b_v.append(float(colour) if colour else math.nan)
-    return {"hr": np.asarray(hr, dtype=np.int64), "name": np.asarray(name),
-            "ra": np.asarray(ra), "dec": np.asarray(dec), "v": np.asarray(v),
-            "b_v": np.asarray(b_v)}
+    return {
+        "hr": np.asarray(hr, dtype=np.int64),
+        "name": np.asarray(name),
+        "ra": np.asarray(ra),
+        "dec": np.asarray(dec),
+        "v": np.asarray(v),
+        "b_v": np.asarray(b_v),
+    }
 
 
 @register("sky", "catalog")
@@ -109,13 +113,15 @@ class CatalogSky(AbstractSky):
     ``incoming(direction)`` is the background; ``incoming_beam`` adds the stars.
     """
 
-    path: str = param("", kind="path", doc="BSC5-format star catalogue (default: bundled)",
-                      static=True)
+    path: str = param(
+        "", kind="path", doc="BSC5-format star catalogue (default: bundled)", static=True
+    )
     magnitude_limit: float = param(99.0, kind="float", doc="faintest V magnitude kept")
     scale: float = param(1.0, kind="float", doc="luminance flux of a V = 0 star", min=0.0)
     background: object = param(0.0, kind="radiance", doc="radiance between the stars")
-    n_bands: int = param(180, kind="int", doc="theta bands of the star search index", min=1,
-                         static=True)
+    n_bands: int = param(
+        180, kind="int", doc="theta bands of the star search index", min=1, static=True
+    )
     #: the stars, sorted for lookup; read from ``path`` if not given
     index: object = None
 
@@ -124,8 +130,7 @@ class CatalogSky(AbstractSky):
             stars = read_bsc5(self.path or BSC5_PATH)
             keep = stars["v"] <= float(self.magnitude_limit)
             b_v = np.where(np.isfinite(stars["b_v"]), stars["b_v"], DEFAULT_B_V)[keep]
-            flux = star_flux_rgb(stars["v"][keep], ballesteros_temperature(b_v),
-                                 float(self.scale))
+            flux = star_flux_rgb(stars["v"][keep], ballesteros_temperature(b_v), float(self.scale))
             theta = 0.5 * math.pi - stars["dec"][keep]
             index = build_star_index(theta, stars["ra"][keep], flux, self.n_bands)
             object.__setattr__(self, "index", index)

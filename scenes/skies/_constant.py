@@ -28,8 +28,9 @@ class ConstantSky(AbstractSky):
     ``sky.incoming(direction)`` returns the radiance (*b, 3) for directions (*b, 3).
     """
 
-    radiance: object = param((1.0, 1.0, 1.0), kind="radiance",
-                             doc="radiance from every direction (linear Rec.709)")
+    radiance: object = param(
+        (1.0, 1.0, 1.0), kind="radiance", doc="radiance from every direction (linear Rec.709)"
+    )
 
     def incoming(self, direction):
         rgb = _as_rgb(self.radiance)

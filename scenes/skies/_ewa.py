@@ -87,8 +87,7 @@ def filter_integral(major, minor, sigma: float = BEAM_FILTER_SIGMA):
 def direction_from_angles(theta, phi):
     """Unit vectors (*b, 3) of polar angles (theta, phi) (*b,) about +z."""
     sin_theta = jnp.sin(theta)
-    return jnp.stack([sin_theta * jnp.cos(phi), sin_theta * jnp.sin(phi), jnp.cos(theta)],
-                     axis=-1)
+    return jnp.stack([sin_theta * jnp.cos(phi), sin_theta * jnp.sin(phi), jnp.cos(theta)], axis=-1)
 
 
 def tangent_basis(theta, phi):
@@ -134,8 +133,7 @@ def footprint_covariance(major, minor, angle, sigma: float = BEAM_FILTER_SIGMA):
     c_tt = var_major * cos_a**2 + var_minor * sin_a**2
     c_pp = var_major * sin_a**2 + var_minor * cos_a**2
     c_tp = (var_major - var_minor) * cos_a * sin_a
-    return jnp.stack([jnp.stack([c_tt, c_tp], axis=-1), jnp.stack([c_tp, c_pp], axis=-1)],
-                     axis=-2)
+    return jnp.stack([jnp.stack([c_tt, c_tp], axis=-1), jnp.stack([c_tp, c_pp], axis=-1)], axis=-2)
 
 
 @pytree_dataclass
@@ -163,16 +161,20 @@ def build_mip_pyramid(image) -> MipPyramid:
     level = level.astype(dtype)
     levels = [level]
     while level.shape[0] % 2 == 0 and level.shape[1] % 2 == 0 and min(level.shape[:2]) >= 2:
-        level = 0.25 * (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2]
-                        + level[1::2, 1::2])
+        level = 0.25 * (
+            level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2]
+        )
         levels.append(level.astype(dtype))
     sizes = [lv.shape[0] * lv.shape[1] for lv in levels]
     offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     flat = np.concatenate([lv.reshape(-1, lv.shape[2]) for lv in levels], axis=0)
-    return MipPyramid(texels=jnp.asarray(flat), offsets=jnp.asarray(offsets),
-                      widths=jnp.asarray([lv.shape[1] for lv in levels], dtype=jnp.int64),
-                      heights=jnp.asarray([lv.shape[0] for lv in levels], dtype=jnp.int64),
-                      n_levels=len(levels))
+    return MipPyramid(
+        texels=jnp.asarray(flat),
+        offsets=jnp.asarray(offsets),
+        widths=jnp.asarray([lv.shape[1] for lv in levels], dtype=jnp.int64),
+        heights=jnp.asarray([lv.shape[0] for lv in levels], dtype=jnp.int64),
+        n_levels=len(levels),
+    )
 
 
 def _bilinear_at(pyramid: MipPyramid, level, x, y):
@@ -271,8 +273,8 @@ def ewa_lookup(pyramid: MipPyramid, theta, phi, major, minor, angle):
     xi, eta, weights = (jnp.asarray(a) for a in _quadrature_grid())
     u1x, u1y = jnp.cos(axis_angle), jnp.sin(axis_angle)
     # sample offsets in level-0 texels (*b, k)
-    dx = (xi[None, :] * (sigma_1 * u1x)[..., None] - eta[None, :] * (sigma_2 * u1y)[..., None])
-    dy = (xi[None, :] * (sigma_1 * u1y)[..., None] + eta[None, :] * (sigma_2 * u1x)[..., None])
+    dx = xi[None, :] * (sigma_1 * u1x)[..., None] - eta[None, :] * (sigma_2 * u1y)[..., None]
+    dy = xi[None, :] * (sigma_1 * u1y)[..., None] + eta[None, :] * (sigma_2 * u1x)[..., None]
     x_centre = phi / (2.0 * math.pi) * width0  # in level-0 texel edges from the left
     y_centre = theta / math.pi * height0
 

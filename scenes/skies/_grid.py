@@ -58,7 +58,8 @@ def box_train_coverage(offset, sigma, period, width):
     lies on a periodic train of boxes (``period``, full ``width``), (*b,). Width >= period
     covers everything; sigma = 0 is the point test."""
     offset, sigma, period, width = jnp.broadcast_arrays(
-        *(jnp.asarray(a, dtype=jnp.float64) for a in (offset, sigma, period, width)))
+        *(jnp.asarray(a, dtype=jnp.float64) for a in (offset, sigma, period, width))
+    )
     full = width >= period
     period = jnp.where(full | (period <= 0.0), 1.0, period)
     width = jnp.where(full, 0.0, width)
@@ -69,13 +70,18 @@ def box_train_coverage(offset, sigma, period, width):
     direct = jnp.zeros_like(offset)
     for k in range(-_N_LINES, _N_LINES + 1):
         centre = offset - k * period
-        direct = direct + ndtr((centre + 0.5 * width) / sigma_d) - ndtr(
-            (centre - 0.5 * width) / sigma_d)
+        direct = (
+            direct + ndtr((centre + 0.5 * width) / sigma_d) - ndtr((centre - 0.5 * width) / sigma_d)
+        )
     series = width / period
     for n in range(1, _N_FOURIER + 1):
-        series = series + (2.0 / (math.pi * n) * jnp.sin(math.pi * n * width / period)
-                           * jnp.cos(2.0 * math.pi * n * offset / period)
-                           * jnp.exp(-2.0 * (math.pi * n * sigma / period) ** 2))
+        series = series + (
+            2.0
+            / (math.pi * n)
+            * jnp.sin(math.pi * n * width / period)
+            * jnp.cos(2.0 * math.pi * n * offset / period)
+            * jnp.exp(-2.0 * (math.pi * n * sigma / period) ** 2)
+        )
     coverage = jnp.clip(jnp.where(fourier, series, direct), 0.0, 1.0)
     return jnp.where(full, 1.0, coverage)
 
@@ -101,10 +107,16 @@ class GridSky(AbstractSky):
     ```
     """
 
-    spacing: float = param(math.radians(10.0), kind="angle", unit="deg",
-                           doc="angle between grid lines", min=1e-6)
-    line_width: float = param(math.radians(0.5), kind="angle", unit="deg",
-                              doc="full angular width of a grid line", min=0.0)
+    spacing: float = param(
+        math.radians(10.0), kind="angle", unit="deg", doc="angle between grid lines", min=1e-6
+    )
+    line_width: float = param(
+        math.radians(0.5),
+        kind="angle",
+        unit="deg",
+        doc="full angular width of a grid line",
+        min=0.0,
+    )
     line_color: object = param((1.0, 1.0, 1.0), kind="rgb", doc="colour of the grid lines")
     quadrant1: object = param((0.5, 0.0, 0.0), kind="rgb", doc="theta < 90, phi in [0, 180)")
     quadrant2: object = param((0.0, 0.5, 0.0), kind="rgb", doc="theta < 90, phi in [180, 360)")
@@ -124,16 +136,24 @@ class GridSky(AbstractSky):
         c_phi = box_train_coverage(sin_theta * phi, sigma_phi, sin_theta * meridian, width)
         on_line = 1.0 - (1.0 - c_theta) * (1.0 - c_phi)
         north = box_train_coverage(theta, sigma_theta, 2.0 * math.pi, math.pi)
-        first = box_train_coverage(sin_theta * (phi - 0.5 * math.pi), sigma_phi,
-                                   2.0 * math.pi * sin_theta, math.pi * sin_theta)
+        first = box_train_coverage(
+            sin_theta * (phi - 0.5 * math.pi),
+            sigma_phi,
+            2.0 * math.pi * sin_theta,
+            math.pi * sin_theta,
+        )
         north, first = north[..., None], first[..., None]
         rank = (1,) * (north.ndim - 1) + (3,)  # explicit ranks (no implicit rank promotion)
-        q = [jnp.reshape(jnp.broadcast_to(jnp.asarray(c, dtype=jnp.float64), (3,)), rank)
-             for c in (self.quadrant1, self.quadrant2, self.quadrant3, self.quadrant4)]
-        base = (north * (first * q[0] + (1.0 - first) * q[1])
-                + (1.0 - north) * (first * q[2] + (1.0 - first) * q[3]))
-        line = jnp.reshape(jnp.broadcast_to(jnp.asarray(self.line_color, dtype=jnp.float64),
-                                            (3,)), rank)
+        q = [
+            jnp.reshape(jnp.broadcast_to(jnp.asarray(c, dtype=jnp.float64), (3,)), rank)
+            for c in (self.quadrant1, self.quadrant2, self.quadrant3, self.quadrant4)
+        ]
+        base = north * (first * q[0] + (1.0 - first) * q[1]) + (1.0 - north) * (
+            first * q[2] + (1.0 - first) * q[3]
+        )
+        line = jnp.reshape(
+            jnp.broadcast_to(jnp.asarray(self.line_color, dtype=jnp.float64), (3,)), rank
+        )
         return (1.0 - on_line[..., None]) * base + on_line[..., None] * line
 
     def incoming(self, direction):
@@ -151,9 +171,11 @@ class GridSky(AbstractSky):
         ok = jnp.isfinite(theta) & jnp.isfinite(phi)
         theta, phi = jnp.where(ok, theta, 0.0), jnp.where(ok, phi, 0.0)
         shape_ok = jnp.isfinite(major) & jnp.isfinite(minor) & jnp.isfinite(angle)
-        covariance = footprint_covariance(jnp.where(shape_ok, major, 0.0),
-                                          jnp.where(shape_ok, minor, 0.0),
-                                          jnp.where(shape_ok, angle, 0.0))
+        covariance = footprint_covariance(
+            jnp.where(shape_ok, major, 0.0),
+            jnp.where(shape_ok, minor, 0.0),
+            jnp.where(shape_ok, angle, 0.0),
+        )
         sigma_theta = jnp.sqrt(covariance[..., 0, 0])
         sigma_phi = jnp.sqrt(covariance[..., 1, 1])
         return self._shade(theta, jnp.mod(phi, 2.0 * math.pi), sigma_theta, sigma_phi)

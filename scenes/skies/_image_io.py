@@ -42,8 +42,10 @@ def _load_exr(path: str) -> np.ndarray:
     elif "Y" in channels:
         texels = np.repeat(channels["Y"][..., None], 3, axis=-1)
     else:
-        raise ValueError(f"environment image {path}: expected EXR channels R, G, B (or Y); "
-                         f"found {sorted(channels)}")
+        raise ValueError(
+            f"environment image {path}: expected EXR channels R, G, B (or Y); "
+            f"found {sorted(channels)}"
+        )
     return np.ascontiguousarray(texels, dtype=np.float32)
 
 
@@ -59,6 +61,7 @@ def _load_with_pillow(path: str) -> np.ndarray:
             else:
                 encoded = np.asarray(image.convert("RGB"), dtype=np.float64) / 255.0
     except (UnidentifiedImageError, OSError, ValueError) as error:
-        raise ValueError(f"environment image {path}: not a readable EXR, PNG or JPEG image "
-                         f"({error})") from error
+        raise ValueError(
+            f"environment image {path}: not a readable EXR, PNG or JPEG image ({error})"
+        ) from error
     return np.ascontiguousarray(srgb_to_linear(encoded), dtype=np.float32)

@@ -86,17 +86,26 @@ def build_star_index(theta, phi, flux_rgb, n_bands: int = 180) -> StarIndex:
     band = np.minimum(np.floor(theta / math.pi * n_bands), n_bands - 1)
     key = band * _KEY_STRIDE + phi
     order = np.argsort(key, kind="stable")
-    direction = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
-                          np.cos(theta)], axis=-1)
-    return StarIndex(direction=jnp.asarray(direction[order]),
-                     flux_rgb=jnp.asarray(flux_rgb[order]), key=jnp.asarray(key[order]),
-                     n_bands=int(n_bands))
+    direction = np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
+    return StarIndex(
+        direction=jnp.asarray(direction[order]),
+        flux_rgb=jnp.asarray(flux_rgb[order]),
+        key=jnp.asarray(key[order]),
+        n_bands=int(n_bands),
+    )
 
 
 def _beam_frame(theta, phi, major, minor, angle):
     """Sanitised footprint: centre, rotated axes scaled by 1 / semi-axis, cap radius."""
-    ok = (jnp.isfinite(theta) & jnp.isfinite(phi) & jnp.isfinite(major) & jnp.isfinite(minor)
-          & jnp.isfinite(angle))
+    ok = (
+        jnp.isfinite(theta)
+        & jnp.isfinite(phi)
+        & jnp.isfinite(major)
+        & jnp.isfinite(minor)
+        & jnp.isfinite(angle)
+    )
     theta = jnp.where(ok, theta, 0.0)
     phi = jnp.where(ok, phi, 0.0)
     major = jnp.where(ok, jnp.abs(major), 0.0)
@@ -125,8 +134,11 @@ def _segments(index: StarIndex, theta, phi, major):
     n_visit = band_hi - band_lo + 1
     holds_pole = (theta - rho <= 0.0) | (theta + rho >= math.pi)
     ratio = jnp.sin(rho) / jnp.maximum(jnp.sin(theta), 1e-300)
-    half_width = jnp.where(holds_pole | (ratio >= 1.0), math.pi,
-                           jnp.arcsin(jnp.minimum(ratio, 1.0)) * (1.0 + 1e-9) + 1e-12)
+    half_width = jnp.where(
+        holds_pole | (ratio >= 1.0),
+        math.pi,
+        jnp.arcsin(jnp.minimum(ratio, 1.0)) * (1.0 + 1e-9) + 1e-12,
+    )
     full = half_width >= math.pi
     phi = jnp.mod(phi, _TWO_PI)
     phi_lo = jnp.where(full, 0.0, phi - half_width)
@@ -158,8 +170,7 @@ def _weights(index: StarIndex, star, centre, axis_major, axis_minor, valid):
     front = jnp.einsum("...kc,...c->...k", s, centre) > 0.0
     q = xp**2 + yp**2
     inside = valid & front & (q <= 1.0)
-    return jnp.where(inside, jnp.exp(-0.5 / BEAM_FILTER_SIGMA**2 * jnp.where(inside, q, 0.0)),
-                     0.0)
+    return jnp.where(inside, jnp.exp(-0.5 / BEAM_FILTER_SIGMA**2 * jnp.where(inside, q, 0.0)), 0.0)
 
 
 def _visit_counts(n_visit, ranges):
@@ -202,9 +213,11 @@ def _star_sums(index: StarIndex, theta, phi, major, centre, axis_major, axis_min
         total = visit_range(total, start_b, stop_b)
         return i + 1, total
 
-    _, total = jax.lax.while_loop(lambda carry: carry[0] < jnp.max(n_visit), band_body,
-                                  (jnp.asarray(0, dtype=jnp.int64),
-                                   jnp.zeros((theta.shape[0], 3))))
+    _, total = jax.lax.while_loop(
+        lambda carry: carry[0] < jnp.max(n_visit),
+        band_body,
+        (jnp.asarray(0, dtype=jnp.int64), jnp.zeros((theta.shape[0], 3))),
+    )
     return total
 
 
@@ -213,8 +226,9 @@ GROUP_BEAMS = 256
 
 
 @functools.partial(jax.jit, static_argnames=("chunk", "group"))
-def star_beam_radiance(index: StarIndex, theta, phi, major, minor, angle, *, chunk: int = 16,
-                       group: int = GROUP_BEAMS):
+def star_beam_radiance(
+    index: StarIndex, theta, phi, major, minor, angle, *, chunk: int = 16, group: int = GROUP_BEAMS
+):
     """Filtered radiance (*b, 3) of the stars of ``index`` over beam footprints (*b,).
 
     See the module docstring (normalisation, candidate search, no drops). Beams with a
@@ -225,8 +239,10 @@ def star_beam_radiance(index: StarIndex, theta, phi, major, minor, angle, *, chu
     """
     theta = jnp.asarray(theta, dtype=jnp.float64)
     batch_shape = theta.shape
-    args = [jnp.reshape(jnp.asarray(a, dtype=jnp.float64), (-1,))
-            for a in (theta, phi, major, minor, angle)]
+    args = [
+        jnp.reshape(jnp.asarray(a, dtype=jnp.float64), (-1,))
+        for a in (theta, phi, major, minor, angle)
+    ]
     ok, theta, phi, major, minor, centre, axis_major, axis_minor = _beam_frame(*args)
     n_beams = theta.shape[0]
     count = _visit_counts(*_segments(index, theta, phi, major))
@@ -254,11 +270,15 @@ def candidate_counts(index: StarIndex, theta, phi, major):
     """Number of stars each beam visits (*b,) int (the cost; every one of them is visited)."""
     theta = jnp.asarray(theta, dtype=jnp.float64)
     shape = theta.shape
-    theta, phi, major = (jnp.reshape(jnp.asarray(a, dtype=jnp.float64), (-1,))
-                         for a in (theta, phi, major))
-    n_visit, ranges = _segments(index, jnp.where(jnp.isfinite(theta), theta, 0.0),
-                                jnp.where(jnp.isfinite(phi), phi, 0.0),
-                                jnp.where(jnp.isfinite(major), jnp.abs(major), 0.0))
+    theta, phi, major = (
+        jnp.reshape(jnp.asarray(a, dtype=jnp.float64), (-1,)) for a in (theta, phi, major)
+    )
+    n_visit, ranges = _segments(
+        index,
+        jnp.where(jnp.isfinite(theta), theta, 0.0),
+        jnp.where(jnp.isfinite(phi), phi, 0.0),
+        jnp.where(jnp.isfinite(major), jnp.abs(major), 0.0),
+    )
     count = jnp.zeros(theta.shape, dtype=jnp.int64)
     for i in range(index.n_bands):  # Python loop: a diagnostic, not for the render path
         (start_a, stop_a), (start_b, stop_b) = ranges(i)
@@ -275,8 +295,13 @@ def star_flux_rgb(magnitude, temperature_k, scale=1.0, *, white_balance=False):
     is treated as the luminance band, which it approximates.)
     """
     magnitude = np.asarray(magnitude, dtype=np.float64)
-    colour = np.asarray(blackbody_rgb_fast(np.asarray(temperature_k, dtype=np.float64),
-                                           white_balance=white_balance, clip_negative=True))
+    colour = np.asarray(
+        blackbody_rgb_fast(
+            np.asarray(temperature_k, dtype=np.float64),
+            white_balance=white_balance,
+            clip_negative=True,
+        )
+    )
     return scale * 10.0 ** (-0.4 * magnitude)[:, None] * colour
 
 
@@ -333,8 +358,9 @@ class StarSky(AbstractSky):
     temperature_max: float = param(20000.0, kind="temperature", doc="hottest star (K)")
     scale: float = param(1.0, kind="float", doc="luminance flux of a V = 0 star", min=0.0)
     background: object = param(0.0, kind="radiance", doc="radiance between the stars")
-    n_bands: int = param(180, kind="int", doc="theta bands of the star search index", min=1,
-                         static=True)
+    n_bands: int = param(
+        180, kind="int", doc="theta bands of the star search index", min=1, static=True
+    )
     #: the stars, sorted for lookup; generated from the parameters if not given
     index: object = None
 
@@ -347,13 +373,16 @@ class StarSky(AbstractSky):
             rng = np.random.default_rng(self.seed)
             z = rng.uniform(-1.0, 1.0, self.count)
             phi = rng.uniform(0.0, _TWO_PI, self.count)
-            magnitude = euclidean_magnitudes(rng, self.count, self.magnitude_min,
-                                             self.magnitude_max)
-            log_t = rng.uniform(math.log(self.temperature_min), math.log(self.temperature_max),
-                                self.count)
+            magnitude = euclidean_magnitudes(
+                rng, self.count, self.magnitude_min, self.magnitude_max
+            )
+            log_t = rng.uniform(
+                math.log(self.temperature_min), math.log(self.temperature_max), self.count
+            )
             flux = star_flux_rgb(magnitude, np.exp(log_t), float(self.scale))
-            object.__setattr__(self, "index", build_star_index(np.arccos(z), phi, flux,
-                                                               self.n_bands))
+            object.__setattr__(
+                self, "index", build_star_index(np.arccos(z), phi, flux, self.n_bands)
+            )
 
     def incoming(self, direction):
         """The background radiance (*b, 3) (point stars have no solid angle)."""

@@ -68,8 +68,9 @@ def _ewa_lookup(pyramid: MipPyramid, uv, duv):
 
     def at_level(level):
         factor = jnp.exp2(-level.astype(jnp.float64))[..., None]
-        samples = _bilinear(pyramid, level[..., None], x_centre * factor - 0.5,
-                            y_centre * factor - 0.5)  # (n, k, C)
+        samples = _bilinear(
+            pyramid, level[..., None], x_centre * factor - 0.5, y_centre * factor - 0.5
+        )  # (n, k, C)
         return jnp.einsum("...kc,k->...c", samples, weights)
 
     return (1.0 - blend) * at_level(level_lo) + blend * at_level(level_hi)
@@ -113,16 +114,18 @@ class Bitmap(AbstractTexture):
     mip pyramid (float32, level 0 = the image), the ``pyramid`` leaf.
     """
 
-    file: str = param(kind="path", doc="the image (EXR, PNG or JPEG), relative to the scene "
-                      "file", static=True)
+    file: str = param(
+        kind="path", doc="the image (EXR, PNG or JPEG), relative to the scene file", static=True
+    )
     scale: object = param(1.0, kind="float", doc="multiplies the texels", min=0.0)
     #: the image's mip pyramid (``scenes.skies._ewa.MipPyramid``); read from ``file`` if None
     pyramid: object = None
 
     def __post_init__(self):
         if self.pyramid is None:
-            object.__setattr__(self, "pyramid",
-                               build_mip_pyramid(load_environment_image(self.file)))
+            object.__setattr__(
+                self, "pyramid", build_mip_pyramid(load_environment_image(self.file))
+            )
 
     @classmethod
     def from_params(cls, file, scale: float = 1.0) -> Bitmap:

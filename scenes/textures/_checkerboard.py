@@ -30,6 +30,7 @@ def _wave_integral(x):
 def _wrapped(x, period):
     """(point value, integral from 0) of the square wave on [0, period) repeated with
     ``period`` (the u direction: the pattern wraps at u = 1)."""
+
     def integral(t):
         return jnp.floor(t / period) * _wave_integral(period) + _wave_integral(jnp.mod(t, period))
 
@@ -42,8 +43,11 @@ def _clamped(x, period):
     last = _sign(jnp.ceil(period) - 1.0)  # the last square's sign
 
     def integral(t):
-        return (_wave_integral(jnp.clip(t, 0.0, period)) + jnp.minimum(t, 0.0)
-                + last * jnp.maximum(t - period, 0.0))
+        return (
+            _wave_integral(jnp.clip(t, 0.0, period))
+            + jnp.minimum(t, 0.0)
+            + last * jnp.maximum(t - period, 0.0)
+        )
 
     value = jnp.where(x >= period, last, _sign(jnp.maximum(x, 0.0)))
     return value, integral
@@ -85,24 +89,39 @@ class Checkerboard(AbstractTexture):
     aliasing). A footprint covering many squares gives the mean colour (color0 + color1) / 2.
     """
 
-    color0: object = param((0.8, 0.8, 0.8), kind="rgb", doc="colour of the square at uv "
-                           "(0, 0) and of every other square", min=0.0)
-    color1: object = param((0.2, 0.2, 0.2), kind="rgb", doc="colour of the other squares",
-                           min=0.0)
-    frequency: object = param(8.0, kind="float", doc="squares per unit of u and of v (an "
-                              "integer tiles seamlessly at u = 1)", min=0.0)
+    color0: object = param(
+        (0.8, 0.8, 0.8),
+        kind="rgb",
+        doc="colour of the square at uv (0, 0) and of every other square",
+        min=0.0,
+    )
+    color1: object = param((0.2, 0.2, 0.2), kind="rgb", doc="colour of the other squares", min=0.0)
+    frequency: object = param(
+        8.0,
+        kind="float",
+        doc="squares per unit of u and of v (an integer tiles seamlessly at u = 1)",
+        min=0.0,
+    )
 
     @classmethod
-    def from_params(cls, color0=(0.8, 0.8, 0.8), color1=(0.2, 0.2, 0.2),
-                    frequency: float = 8.0) -> Checkerboard:
+    def from_params(
+        cls, color0=(0.8, 0.8, 0.8), color1=(0.2, 0.2, 0.2), frequency: float = 8.0
+    ) -> Checkerboard:
         if not float(frequency) > 0.0:
             raise ValueError(f"frequency must be > 0, not {frequency}")
-        return cls(color0=jnp.asarray(color0, dtype=jnp.float64),
-                   color1=jnp.asarray(color1, dtype=jnp.float64), frequency=float(frequency))
+        return cls(
+            color0=jnp.asarray(color0, dtype=jnp.float64),
+            color1=jnp.asarray(color1, dtype=jnp.float64),
+            frequency=float(frequency),
+        )
 
     def value_range(self) -> tuple[float, float]:
-        values = jnp.stack([jnp.broadcast_to(jnp.asarray(c, dtype=jnp.float64), (3,))
-                            for c in (self.color0, self.color1)])
+        values = jnp.stack(
+            [
+                jnp.broadcast_to(jnp.asarray(c, dtype=jnp.float64), (3,))
+                for c in (self.color0, self.color1)
+            ]
+        )
         return float(jnp.min(values)), float(jnp.max(values))
 
     def lookup(self, uv, duv):
@@ -129,8 +148,7 @@ def _lookup(color0, color1, frequency, uv, duv):
         dx, dy, weights = quadrature(*axes)
         h_x, h_y = grid_cell_half_widths(*axes)
         xs, ys = (f * uv[:, 0])[:, None] + dx, (f * uv[:, 1])[:, None] + dy
-        product = (_box(xs, h_x[:, None], _wrapped(xs, f))
-                   * _box(ys, h_y[:, None], _clamped(ys, f)))
+        product = _box(xs, h_x[:, None], _wrapped(xs, f)) * _box(ys, h_y[:, None], _clamped(ys, f))
         return jnp.sum(product * weights[None, :], axis=-1)
 
     def filtered(uv, duv):

@@ -78,7 +78,6 @@ def grid_cell_half_widths(sigma_1, sigma_2, e_x, e_y):
     return h_x, h_y
 
 
-
 def map_rows(fn, *arrays, block: int = ROWS_PER_BLOCK):
     """``fn(*arrays)`` for arrays with a common leading axis n, evaluated ``block`` rows at a
     time (zero-padded to a multiple of it; the padding rows are dropped). ``fn`` must work
@@ -88,7 +87,11 @@ def map_rows(fn, *arrays, block: int = ROWS_PER_BLOCK):
         return fn(*arrays)
     count = -(-n // block)
     pad = count * block - n
-    blocks = tuple(jnp.concatenate([a, jnp.zeros((pad,) + a.shape[1:], a.dtype)])
-                   .reshape((count, block) + a.shape[1:]) for a in arrays)
+    blocks = tuple(
+        jnp.concatenate([a, jnp.zeros((pad,) + a.shape[1:], a.dtype)]).reshape(
+            (count, block) + a.shape[1:]
+        )
+        for a in arrays
+    )
     out = jax.lax.map(lambda xs: fn(*xs), blocks)
     return out.reshape((count * block,) + out.shape[2:])[:n]

@@ -43,44 +43,91 @@ from geodesic.rendering._render_spacetime import _camera_beams, render_spacetime
 from geodesic.rendering._render_wormhole import render_wormhole  # noqa: E402
 from scenes._loader import load  # noqa: E402
 
-TIGHT = TraceSettings(integrator=IntegratorSettings(method="dop853", rtol=1e-10, atol=1e-12),
-                      beams=True)
+TIGHT = TraceSettings(
+    integrator=IntegratorSettings(method="dop853", rtol=1e-10, atol=1e-12), beams=True
+)
 GRID = {"type": "grid", "spacing": "7 deg"}
 #: channels that are the same picture on both backends (steps, constraint: diagnostics)
-IMAGE_CHANNELS = ("R", "G", "B", "status", "sky.theta", "sky.phi", "beam.major",
-                  "beam.minor", "beam.angle", "magnification", "redshift", "hit.r", "hit.phi")
+IMAGE_CHANNELS = (
+    "R",
+    "G",
+    "B",
+    "status",
+    "sky.theta",
+    "sky.phi",
+    "beam.major",
+    "beam.minor",
+    "beam.angle",
+    "magnification",
+    "redshift",
+    "hit.r",
+    "hit.phi",
+)
 ANGLES = ("sky.theta", "sky.phi", "hit.phi")
 
 
 def _schwarzschild_disk(width=12, height=8):
     # a semi-transparent disk: the transmitted part restarts from the plane (up to 4 times)
-    return {"spacetime": {"type": "schwarzschild"},
-            "camera": {"type": "pinhole", "position": [30.0, "80 deg", "0 deg"],
-                       "frame": "static", "fov": "40 deg", "width": width, "height": height},
-            "sky": GRID,
-            "disk": {"type": "blackbody", "temperature": "4500 K", "inner_radius": "isco",
-                     "outer_radius": 15.0, "opacity": 0.5},
-            "render": {"spp": 1, "beams": True}}
+    return {
+        "spacetime": {"type": "schwarzschild"},
+        "camera": {
+            "type": "pinhole",
+            "position": [30.0, "80 deg", "0 deg"],
+            "frame": "static",
+            "fov": "40 deg",
+            "width": width,
+            "height": height,
+        },
+        "sky": GRID,
+        "disk": {
+            "type": "blackbody",
+            "temperature": "4500 K",
+            "inner_radius": "isco",
+            "outer_radius": 15.0,
+            "opacity": 0.5,
+        },
+        "render": {"spp": 1, "beams": True},
+    }
 
 
 def _gargantua(width=12, height=8):
     # gargantua.toml's hole, disk and ZAMO camera, closer in (r = 30) and a grid sky
-    return {"spacetime": {"type": "kerr", "spin": 0.6},
-            "camera": {"type": "pinhole", "position": [30.0, "86.57 deg", "0 deg"],
-                       "frame": "zamo", "fov": "40 deg", "width": width, "height": height},
-            "sky": GRID,
-            "disk": {"type": "blackbody", "temperature": "4500 K", "inner_radius": "isco",
-                     "outer_radius": 12.0, "opacity": 1.0},
-            "render": {"spp": 1, "beams": True}}
+    return {
+        "spacetime": {"type": "kerr", "spin": 0.6},
+        "camera": {
+            "type": "pinhole",
+            "position": [30.0, "86.57 deg", "0 deg"],
+            "frame": "zamo",
+            "fov": "40 deg",
+            "width": width,
+            "height": height,
+        },
+        "sky": GRID,
+        "disk": {
+            "type": "blackbody",
+            "temperature": "4500 K",
+            "inner_radius": "isco",
+            "outer_radius": 12.0,
+            "opacity": 1.0,
+        },
+        "render": {"spp": 1, "beams": True},
+    }
 
 
 def _ellis(width=8, height=6):
     # ellis_wormhole.toml's camera; both skies grids; the 3-D path on both backends
-    return {"spacetime": {"type": "ellis_wormhole", "throat_radius": 1.0},
-            "camera": {"type": "pinhole", "position": [6.25, "90 deg", "0 deg"],
-                       "fov": "60 deg", "width": width, "height": height},
-            "sky": {"upper": GRID, "lower": {"type": "grid", "spacing": "5 deg"}},
-            "render": {"spp": 1, "beams": True, "wormhole_fast_path": False}}
+    return {
+        "spacetime": {"type": "ellis_wormhole", "throat_radius": 1.0},
+        "camera": {
+            "type": "pinhole",
+            "position": [6.25, "90 deg", "0 deg"],
+            "fov": "60 deg",
+            "width": width,
+            "height": height,
+        },
+        "sky": {"upper": GRID, "lower": {"type": "grid", "spacing": "5 deg"}},
+        "render": {"spp": 1, "beams": True, "wormhole_fast_path": False},
+    }
 
 
 def _render(tree, backend, renderer):
@@ -112,26 +159,44 @@ def test_ellis_wormhole_image_parity():
 def test_schwarzschild_semitransparent_disk_image_parity():
     image = _assert_same_image(_schwarzschild_disk(), render_spacetime)
     assert {int(Status.SKY), int(Status.HORIZON), int(Status.DISK)} <= set(
-        np.unique(image["status"]).astype(int))
+        np.unique(image["status"]).astype(int)
+    )
 
 
 @pytest.mark.slow
 def test_gargantua_like_kerr_image_parity():
     image = _assert_same_image(_gargantua(), render_spacetime)
     assert {int(Status.SKY), int(Status.HORIZON), int(Status.DISK)} <= set(
-        np.unique(image["status"]).astype(int))
+        np.unique(image["status"]).astype(int)
+    )
 
 
 # --------------------------------------------------------- d(image) / d(disk temperature)
 def _page_thorne_scene(peak_temperature, backend):
-    return load({"spacetime": {"type": "schwarzschild"},
-                 "camera": {"type": "pinhole", "position": [30.0, "80 deg", "0 deg"],
-                            "frame": "static", "fov": "30 deg", "width": 6, "height": 4},
-                 "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
-                 "disk": {"type": "page_thorne", "peak_temperature": peak_temperature,
-                          "inner_radius": "isco", "outer_radius": 20.0, "opacity": 1.0,
-                          "doppler_color": True, "beaming": True},
-                 "render": {"spp": 1, "beams": True, "backend": backend}})
+    return load(
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {
+                "type": "pinhole",
+                "position": [30.0, "80 deg", "0 deg"],
+                "frame": "static",
+                "fov": "30 deg",
+                "width": 6,
+                "height": 4,
+            },
+            "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
+            "disk": {
+                "type": "page_thorne",
+                "peak_temperature": peak_temperature,
+                "inner_radius": "isco",
+                "outer_radius": 20.0,
+                "opacity": 1.0,
+                "doppler_color": True,
+                "beaming": True,
+            },
+            "render": {"spp": 1, "beams": True, "backend": backend},
+        }
+    )
 
 
 @pytest.mark.slow
@@ -145,22 +210,27 @@ def test_disk_pixel_gradient_wrt_temperature(backend):
     width, height = int(scene.camera.width), int(scene.camera.height)
     xy = np.stack(np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5), -1)
     beams, camera_energy = _camera_beams(scene.camera, jnp.asarray(xy.reshape(-1, 2)), 1.0)
-    stops = Stops(r_escape=scene.settings.escape_radius,
-                  disk=DiskStop(float(scene.disk.inner_edge()), float(scene.disk.outer_radius)))
-    hits = to_numpy(trace(scene.spacetime, beams, stops, RENDER_TRACE_SETTINGS,
-                          backend=backend))
+    stops = Stops(
+        r_escape=scene.settings.escape_radius,
+        disk=DiskStop(float(scene.disk.inner_edge()), float(scene.disk.outer_radius)),
+    )
+    hits = to_numpy(trace(scene.spacetime, beams, stops, RENDER_TRACE_SETTINGS, backend=backend))
     disk = hits.status == int(Status.DISK)
     assert disk.sum() >= 4
 
     def red(temperature):
         shaded = dataclasses.replace(scene.disk, peak_temperature=temperature)
-        rgb, _, _ = shaded.shade(jnp.asarray(hits.x_up[disk]), jnp.asarray(hits.p_down[disk]),
-                                 jnp.asarray(np.asarray(camera_energy)[disk]))
+        rgb, _, _ = shaded.shade(
+            jnp.asarray(hits.x_up[disk]),
+            jnp.asarray(hits.p_down[disk]),
+            jnp.asarray(np.asarray(camera_energy)[disk]),
+        )
         return rgb[:, 0]
 
     derivative = np.asarray(jax.jvp(red, (jnp.float64(t_peak),), (jnp.float64(1.0),))[1])
-    up, down = (render_spacetime(_page_thorne_scene(t_peak + d, backend)).channels["R"]
-                for d in (h, -h))
+    up, down = (
+        render_spacetime(_page_thorne_scene(t_peak + d, backend)).channels["R"] for d in (h, -h)
+    )
     finite_difference = ((np.asarray(up) - np.asarray(down)) / (2 * h)).reshape(-1)[disk]
     # the colour is linear in log T between table nodes (h = 1e-3 K stays inside one), so
     # the difference is exact up to rounding: 1e-16 R / (2 h / T) ~ 1e-9 relative; 1e-6
@@ -176,8 +246,21 @@ def test_cli_without_torch_exits_2_naming_pip(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(__import__("sys").modules, "torch", None)
     monkeypatch.setitem(__import__("sys").modules, "torchdiffeq", None)
     out = tmp_path / "hole.exr"
-    code = main(["render", "schwarzschild_disk", "--backend", "torch", "--width", "4",
-                 "--height", "2", "-o", str(out), "-q"])
+    code = main(
+        [
+            "render",
+            "schwarzschild_disk",
+            "--backend",
+            "torch",
+            "--width",
+            "4",
+            "--height",
+            "2",
+            "-o",
+            str(out),
+            "-q",
+        ]
+    )
     assert code == 2
     assert "pip install torch" in capsys.readouterr().err
     assert not out.exists()
@@ -189,8 +272,22 @@ def test_cli_renders_with_torch(tmp_path):
     from scenes.cli import main
 
     out = tmp_path / "hole.exr"
-    code = main(["render", "schwarzschild_disk", "--backend", "torch", "--width", "4",
-                 "--height", "2", "-o", str(out), "-q", "--no-preview"])
+    code = main(
+        [
+            "render",
+            "schwarzschild_disk",
+            "--backend",
+            "torch",
+            "--width",
+            "4",
+            "--height",
+            "2",
+            "-o",
+            str(out),
+            "-q",
+            "--no-preview",
+        ]
+    )
     assert code == 0
     channels, header = read_exr(out)
     assert header["backend"] == "torch"

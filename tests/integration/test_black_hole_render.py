@@ -29,18 +29,49 @@ from scenes.skies._constant import ConstantSky
 from scenes.skies._stars import StarSky, build_star_index
 
 #: the lensing-map channels (docs/architecture.md, "EXR channels"), beside R, G, B
-LENSING_CHANNELS = ("status", "sky.theta", "sky.phi", "beam.major", "beam.minor", "beam.angle",
-                    "magnification", "redshift", "hit.r", "hit.phi", "steps", "constraint")
+LENSING_CHANNELS = (
+    "status",
+    "sky.theta",
+    "sky.phi",
+    "beam.major",
+    "beam.minor",
+    "beam.angle",
+    "magnification",
+    "redshift",
+    "hit.r",
+    "hit.phi",
+    "steps",
+    "constraint",
+)
 PRESETS = ("gargantua", "gargantua_physical", "dngr_fig4", "dngr_fig13", "schwarzschild_disk")
 
 
-def _scene(spin, *, r=10.0, theta="90 deg", frame="zamo", fov="90 deg", width=31, height=31,
-           sky=None, disk=None, render_table=None):
-    tree = {"spacetime": {"type": "kerr", "spin": spin},
-            "camera": {"type": "pinhole", "position": [r, theta, "0 deg"], "frame": frame,
-                       "fov": fov, "width": width, "height": height},
-            "sky": sky or {"type": "constant", "radiance": [1.0, 1.0, 1.0]},
-            "render": {"spp": 1, **(render_table or {})}}
+def _scene(
+    spin,
+    *,
+    r=10.0,
+    theta="90 deg",
+    frame="zamo",
+    fov="90 deg",
+    width=31,
+    height=31,
+    sky=None,
+    disk=None,
+    render_table=None,
+):
+    tree = {
+        "spacetime": {"type": "kerr", "spin": spin},
+        "camera": {
+            "type": "pinhole",
+            "position": [r, theta, "0 deg"],
+            "frame": frame,
+            "fov": fov,
+            "width": width,
+            "height": height,
+        },
+        "sky": sky or {"type": "constant", "radiance": [1.0, 1.0, 1.0]},
+        "render": {"spp": 1, **(render_table or {})},
+    }
     if disk is not None:
         tree["disk"] = disk
     return load(tree)
@@ -79,6 +110,7 @@ def _equatorial_edge_angle(b, r, a):
 
 # ------------------------------------------------------------------------------ the shadow
 
+
 def _strip(spin, frame, n, along, r_c=10.0, view_deg=90.0):
     """(status, angular distance of the pixel centres from the hole's direction, signed by
     the film coordinate along the strip) of the central row (``along = "row"``: an n x 1
@@ -90,8 +122,9 @@ def _strip(spin, frame, n, along, r_c=10.0, view_deg=90.0):
     half = math.tan(math.radians(view_deg) / 2)
     width, height = (n, 1) if along == "row" else (2, n)
     fov = 2.0 * math.atan(half * width / n)  # the horizontal field of the strip
-    status = _channels(_scene(spin, r=r_c, frame=frame, fov=f"{fov!r} rad", width=width,
-                              height=height))["status"]
+    status = _channels(
+        _scene(spin, r=r_c, frame=frame, fov=f"{fov!r} rad", width=width, height=height)
+    )["status"]
     film = (2.0 * (np.arange(n) + 0.5) / n - 1.0) * half
     offset = 0.0 if along == "row" else half / n
     distance = np.sign(film) * np.arctan(np.hypot(film, offset))
@@ -125,22 +158,25 @@ def test_shadow_has_synge_radius_at_a0_and_a_flat_left_edge_at_a0999():
     r2 = 2.0 * (1.0 + math.cos(2.0 / 3.0 * math.acos(a)))
     b_pro = float(metrics.spherical_photon_orbit(np.asarray(r1), a)[0])
     b_retro = float(metrics.spherical_photon_orbit(np.asarray(r2), a)[0])
-    assert math.isclose(b_pro, 2.0781, abs_tol=1e-3) and math.isclose(b_retro, -6.9982,
-                                                                        abs_tol=1e-3)
+    assert math.isclose(b_pro, 2.0781, abs_tol=1e-3) and math.isclose(
+        b_retro, -6.9982, abs_tol=1e-3
+    )
     expected_left = _equatorial_edge_angle(b_pro, r_c, a)
     expected_right = _equatorial_edge_angle(b_retro, r_c, a)
     row, angles = _strip(a, "zamo", n, "row", r_c)
     (left, pitch_l), (right, pitch_r) = _edges(row == int(Status.HORIZON), angles)
     assert expected_left < 0 < expected_right  # the flat (prograde) edge is on the left
-    assert abs(left - expected_left) <= pitch_l, (math.degrees(left),
-                                                  math.degrees(expected_left))
-    assert abs(right - expected_right) <= pitch_r, (math.degrees(right),
-                                                    math.degrees(expected_right))
+    assert abs(left - expected_left) <= pitch_l, (math.degrees(left), math.degrees(expected_left))
+    assert abs(right - expected_right) <= pitch_r, (
+        math.degrees(right),
+        math.degrees(expected_right),
+    )
     # the left edge is much nearer the hole's direction than the right one (the D shape)
     assert -left < 0.5 * right
 
 
 # ------------------------------------------------------------------------------ redshift
+
 
 def _keplerian_g(r, b, camera_ratio, a):
     """Closed form (docs/theory/redshift.md; BPT72 2.12-2.16):
@@ -186,7 +222,7 @@ def test_redshift_channel_is_keplerian_g_and_dngr_factors_at_a06():
     # factors of the two sides are the extremes of g over the disk's primary image (the
     # approaching side is on the left, where +e_phi of the hole's rotation comes from).
     g = np.where(disk, channels["redshift"], np.nan)
-    left, right = np.nanmax(g[:, : width // 2]), np.nanmin(g[:, width // 2:])
+    left, right = np.nanmax(g[:, : width // 2]), np.nanmin(g[:, width // 2 :])
     assert np.unravel_index(np.nanargmax(g), g.shape)[1] < width // 2
     # 1.5 and 0.4 are quoted to one digit: +-0.15 and +-0.1, and the frame samples the disk
     # at 24 pixels, so its extreme pixels lie near but not exactly at the extreme radius
@@ -195,6 +231,7 @@ def test_redshift_channel_is_keplerian_g_and_dngr_factors_at_a06():
 
 
 # ------------------------------------------------------------------------------ star flux
+
 
 @pytest.mark.slow
 def test_star_flux_is_kept_by_a_far_schwarzschild_lens():
@@ -205,12 +242,30 @@ def test_star_flux_is_kept_by_a_far_schwarzschild_lens():
     # even width: no pixel column lies exactly in the meridian plane (axis beams: xfail)
     width, height = 24, 17
     r_c = 1e4
-    scene = _scene(0.0, r=r_c, theta="90 deg", frame="static", fov="40 deg", width=width,
-                   height=height, render_table={"escape_radius": 1e6})
+    scene = _scene(
+        0.0,
+        r=r_c,
+        theta="90 deg",
+        frame="static",
+        fov="40 deg",
+        width=width,
+        height=height,
+        render_table={"escape_radius": 1e6},
+    )
     camera = scene.camera
     # star positions: off-centre film points (fractional pixels, deliberately not centred)
-    film = np.array([[5.3, 4.7], [19.8, 5.2], [6.6, 12.1], [18.2, 12.9], [12.4, 2.9],
-                     [12.9, 14.3], [3.7, 8.6], [20.6, 8.1]])
+    film = np.array(
+        [
+            [5.3, 4.7],
+            [19.8, 5.2],
+            [6.6, 12.1],
+            [18.2, 12.9],
+            [12.4, 2.9],
+            [12.9, 14.3],
+            [3.7, 8.6],
+            [20.6, 8.1],
+        ]
+    )
     look, _, _ = camera.camera_direction(jnp.asarray(film))
     # flat map camera legs (r, theta, phi)-hat at (r_c, 90 deg, 0) -> Cartesian (x, -z, y);
     # the backward ray leaves along the look direction, bent by < 4 M / b = 4e-3 rad
@@ -222,8 +277,7 @@ def test_star_flux_is_kept_by_a_far_schwarzschild_lens():
     flux = rng.uniform(0.5, 2.0, (len(film), 3)) * 1e-3
     sky = StarSky(count=len(film), index=build_star_index(theta, phi, flux))
     channels = _channels(dataclasses.replace(scene, sky=sky))
-    omega_pixel = np.asarray(camera.pixel_solid_angle(jnp.asarray(
-        _pixel_centres(width, height))))
+    omega_pixel = np.asarray(camera.pixel_solid_angle(jnp.asarray(_pixel_centres(width, height))))
     total = np.stack([(channels[c] * omega_pixel).sum() for c in "RGB"])
     # each star's magnification from the channel at its pixel (~1 here)
     pixel = np.floor(film).astype(int)
@@ -238,6 +292,7 @@ def test_star_flux_is_kept_by_a_far_schwarzschild_lens():
 
 # ------------------------------------------------------------------------------ the poles
 
+
 def test_camera_near_the_axis_has_no_nan_and_no_seam():
     """theta_c = 1 deg, a = 0.9, ZAMO at r = 12 looking at the hole: the rays of the two
     central columns pass over the axis above the hole, on either side of it (the even width
@@ -247,16 +302,18 @@ def test_camera_near_the_axis_has_no_nan_and_no_seam():
     across the axis: no fold of theta, no jump of phi, no kink in the beam."""
     width, height = 6, 21
     fov = 2.0 * math.atan(math.tan(math.radians(45.0)) * width / 22)
-    scene = _scene(0.9, r=12.0, theta="1 deg", frame="zamo", fov=f"{fov!r} rad", width=width,
-                   height=height)
+    scene = _scene(
+        0.9, r=12.0, theta="1 deg", frame="zamo", fov=f"{fov!r} rad", width=width, height=height
+    )
     channels = _channels(scene)
     for name in LENSING_CHANNELS + ("R", "G", "B"):
         assert np.all(np.isfinite(channels[name])), name
     status = channels["status"]
     assert set(np.unique(status)) <= {int(Status.SKY), int(Status.HORIZON)}, status
     theta, phi = channels["sky.theta"], channels["sky.phi"]
-    direction = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
-                          np.cos(theta)], axis=-1)
+    direction = np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
     step = np.linalg.norm(np.diff(direction, axis=1), axis=-1)  # (rows, 5) along each row
     rows = np.all(status == int(Status.SKY), axis=1)
     assert rows.sum() >= 8  # sky rows above and below the shadow
@@ -290,9 +347,8 @@ def _axis_strip():
     its sky rays pass over the poles; its neighbours are mirror images of each other."""
     n = 31
     fov = 2.0 * math.atan(3.0 / n)
-    channels = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=3,
-                                height=n))
-    film = (2.0 * (np.arange(n) + 0.5) / n - 1.0)  # tan(45 deg) = 1: film Y of each row
+    channels = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=3, height=n))
+    film = 2.0 * (np.arange(n) + 0.5) / n - 1.0  # tan(45 deg) = 1: film Y of each row
     return {name: values[::-1].T for name, values in channels.items()}, np.arctan(film)
 
 
@@ -314,8 +370,9 @@ def test_rays_exactly_through_the_axis_end_where_their_neighbours_do():
 
     sky = status[1] == int(Status.SKY)
     theta, phi = channels["sky.theta"], channels["sky.phi"]
-    direction = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
-                          np.cos(theta)], axis=-1)  # (3, rows, 3)
+    direction = np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )  # (3, rows, 3)
     middle = direction[1, sky]
     # in the meridian plane: y = 0 to rounding (phi is 0 or pi)
     np.testing.assert_allclose(middle[:, 1], 0.0, atol=1e-9)
@@ -330,18 +387,23 @@ def test_rays_exactly_through_the_axis_end_where_their_neighbours_do():
     # keep sky directions within 3e-7 rad of a tight reference (geodesic/rays/_trace.py)
     n = status.shape[1]
     fov = 2.0 * math.atan(1.0)
-    row = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=n,
-                           height=1))
+    row = _channels(_scene(0.0, r=10.0, frame="static", fov=f"{fov!r} rad", width=n, height=1))
     assert np.array_equal(row["status"][0], status[1])
-    row_direction = np.stack([np.sin(row["sky.theta"][0]) * np.cos(row["sky.phi"][0]),
-                              np.sin(row["sky.theta"][0]) * np.sin(row["sky.phi"][0]),
-                              np.cos(row["sky.theta"][0])], axis=-1)[sky]
+    row_direction = np.stack(
+        [
+            np.sin(row["sky.theta"][0]) * np.cos(row["sky.phi"][0]),
+            np.sin(row["sky.theta"][0]) * np.sin(row["sky.phi"][0]),
+            np.cos(row["sky.theta"][0]),
+        ],
+        axis=-1,
+    )[sky]
     errors = []
     for sign in (1.0, -1.0):
         for order in (slice(None), slice(None, None, -1)):  # film Y up vs X right
             candidate = row_direction[order]
-            turned = np.stack([candidate[:, 0], sign * candidate[:, 2],
-                               -sign * candidate[:, 1]], axis=-1)
+            turned = np.stack(
+                [candidate[:, 0], sign * candidate[:, 2], -sign * candidate[:, 1]], axis=-1
+            )
             errors.append(np.max(np.linalg.norm(middle - turned, axis=-1)))
     assert min(errors) < 1e-6, errors
 
@@ -359,11 +421,11 @@ def test_beams_exactly_through_the_axis_match_their_neighbours():
         values = channels[name][:, sky]
         # 30 %: the neighbours are a pixel away where the map is steep (the near-pole
         # caustic), so first-order equality is loose; a garbage beam is off by 1e2-1e5
-        np.testing.assert_allclose(values[1], 0.5 * (values[0] + values[2]), rtol=0.3,
-                                   err_msg=name)
+        np.testing.assert_allclose(values[1], 0.5 * (values[0] + values[2]), rtol=0.3, err_msg=name)
 
 
 # ------------------------------------------------------------------------------ filtering
+
 
 def _psnr(image, reference):
     mse = np.mean((image - reference) ** 2)
@@ -384,8 +446,11 @@ def test_beams_at_1spp_beat_point_sampling_on_dngr_fig4():
     size = [f"camera.width={width}", f"camera.height={height}"]
 
     def rgb(spp, beams, seed=0):
-        scene = load("dngr_fig4", overrides=size + [f"render.spp={spp}", f"render.seed={seed}",
-                                                    f"render.beams={str(beams).lower()}"])
+        scene = load(
+            "dngr_fig4",
+            overrides=size
+            + [f"render.spp={spp}", f"render.seed={seed}", f"render.beams={str(beams).lower()}"],
+        )
         c = _channels(scene)
         return np.stack([c["R"], c["G"], c["B"]], axis=-1)
 
@@ -402,12 +467,14 @@ def test_beams_at_1spp_beat_point_sampling_on_dngr_fig4():
 
 # ------------------------------------------------------------------------------ the CLI
 
+
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", PRESETS)
 def test_cli_renders_each_preset_with_all_lensing_channels(tmp_path, preset):
     out = tmp_path / f"{preset}.exr"
-    code = main(["render", preset, "-o", str(out), "--width", "16", "--height", "9", "-q",
-                 "--no-preview"])
+    code = main(
+        ["render", preset, "-o", str(out), "--width", "16", "--height", "9", "-q", "--no-preview"]
+    )
     assert code == 0
     channels, header = read_exr(out)
     assert set(LENSING_CHANNELS + ("R", "G", "B")) <= set(channels), sorted(channels)

@@ -12,8 +12,9 @@ from scenes.cli import main
 
 def _cli(*args):
     """Run the CLI in a subprocess (exit codes and stderr exactly as a user sees them)."""
-    done = subprocess.run([sys.executable, "-m", "scenes.cli", *args], capture_output=True,
-                          text=True, timeout=600)
+    done = subprocess.run(
+        [sys.executable, "-m", "scenes.cli", *args], capture_output=True, text=True, timeout=600
+    )
     return done.returncode, done.stderr
 
 
@@ -23,8 +24,10 @@ BROKEN = {
     "unknown_key": ("[camera]\ntype = 'pinhole'\nfocal = 3\n", "camera.focal"),
     "wrong_type": ("[camera]\ntype = 'pinhole'\nfov = 'wide'\n", "camera.fov"),
     "out_of_range": ("[camera]\ntype = 'pinhole'\n[render]\nspp = 0\n", "render.spp"),
-    "missing_texture": ("[camera]\ntype = 'pinhole'\n[sky]\ntype = 'image'\n"
-                        "path = 'no_such_sky.exr'\n", "sky.path"),
+    "missing_texture": (
+        "[camera]\ntype = 'pinhole'\n[sky]\ntype = 'image'\npath = 'no_such_sky.exr'\n",
+        "sky.path",
+    ),
 }
 
 
@@ -53,8 +56,21 @@ def test_bad_override_and_bad_output_path_exit_2(tmp_path, capsys):
 
 def test_render_writes_exr_with_channels_and_header_and_a_preview(tmp_path):
     out = tmp_path / "furnace.exr"
-    code, stderr = _cli("render", "furnace", "-o", str(out), "--width", "8", "--height", "6",
-                        "--spp", "4", "--bounces", "--seed", "5")
+    code, stderr = _cli(
+        "render",
+        "furnace",
+        "-o",
+        str(out),
+        "--width",
+        "8",
+        "--height",
+        "6",
+        "--spp",
+        "4",
+        "--bounces",
+        "--seed",
+        "5",
+    )
     assert code == 0, stderr
     assert "sample/s" in stderr  # the progress bar reports samples per second
     channels, header = read_exr(out)

@@ -27,28 +27,52 @@ import geodesic
 import scenes
 from geodesic import Status
 
-SUN = {"type": "sphere", "center": [6.0, 14.0, 10.0], "radius": 3.0,
-       "bsdf": {"type": "lambertian", "reflectance": [0.0, 0.0, 0.0]},
-       "emitter": {"type": "area", "radiance": [10.0, 10.0, 10.0]}}
+SUN = {
+    "type": "sphere",
+    "center": [6.0, 14.0, 10.0],
+    "radius": 3.0,
+    "bsdf": {"type": "lambertian", "reflectance": [0.0, 0.0, 0.0]},
+    "emitter": {"type": "area", "radiance": [10.0, 10.0, 10.0]},
+}
 
 
 def _render(light_sampling, spp, seed, size):
-    return geodesic.render(scenes.load({
-        "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [30.0, "80 deg", "90 deg"],
-                   "frame": "static", "look_at": [-19.5, -1.72, 0.0], "fov": "20 deg",
-                   "width": size, "height": size},
-        "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
-        "render": {"spp": spp, "max_depth": 1, "light_sampling": light_sampling,
-                   "seed": seed},
-        "shapes": [{"type": "sphere", "center": [0.0, 10.0, 3.5], "radius": 2.5,
-                    "bsdf": {"type": "lambertian", "reflectance": [0.8, 0.8, 0.8]}},
-                   SUN]}))
+    return geodesic.render(
+        scenes.load(
+            {
+                "spacetime": {"type": "schwarzschild"},
+                "camera": {
+                    "type": "pinhole",
+                    "position": [30.0, "80 deg", "90 deg"],
+                    "frame": "static",
+                    "look_at": [-19.5, -1.72, 0.0],
+                    "fov": "20 deg",
+                    "width": size,
+                    "height": size,
+                },
+                "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
+                "render": {
+                    "spp": spp,
+                    "max_depth": 1,
+                    "light_sampling": light_sampling,
+                    "seed": seed,
+                },
+                "shapes": [
+                    {
+                        "type": "sphere",
+                        "center": [0.0, 10.0, 3.5],
+                        "radius": 2.5,
+                        "bsdf": {"type": "lambertian", "reflectance": [0.8, 0.8, 0.8]},
+                    },
+                    SUN,
+                ],
+            }
+        )
+    )
 
 
 def _lit_sphere(image):
-    return (image.channels["status"] == int(Status.SURFACE)) \
-        & (image.channels["hit.object"] != 1)
+    return (image.channels["status"] == int(Status.SURFACE)) & (image.channels["hit.object"] != 1)
 
 
 def _check(nee, bsdf, bound):
@@ -63,14 +87,15 @@ def _check(nee, bsdf, bound):
     assert meta["nee_emitter_connections"] > 200, meta
     assert meta["nee_emitter_found"] > 0.1 * meta["nee_emitter_connections"], meta
     z_blocks, z_sphere = _block_z(nee, bsdf), _sphere_z(nee, bsdf)
-    print(f"\nlit {lit:.4f}, block z {z_blocks[:, 1]}, sphere z {z_sphere[1]:.2f}, "
-          f"found {meta['nee_emitter_found']} / {meta['nee_emitter_connections']}")
+    print(
+        f"\nlit {lit:.4f}, block z {z_blocks[:, 1]}, sphere z {z_sphere[1]:.2f}, "
+        f"found {meta['nee_emitter_found']} / {meta['nee_emitter_connections']}"
+    )
     assert np.abs(z_blocks[:, 1]).max() < bound, z_blocks
     assert abs(z_sphere[1]) < bound, z_sphere
     # and the test can fail: counting the direct light twice (a lost MIS weight) lies
     # beyond the bound
-    sigma = abs(nee.rgb[sphere].mean() - bsdf.rgb[sphere].mean()) / max(abs(z_sphere[1]),
-                                                                         1e-12)
+    sigma = abs(nee.rgb[sphere].mean() - bsdf.rgb[sphere].mean()) / max(abs(z_sphere[1]), 1e-12)
     assert lit > bound * sigma, (lit, sigma)
     return z_blocks, z_sphere
 
@@ -93,11 +118,12 @@ def test_emitter_nee_agrees_with_bsdf_sampling_at_high_spp():
     bsdf = _render("bsdf", 128, seed=2, size=32)
     z_blocks, z_sphere = _check(nee, bsdf, 3.0)
     sphere = _lit_sphere(nee)
-    ratio = (bsdf.channels["variance.G"][sphere].sum()
-             / nee.channels["variance.G"][sphere].sum())
-    print(f"\nsphere variance bsdf / nee at equal spp {ratio:.2f}; block z max "
-          f"{np.abs(z_blocks).max():.2f}; sphere z {z_sphere[1]:.2f}; "
-          f"{nee.metadata['nee_emitter_found']} / {nee.metadata['nee_emitter_connections']}")
+    ratio = bsdf.channels["variance.G"][sphere].sum() / nee.channels["variance.G"][sphere].sum()
+    print(
+        f"\nsphere variance bsdf / nee at equal spp {ratio:.2f}; block z max "
+        f"{np.abs(z_blocks).max():.2f}; sphere z {z_sphere[1]:.2f}; "
+        f"{nee.metadata['nee_emitter_found']} / {nee.metadata['nee_emitter_connections']}"
+    )
 
 
 def test_nee_with_only_an_emitting_shape_loads_and_spectral_nee_is_refused():
@@ -105,10 +131,17 @@ def test_nee_with_only_an_emitting_shape_loads_and_spectral_nee_is_refused():
     with color = "spectral" it is refused (exit 2, the key path): curved NEE is RGB only."""
     tree = {
         "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [30.0, "80 deg", "90 deg"],
-                   "frame": "static", "look_at": "center", "width": 4, "height": 4},
+        "camera": {
+            "type": "pinhole",
+            "position": [30.0, "80 deg", "90 deg"],
+            "frame": "static",
+            "look_at": "center",
+            "width": 4,
+            "height": 4,
+        },
         "render": {"light_sampling": "nee"},
-        "shapes": [SUN]}
+        "shapes": [SUN],
+    }
     assert scenes.load(tree).settings.light_sampling == "nee"
     tree["render"]["color"] = "spectral"
     with pytest.raises(scenes.SceneError, match=r"render\.light_sampling") as info:

@@ -27,17 +27,31 @@ from scenes._errors import SceneError
 def _scene(light_sampling, spp, seed, size=16):
     """The test scene: the sphere (centre (0, 10, 3.5), radius 2.5) fills the middle of the
     frame from the camera at r = 30 M, theta = 80 deg, phi = 90 deg."""
-    return scenes.load({
-        "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [30.0, "80 deg", "90 deg"],
-                   "frame": "static", "look_at": [-19.5, -1.72, 0.0], "fov": "20 deg",
-                   "width": size, "height": size},
-        "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
-        "disk": {"type": "blackbody", "temperature": "6500 K", "outer_radius": 20.0},
-        "render": {"spp": spp, "max_depth": 1, "light_sampling": light_sampling,
-                   "seed": seed},
-        "shapes": [{"type": "sphere", "center": [0.0, 10.0, 3.5], "radius": 2.5,
-                    "bsdf": {"type": "lambertian", "reflectance": [0.8, 0.8, 0.8]}}]})
+    return scenes.load(
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {
+                "type": "pinhole",
+                "position": [30.0, "80 deg", "90 deg"],
+                "frame": "static",
+                "look_at": [-19.5, -1.72, 0.0],
+                "fov": "20 deg",
+                "width": size,
+                "height": size,
+            },
+            "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
+            "disk": {"type": "blackbody", "temperature": "6500 K", "outer_radius": 20.0},
+            "render": {"spp": spp, "max_depth": 1, "light_sampling": light_sampling, "seed": seed},
+            "shapes": [
+                {
+                    "type": "sphere",
+                    "center": [0.0, 10.0, 3.5],
+                    "radius": 2.5,
+                    "bsdf": {"type": "lambertian", "reflectance": [0.8, 0.8, 0.8]},
+                }
+            ],
+        }
+    )
 
 
 def _render(light_sampling, spp, seed, size=16):
@@ -51,8 +65,9 @@ def _block_z(a, b, block=8):
     the sum of both images' per-pixel variances of the mean (independent pixels and
     renders): var(block mean) = sum var / block^4."""
     rgb_a, rgb_b = a.rgb, b.rgb
-    var = np.stack([a.channels[f"variance.{c}"] + b.channels[f"variance.{c}"] for c in "RGB"],
-                   axis=-1)
+    var = np.stack(
+        [a.channels[f"variance.{c}"] + b.channels[f"variance.{c}"] for c in "RGB"], axis=-1
+    )
     h, w = rgb_a.shape[:2]
     out = []
     for i in range(0, h, block):
@@ -69,10 +84,12 @@ def _sphere_z(a, b):
     sphere = a.channels["status"] == int(Status.SURFACE)
     assert np.array_equal(sphere, b.channels["status"] == int(Status.SURFACE))
     n = int(sphere.sum())
-    var = np.stack([a.channels[f"variance.{c}"] + b.channels[f"variance.{c}"] for c in "RGB"],
-                   axis=-1)[sphere]
+    var = np.stack(
+        [a.channels[f"variance.{c}"] + b.channels[f"variance.{c}"] for c in "RGB"], axis=-1
+    )[sphere]
     return (a.rgb[sphere].mean(axis=0) - b.rgb[sphere].mean(axis=0)) / (
-        np.sqrt(var.sum(axis=0)) / n)
+        np.sqrt(var.sum(axis=0)) / n
+    )
 
 
 def _check_connections(image):
@@ -123,14 +140,16 @@ def _tree(spacetime, **render):
     if spacetime != "schwarzschild":
         tree.pop("disk")
         tree["camera"] = {"type": "pinhole", "width": 4, "height": 4}
-        tree["shapes"][0]["center"] = [0.0, 10.0, 0.0] if spacetime == "ellis_wormhole" \
-            else [0.0, 0.0, -10.0]
+        tree["shapes"][0]["center"] = (
+            [0.0, 10.0, 0.0] if spacetime == "ellis_wormhole" else [0.0, 0.0, -10.0]
+        )
     return tree
 
 
-@pytest.mark.parametrize("spacetime,missing_disk", [("minkowski", False),
-                                                    ("ellis_wormhole", False),
-                                                    ("schwarzschild", True)])
+@pytest.mark.parametrize(
+    "spacetime,missing_disk",
+    [("minkowski", False), ("ellis_wormhole", False), ("schwarzschild", True)],
+)
 def test_nee_where_there_is_no_disk_to_sample_is_refused(spacetime, missing_disk):
     """light_sampling = "nee" is refused (exit 2, with the key path) where it would change
     nothing: flat scenes (their path tracer always samples lights), wormholes (no disk), a
@@ -157,12 +176,13 @@ def test_nee_agrees_with_bsdf_sampling_at_high_spp():
     bsdf, bsdf_seconds = _render("bsdf", 128, seed=2, size=32)
     z_blocks, z_sphere = _block_z(nee, bsdf), _sphere_z(nee, bsdf)
     sphere = nee.channels["status"] == int(Status.SURFACE)
-    ratio = (bsdf.channels["variance.G"][sphere].sum()
-             / nee.channels["variance.G"][sphere].sum())
-    print(f"\nsphere variance bsdf / nee at equal spp: {ratio:.3f}; time nee {nee_seconds:.0f} s,"
-          f" bsdf {bsdf_seconds:.0f} s; at equal time: {ratio * bsdf_seconds / nee_seconds:.3f};"
-          f" failures {nee.metadata['nee_failures']} / {nee.metadata['nee_connections']};"
-          f" block z max {np.abs(z_blocks).max():.2f}; sphere z {z_sphere}")
+    ratio = bsdf.channels["variance.G"][sphere].sum() / nee.channels["variance.G"][sphere].sum()
+    print(
+        f"\nsphere variance bsdf / nee at equal spp: {ratio:.3f}; time nee {nee_seconds:.0f} s,"
+        f" bsdf {bsdf_seconds:.0f} s; at equal time: {ratio * bsdf_seconds / nee_seconds:.3f};"
+        f" failures {nee.metadata['nee_failures']} / {nee.metadata['nee_connections']};"
+        f" block z max {np.abs(z_blocks).max():.2f}; sphere z {z_sphere}"
+    )
     assert np.abs(z_blocks[:, 1]).max() < 3.0, z_blocks
     assert abs(z_sphere[1]) < 3.0, z_sphere
     _check_connections(nee)

@@ -45,19 +45,39 @@ FOV = "60 deg"
 
 
 def _scene(color, speed=0.0):
-    return scenes.load({
-        "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [CAMERA_R, "90 deg", "0 deg"],
-                   "look_at": "center", "fov": FOV, "width": WIDTH, "height": HEIGHT,
-                   # at a = 0 the ZAMO is the static observer; a boost relative to it,
-                   # toward the hole: along the view axis (-r-hat of the frame)
-                   **({"frame": "static"} if speed == 0 else
-                      {"frame": "zamo", "speed": speed, "direction": [-1, 0, 0]})},
-        "sky": {"type": "constant", "radiance": {"type": "blackbody",
-                                                 "temperature": TEMPERATURE}},
-        "render": {"spp": 1, "max_depth": 1, "color": color},
-        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": SPHERE_R,
-                    "bsdf": {"type": "lambertian", "reflectance": list(REFLECTANCE)}}]})
+    return scenes.load(
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {
+                "type": "pinhole",
+                "position": [CAMERA_R, "90 deg", "0 deg"],
+                "look_at": "center",
+                "fov": FOV,
+                "width": WIDTH,
+                "height": HEIGHT,
+                # at a = 0 the ZAMO is the static observer; a boost relative to it,
+                # toward the hole: along the view axis (-r-hat of the frame)
+                **(
+                    {"frame": "static"}
+                    if speed == 0
+                    else {"frame": "zamo", "speed": speed, "direction": [-1, 0, 0]}
+                ),
+            },
+            "sky": {
+                "type": "constant",
+                "radiance": {"type": "blackbody", "temperature": TEMPERATURE},
+            },
+            "render": {"spp": 1, "max_depth": 1, "color": color},
+            "shapes": [
+                {
+                    "type": "sphere",
+                    "center": [0, 0, 0],
+                    "radius": SPHERE_R,
+                    "bsdf": {"type": "lambertian", "reflectance": list(REFLECTANCE)},
+                }
+            ],
+        }
+    )
 
 
 @pytest.fixture(scope="module")
@@ -74,8 +94,9 @@ def _expected(wavelengths, reflectance_shift, doppler=1.0):
     lam = jnp.asarray(wavelengths)
     spectrum = planck(lam, g * TEMPERATURE) / blackbody_luminance(TEMPERATURE)
     if reflectance_shift is not None:
-        spectrum = spectrum * sigmoid_polynomial(reflectance_coefficients(REFLECTANCE),
-                                                 reflectance_shift * doppler * lam)
+        spectrum = spectrum * sigmoid_polynomial(
+            reflectance_coefficients(REFLECTANCE), reflectance_shift * doppler * lam
+        )
     return np.asarray(film_rgb(lam, spectrum))
 
 
@@ -87,16 +108,19 @@ def test_reflected_blackbody_has_the_colour_of_the_shifted_spectrum(spectral_ima
     wavelengths = path_wavelengths(0, np.arange(WIDTH * HEIGHT), 0, 4)
     rgb = spectral_image.rgb.reshape(-1, 3)
     g2 = np.sqrt(1.0 - 2.0 / SPHERE_R) / np.sqrt(1.0 - 2.0 / CAMERA_R)
-    np.testing.assert_allclose(spectral_image.channels["redshift"].ravel()[sphere], g2,
-                               rtol=0, atol=1e-6)
-    np.testing.assert_allclose(rgb[sphere], _expected(wavelengths[sphere], g2), rtol=1e-5,
-                               atol=1e-9)
-    np.testing.assert_allclose(rgb[sky], _expected(wavelengths[sky], None), rtol=1e-5,
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        spectral_image.channels["redshift"].ravel()[sphere], g2, rtol=0, atol=1e-6
+    )
+    np.testing.assert_allclose(
+        rgb[sphere], _expected(wavelengths[sphere], g2), rtol=1e-5, atol=1e-9
+    )
+    np.testing.assert_allclose(rgb[sky], _expected(wavelengths[sky], None), rtol=1e-5, atol=1e-9)
     # not the unshifted reflectance: rho(lambda) instead of rho(g2 lambda) is far off
     unshifted = _expected(wavelengths[sphere], 1.0)
-    assert np.median(np.abs(rgb[sphere] - unshifted) / np.abs(unshifted).max(axis=1,
-                                                                            keepdims=True)) > 0.05
+    assert (
+        np.median(np.abs(rgb[sphere] - unshifted) / np.abs(unshifted).max(axis=1, keepdims=True))
+        > 0.05
+    )
 
 
 def test_emitting_shell_is_the_blackbody_at_g_t():
@@ -105,24 +129,40 @@ def test_emitting_shell_is_the_blackbody_at_g_t():
     g^5 B(g lambda; T) = B(lambda; g T), g = sqrt(1 - 2/8) / sqrt(1 - 2/5) (blueshift: light
     falls inward), at each pixel's own hero wavelengths: to 1e-5 relative (as above)."""
     shell_r, camera_r, temperature = 8.0, 5.0, 4000.0
-    scene = scenes.load({
-        "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [camera_r, "90 deg", "0 deg"],
-                   "frame": "static", "look_at": "center", "fov": "120 deg",
-                   "width": 12, "height": 8},
-        "sky": {"type": "constant", "radiance": 0.0},
-        "render": {"spp": 1, "max_depth": 0, "color": "spectral"},
-        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": shell_r,
-                    "flip_normals": True, "bsdf": {"type": "lambertian", "reflectance": 0.0},
-                    "emitter": {"type": "blackbody", "temperature": temperature,
-                                "scale": 2.0}}]})
+    scene = scenes.load(
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {
+                "type": "pinhole",
+                "position": [camera_r, "90 deg", "0 deg"],
+                "frame": "static",
+                "look_at": "center",
+                "fov": "120 deg",
+                "width": 12,
+                "height": 8,
+            },
+            "sky": {"type": "constant", "radiance": 0.0},
+            "render": {"spp": 1, "max_depth": 0, "color": "spectral"},
+            "shapes": [
+                {
+                    "type": "sphere",
+                    "center": [0, 0, 0],
+                    "radius": shell_r,
+                    "flip_normals": True,
+                    "bsdf": {"type": "lambertian", "reflectance": 0.0},
+                    "emitter": {"type": "blackbody", "temperature": temperature, "scale": 2.0},
+                }
+            ],
+        }
+    )
     image = geodesic.render(scene)
     shell = np.flatnonzero(image.channels["status"].ravel() == int(Status.SURFACE))
     assert shell.size > 20
     g = np.sqrt(1 - 2 / shell_r) / np.sqrt(1 - 2 / camera_r)
     lam = jnp.asarray(path_wavelengths(0, np.arange(12 * 8), 0, 4)[shell])
-    expected = np.asarray(film_rgb(lam, 2.0 * planck(lam, g * temperature)
-                                   / blackbody_luminance(temperature)))
+    expected = np.asarray(
+        film_rgb(lam, 2.0 * planck(lam, g * temperature) / blackbody_luminance(temperature))
+    )
     np.testing.assert_allclose(image.rgb.reshape(-1, 3)[shell], expected, rtol=1e-5, atol=1e-12)
     # the horizon adds nothing
     horizon = image.channels["status"].ravel() == int(Status.HORIZON)
@@ -153,11 +193,14 @@ def test_reflected_blackbody_through_a_doppler_shift():
     cos_view = (1 / np.sqrt(1 + big_x**2 + big_y**2)).ravel()
     doppler = 1 / (np.sqrt(1 / (1 - speed**2)) * (1 - speed * cos_view))
     g2 = np.sqrt(1.0 - 2.0 / SPHERE_R) / np.sqrt(1.0 - 2.0 / CAMERA_R)
-    np.testing.assert_allclose(image.channels["redshift"].ravel()[sphere],
-                               g2 * doppler[sphere], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(
+        image.channels["redshift"].ravel()[sphere], g2 * doppler[sphere], rtol=0, atol=1e-6
+    )
     wavelengths = path_wavelengths(0, np.arange(WIDTH * HEIGHT), 0, 4)
     rgb = image.rgb.reshape(-1, 3)
-    np.testing.assert_allclose(rgb[sphere], _expected(wavelengths[sphere], g2, doppler[sphere]),
-                               rtol=1e-5, atol=1e-9)
-    np.testing.assert_allclose(rgb[sky], _expected(wavelengths[sky], None, doppler[sky]),
-                               rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(
+        rgb[sphere], _expected(wavelengths[sphere], g2, doppler[sphere]), rtol=1e-5, atol=1e-9
+    )
+    np.testing.assert_allclose(
+        rgb[sky], _expected(wavelengths[sky], None, doppler[sky]), rtol=1e-5, atol=1e-9
+    )

@@ -22,23 +22,37 @@ TEMPERATURE = 5000.0
 def _shell_scene(emitter, reflectance=0.0, sky=0.0, max_depth=0, spp=1, size=(12, 8)):
     """A static camera at r = CAMERA_R inside an emitting sphere of radius SHELL_RADIUS centred
     on a Schwarzschild hole (normals flipped: the emitting side faces the camera)."""
-    return scenes.load({
-        "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [CAMERA_R, "90 deg", "0 deg"],
-                   "frame": "static", "look_at": "center",
-                   "fov": "120 deg", "width": size[0], "height": size[1]},
-        "sky": {"type": "constant", "radiance": [sky, sky, sky]},
-        "render": {"spp": spp, "max_depth": max_depth},
-        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": SHELL_RADIUS,
+    return scenes.load(
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {
+                "type": "pinhole",
+                "position": [CAMERA_R, "90 deg", "0 deg"],
+                "frame": "static",
+                "look_at": "center",
+                "fov": "120 deg",
+                "width": size[0],
+                "height": size[1],
+            },
+            "sky": {"type": "constant", "radiance": [sky, sky, sky]},
+            "render": {"spp": spp, "max_depth": max_depth},
+            "shapes": [
+                {
+                    "type": "sphere",
+                    "center": [0, 0, 0],
+                    "radius": SHELL_RADIUS,
                     "flip_normals": True,
                     "bsdf": {"type": "lambertian", "reflectance": [reflectance] * 3},
-                    "emitter": emitter}]})
+                    "emitter": emitter,
+                }
+            ],
+        }
+    )
 
 
 @pytest.fixture(scope="module")
 def blackbody_shell():
-    scene = _shell_scene({"type": "blackbody", "temperature": f"{TEMPERATURE} K",
-                          "scale": 1.0})
+    scene = _shell_scene({"type": "blackbody", "temperature": f"{TEMPERATURE} K", "scale": 1.0})
     return geodesic.render(scene)
 
 
@@ -51,10 +65,10 @@ def test_shell_redshift_is_the_static_observers_ratio(blackbody_shell):
     assert shell.sum() > 20 and (status == int(Status.HORIZON)).sum() > 10
     expected = np.sqrt(1 - 2 / SHELL_RADIUS) / np.sqrt(1 - 2 / CAMERA_R)
     assert expected > 1.1  # falling light is blueshifted: a real test of the frames
-    np.testing.assert_allclose(blackbody_shell.channels["redshift"][shell], expected,
-                               rtol=0, atol=1e-6)
-    np.testing.assert_allclose(blackbody_shell.channels["hit.r"][shell], SHELL_RADIUS,
-                               rtol=1e-7)
+    np.testing.assert_allclose(
+        blackbody_shell.channels["redshift"][shell], expected, rtol=0, atol=1e-6
+    )
+    np.testing.assert_allclose(blackbody_shell.channels["hit.r"][shell], SHELL_RADIUS, rtol=1e-7)
 
 
 def test_shell_colour_is_the_blackbody_at_g_t(blackbody_shell):
@@ -67,8 +81,9 @@ def test_shell_colour_is_the_blackbody_at_g_t(blackbody_shell):
     g = np.sqrt(1 - 2 / SHELL_RADIUS) / np.sqrt(1 - 2 / CAMERA_R)
     rest = _blackbody_rgb_unnormalised(TEMPERATURE)
     shifted = _blackbody_rgb_unnormalised(g * TEMPERATURE)
-    expected = np.maximum(shifted, 0.0) / luminance(shifted) * (luminance(shifted)
-                                                                / luminance(rest))
+    expected = (
+        np.maximum(shifted, 0.0) / luminance(shifted) * (luminance(shifted) / luminance(rest))
+    )
     got = blackbody_shell.rgb[shell]
     np.testing.assert_allclose(got, np.broadcast_to(expected, got.shape), rtol=1e-4)
     # and not the unshifted colour: the shift is large enough to tell them apart
@@ -80,8 +95,9 @@ def test_rgb_emitter_is_not_shifted():
     radiance exactly (and the horizon nothing)."""
     image = geodesic.render(_shell_scene({"type": "area", "radiance": [1.0, 0.5, 0.25]}))
     shell = image.channels["status"] == int(Status.SURFACE)
-    np.testing.assert_allclose(image.rgb[shell], [[1.0, 0.5, 0.25]] * int(shell.sum()),
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        image.rgb[shell], [[1.0, 0.5, 0.25]] * int(shell.sum()), rtol=0, atol=1e-12
+    )
     assert np.all(image.rgb[~shell] == 0.0)
 
 
@@ -98,10 +114,16 @@ def test_scattered_light_follows_geodesics_into_the_horizon():
     mean over all shell samples.
     """
     rho, spp = 0.5, 32
-    scene = _shell_scene({"type": "area", "radiance": [1.0, 1.0, 1.0]}, reflectance=rho,
-                         max_depth=2, spp=spp, size=(16, 12))
-    scene = scenes.load(scene.source, overrides=["render.rr_depth=100",
-                                                  "render.bounce_channels=true"])
+    scene = _shell_scene(
+        {"type": "area", "radiance": [1.0, 1.0, 1.0]},
+        reflectance=rho,
+        max_depth=2,
+        spp=spp,
+        size=(16, 12),
+    )
+    scene = scenes.load(
+        scene.source, overrides=["render.rr_depth=100", "render.bounce_channels=true"]
+    )
     image = geodesic.render(scene)
     # bounce.0 counts the samples that saw the shell (L = 1): a whole number of 1/spp
     seen = image.channels["bounce.0.R"] * spp
@@ -126,16 +148,25 @@ def _cornell_in_schwarzschild(box_unit: float, width: int, spp: int, seed: int):
     cornell_black_hole preset's placement with another scale."""
     tree = scenes.load("cornell_box").source
     s = float(box_unit)
-    world_from_box = [[0.0, 0.0, s, -0.3 * s], [s, 0.0, 0.0, 0.0], [0.0, s, 0.0, 0.0],
-                      [0.0, 0.0, 0.0, 1.0]]
+    world_from_box = [
+        [0.0, 0.0, s, -0.3 * s],
+        [s, 0.0, 0.0, 0.0],
+        [0.0, s, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
     for shape in tree["shapes"]:
         shape["to_world"] = [{"matrix": world_from_box}] + list(shape.get("to_world", []))
     tree["spacetime"] = {"type": "schwarzschild"}
-    tree["camera"] = {"type": "pinhole", "position": [3.6 * s, "90 deg", "0 deg"],
-                      "frame": "static", "look_at": "center",
-                      "fov": tree["camera"]["fov"], "width": width, "height": width}
-    tree["render"] = {**tree["render"], "spp": spp, "seed": seed,
-                      "escape_radius": 100.0 * s}
+    tree["camera"] = {
+        "type": "pinhole",
+        "position": [3.6 * s, "90 deg", "0 deg"],
+        "frame": "static",
+        "look_at": "center",
+        "fov": tree["camera"]["fov"],
+        "width": width,
+        "height": width,
+    }
+    tree["render"] = {**tree["render"], "spp": spp, "seed": seed, "escape_radius": 100.0 * s}
     return scenes.load(tree)
 
 
@@ -146,8 +177,9 @@ def test_cornell_black_hole_preset_is_the_same_placement():
     built = _cornell_in_schwarzschild(15.0, 256, 64, 0)
     assert float(preset.camera.r) == pytest.approx(float(built.camera.r))
     for a, b in zip(preset.objects, built.objects):
-        np.testing.assert_allclose(np.asarray(a.shape.to_world), np.asarray(b.shape.to_world),
-                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            np.asarray(a.shape.to_world), np.asarray(b.shape.to_world), rtol=1e-12, atol=1e-12
+        )
 
 
 @pytest.mark.slow
@@ -168,9 +200,17 @@ def test_cornell_box_around_a_tiny_hole_is_the_flat_cornell_box():
     from scipy import stats
 
     width, spp, depth = 24, 64, 3
-    flat = geodesic.render(scenes.load("cornell_box", overrides=[
-        f"camera.width={width}", f"camera.height={width}", f"render.spp={spp}",
-        f"render.max_depth={depth}"]))
+    flat = geodesic.render(
+        scenes.load(
+            "cornell_box",
+            overrides=[
+                f"camera.width={width}",
+                f"camera.height={width}",
+                f"render.spp={spp}",
+                f"render.max_depth={depth}",
+            ],
+        )
+    )
     tree = _cornell_in_schwarzschild(1e9, width, spp, seed=1).source
     tree["render"] = {**tree["render"], "light_sampling": "nee", "max_depth": depth}
     curved = geodesic.render(scenes.load(tree))
@@ -178,15 +218,18 @@ def test_cornell_box_around_a_tiny_hole_is_the_flat_cornell_box():
     meta = curved.metadata
     assert meta["nee_emitter_found"] > 0.5 * meta["nee_emitter_connections"], meta
     a, b = flat.rgb, curved.rgb
-    var = np.stack([flat.channels[f"variance.{c}"] + curved.channels[f"variance.{c}"]
-                    for c in "RGB"], axis=-1)
+    var = np.stack(
+        [flat.channels[f"variance.{c}"] + curved.channels[f"variance.{c}"] for c in "RGB"], axis=-1
+    )
     lit = var > 0
     z = (a - b)[lit] / np.sqrt(var[lit])
-    print(f"\nflat limit: {np.mean(np.abs(z) > 3):.4f} beyond 3 sigma, max |z| "
-          f"{np.abs(z).max():.2f}, chi2 / N {np.mean(z * z):.3f}, means flat "
-          f"{a.mean(axis=(0, 1))} curved {b.mean(axis=(0, 1))}, "
-          f"{meta['render_seconds']:.0f} s curved, NEE {meta['nee_emitter_found']} / "
-          f"{meta['nee_emitter_connections']}")
+    print(
+        f"\nflat limit: {np.mean(np.abs(z) > 3):.4f} beyond 3 sigma, max |z| "
+        f"{np.abs(z).max():.2f}, chi2 / N {np.mean(z * z):.3f}, means flat "
+        f"{a.mean(axis=(0, 1))} curved {b.mean(axis=(0, 1))}, "
+        f"{meta['render_seconds']:.0f} s curved, NEE {meta['nee_emitter_found']} / "
+        f"{meta['nee_emitter_connections']}"
+    )
     assert np.mean(np.abs(z) > 3) <= 0.005, np.sort(np.abs(z))[-10:]
     p_value = stats.chi2.sf(np.sum(z * z), z.size)
     assert p_value > 1e-3, (np.sum(z * z), z.size)
@@ -202,19 +245,36 @@ def test_furnace_beside_the_ellis_throat():
     up to rounding (1e-12), whatever the lensing, including paths that scatter, pass through
     the throat and come back."""
     light = 0.7
-    scene = scenes.load({
-        "spacetime": {"type": "ellis_wormhole", "throat_radius": 1.0},
-        "camera": {"type": "pinhole", "position": [5.0, "90 deg", "0 deg"],
-                   "look_at": "center", "fov": "90 deg", "width": 16, "height": 12},
-        "sky": {"upper": {"type": "constant", "radiance": [light] * 3},
-                "lower": {"type": "constant", "radiance": [light] * 3}},
-        "render": {"spp": 4, "max_depth": 8},
-        "shapes": [{"type": "sphere", "center": [0.5, 2.5, 0.0], "radius": 1.0,
-                    "bsdf": {"type": "lambertian", "reflectance": [1.0, 1.0, 1.0]}}]})
+    scene = scenes.load(
+        {
+            "spacetime": {"type": "ellis_wormhole", "throat_radius": 1.0},
+            "camera": {
+                "type": "pinhole",
+                "position": [5.0, "90 deg", "0 deg"],
+                "look_at": "center",
+                "fov": "90 deg",
+                "width": 16,
+                "height": 12,
+            },
+            "sky": {
+                "upper": {"type": "constant", "radiance": [light] * 3},
+                "lower": {"type": "constant", "radiance": [light] * 3},
+            },
+            "render": {"spp": 4, "max_depth": 8},
+            "shapes": [
+                {
+                    "type": "sphere",
+                    "center": [0.5, 2.5, 0.0],
+                    "radius": 1.0,
+                    "bsdf": {"type": "lambertian", "reflectance": [1.0, 1.0, 1.0]},
+                }
+            ],
+        }
+    )
     image = geodesic.render(scene)
     status = image.channels["status"]
-    assert (status == int(Status.SURFACE)).sum() >= 8       # the sphere is in view
-    assert (status == int(Status.FAR_SKY)).sum() >= 4       # and the far sky through the throat
+    assert (status == int(Status.SURFACE)).sum() >= 8  # the sphere is in view
+    assert (status == int(Status.FAR_SKY)).sum() >= 4  # and the far sky through the throat
     np.testing.assert_allclose(image.rgb, light, rtol=1e-12)
 
 
@@ -226,17 +286,33 @@ def test_rotating_shell_redshift_is_doppler_times_gravity():
     u^t = 1 / sqrt(1 - 2M/R - Omega^2 R^2), b = p_phi the ray's conserved angular momentum
     (the camera's own constants), to 1e-6 (as for the static shell)."""
     omega = 0.02
-    scene = scenes.load({
-        "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [CAMERA_R, "90 deg", "0 deg"],
-                   "frame": "static", "look_at": [1.0, 0.0, 0.0], "fov": "100 deg",
-                   "width": 9, "height": 7},
-        "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
-        "render": {"spp": 1, "max_depth": 0},
-        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": SHELL_RADIUS,
-                    "flip_normals": True, "frame": {"angular_velocity": omega},
+    scene = scenes.load(
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {
+                "type": "pinhole",
+                "position": [CAMERA_R, "90 deg", "0 deg"],
+                "frame": "static",
+                "look_at": [1.0, 0.0, 0.0],
+                "fov": "100 deg",
+                "width": 9,
+                "height": 7,
+            },
+            "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
+            "render": {"spp": 1, "max_depth": 0},
+            "shapes": [
+                {
+                    "type": "sphere",
+                    "center": [0, 0, 0],
+                    "radius": SHELL_RADIUS,
+                    "flip_normals": True,
+                    "frame": {"angular_velocity": omega},
                     "bsdf": {"type": "lambertian", "reflectance": [0.0] * 3},
-                    "emitter": {"type": "area", "radiance": [1.0, 1.0, 1.0]}}]})
+                    "emitter": {"type": "area", "radiance": [1.0, 1.0, 1.0]},
+                }
+            ],
+        }
+    )
     image = geodesic.render(scene)
     row = 3  # the middle of 7 rows: rays in the equatorial plane
     assert np.all(image.channels["status"][row] == int(Status.SURFACE))

@@ -48,12 +48,14 @@ def test_python_block_runs(code, capsys):
 
 def test_print_promises_are_read():
     assert PROMISE.findall("print(x)             # [2, 0]: horizon, then sky\nprint(y)\n") == [
-        "[2, 0]"]
+        "[2, 0]"
+    ]
 
 
 def _hooks():
-    spec = importlib.util.spec_from_file_location("_docs_hooks_under_test",
-                                                  DOCS / "hooks" / "generated.py")
+    spec = importlib.util.spec_from_file_location(
+        "_docs_hooks_under_test", DOCS / "hooks" / "generated.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -64,8 +66,9 @@ def _reference_snippets():
     the ``### `kind.name` `` heading above it."""
     markdown = _hooks().scene_reference(ROOT)
     found, heading = [], None
-    for match in re.finditer(r"^### `(\w+)\.(\w+)`$|^```toml\n(.*?)^```", markdown,
-                             re.DOTALL | re.MULTILINE):
+    for match in re.finditer(
+        r"^### `(\w+)\.(\w+)`$|^```toml\n(.*?)^```", markdown, re.DOTALL | re.MULTILINE
+    ):
         if match.group(1):
             heading = (match.group(1), match.group(2))
         else:
@@ -89,8 +92,9 @@ def test_every_scene_reference_snippet_builds_its_plugin(tmp_path):
     # at import (pytest imports every test module before running any)
     snippets = [s for s in _reference_snippets() if not s[1].startswith("_")]
     documented = {(kind, name) for kind, name, _ in snippets}
-    assert documented == {(kind, name) for kind in KINDS for name in names(kind)
-                          if not name.startswith("_")}
+    assert documented == {
+        (kind, name) for kind in KINDS for name in names(kind) if not name.startswith("_")
+    }
     ctx = _Context(file=None, base_dir=tmp_path, lines={}, origins={})
     for kind, name, text in snippets:
         try:
@@ -119,8 +123,9 @@ def test_validation_page_is_generated_from_the_committed_full_run():
     page generated from it lists every check with its rows and the run's wall time."""
     committed = json.loads((DOCS / "validation-report.json").read_text())
     assert committed["complete"] and not committed["quick"]
-    common_spec = importlib.util.spec_from_file_location("_validation_common_for_docs",
-                                                         ROOT / "validation" / "_common.py")
+    common_spec = importlib.util.spec_from_file_location(
+        "_validation_common_for_docs", ROOT / "validation" / "_common.py"
+    )
     common = importlib.util.module_from_spec(common_spec)
     common_spec.loader.exec_module(common)
     assert [c["name"] for c in committed["checks"]] == common.check_names()
@@ -136,16 +141,26 @@ def test_validation_page_is_generated_from_the_committed_full_run():
 def test_mkdocs_build_strict(tmp_path):
     if importlib.util.find_spec("mkdocs") is None:
         pytest.skip("mkdocs is not installed (pip install -e '.[docs]'); docs build not checked")
-    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir",
-                           str(tmp_path / "site")], cwd=ROOT, capture_output=True, text=True,
-                          timeout=600)
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     # links mkdocs only reports at INFO level (strict does not fail on them)
-    assert "no such anchor" not in done.stderr and "not found among documentation" not in \
-        done.stderr, done.stderr
+    assert (
+        "no such anchor" not in done.stderr and "not found among documentation" not in done.stderr
+    ), done.stderr
     page = (tmp_path / "site" / "scene-reference" / "index.html").read_text()
     # the reference is generated from the registry: every kind and a few known types appear
-    for text in ("spacetime.kerr", "camera.pinhole", "camera.thin_lens", "disk.page_thorne",
-                 "bsdf.lambertian"):
+    for text in (
+        "spacetime.kerr",
+        "camera.pinhole",
+        "camera.thin_lens",
+        "disk.page_thorne",
+        "bsdf.lambertian",
+    ):
         assert text in page
     assert "cornell_box" in (tmp_path / "site" / "gallery" / "index.html").read_text()

@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def _check():
     spec = importlib.util.spec_from_file_location(
-        "_flat_cornell_spectral_under_test", ROOT / "validation" / "flat_cornell_spectral.py")
+        "_flat_cornell_spectral_under_test", ROOT / "validation" / "flat_cornell_spectral.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

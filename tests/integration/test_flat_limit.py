@@ -18,14 +18,19 @@ from geodesic.rendering._geodesic_transport import Geodesics
 
 CHARTS = {
     "cartesian": dict(metric=metrics.Minkowski()),
-    "spherical": dict(metric=metrics.MinkowskiSpherical(), chart_origin=(-30.0, 7.0, 11.0),
-                      chart_axes=((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))),
+    "spherical": dict(
+        metric=metrics.MinkowskiSpherical(),
+        chart_origin=(-30.0, 7.0, 11.0),
+        chart_axes=((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+    ),
 }
 
 
 def _compare(preset, chart):
-    scene = scenes.load(preset, overrides=["camera.width=8", "camera.height=6",
-                                           "render.spp=1", "render.max_depth=3"])
+    scene = scenes.load(
+        preset,
+        overrides=["camera.width=8", "camera.height=6", "render.spp=1", "render.max_depth=3"],
+    )
     straight = render(scene)
     options = dict(CHARTS[chart])
     curved = render(scene, transport=Geodesics(options.pop("metric"), scene.objects, **options))

@@ -16,8 +16,13 @@ def _render(scene, *overrides):
 
 
 def test_furnace_mean_radiance_is_one():
-    image = _render("furnace", "camera.width=32", "camera.height=32", "render.spp=16",
-                    "render.bounce_channels=true")
+    image = _render(
+        "furnace",
+        "camera.width=32",
+        "camera.height=32",
+        "render.spp=16",
+        "render.bounce_channels=true",
+    )
     # closed form: L = Le / (1 - Kd) = 0.5 / 0.5 = 1 in every pixel. The issue's bound is 2.5 %;
     # the standard error of the image mean at 16384 paths is about 0.001.
     assert abs(image.rgb.mean() - 1.0) < 0.025
@@ -29,8 +34,13 @@ def test_furnace_mean_radiance_is_one():
 
 
 def test_bounce_channels_sum_to_the_beauty_pass():
-    image = _render("cornell_box", "camera.width=24", "camera.height=24", "render.spp=4",
-                    "render.bounce_channels=true")
+    image = _render(
+        "cornell_box",
+        "camera.width=24",
+        "camera.height=24",
+        "render.spp=4",
+        "render.bounce_channels=true",
+    )
     for c in "RGB":
         total = sum(image.channels[f"bounce.{k}.{c}"] for k in range(8))  # max_depth 7
         # the same numbers summed in another order: rounding only
@@ -42,17 +52,20 @@ def test_bounce_channels_sum_to_the_beauty_pass():
 def test_same_seed_same_bits_and_other_seed_differs():
     a = _render("cornell_box", "camera.width=16", "camera.height=16", "render.spp=2")
     b = _render("cornell_box", "camera.width=16", "camera.height=16", "render.spp=2")
-    c = _render("cornell_box", "camera.width=16", "camera.height=16", "render.spp=2",
-                "render.seed=1")
+    c = _render(
+        "cornell_box", "camera.width=16", "camera.height=16", "render.spp=2", "render.seed=1"
+    )
     assert a.rgb.tobytes() == b.rgb.tobytes()
     assert a.rgb.tobytes() != c.rgb.tobytes()
 
 
 def test_tiling_does_not_change_the_pixels():
-    a = _render("cornell_box", "camera.width=20", "camera.height=12", "render.spp=2",
-                "render.tile_size=8")
-    b = _render("cornell_box", "camera.width=20", "camera.height=12", "render.spp=2",
-                "render.tile_size=16")
+    a = _render(
+        "cornell_box", "camera.width=20", "camera.height=12", "render.spp=2", "render.tile_size=8"
+    )
+    b = _render(
+        "cornell_box", "camera.width=20", "camera.height=12", "render.spp=2", "render.tile_size=16"
+    )
     # each pixel's samples are keyed by (seed, pixel, sample): same paths, same sums
     np.testing.assert_allclose(a.rgb, b.rgb, rtol=1e-13, atol=1e-13)
 
@@ -75,8 +88,16 @@ def test_variance_falls_as_one_over_spp():
 def test_cornell_noise_falls_at_least_as_fast_as_one_over_spp():
     # with stratified pixel jitter the variance may fall faster than 1/spp, never slower
     def pixel_variance(spp, seeds):
-        images = [_render("cornell_box", "camera.width=12", "camera.height=12",
-                          f"render.spp={spp}", f"render.seed={s}").rgb for s in seeds]
+        images = [
+            _render(
+                "cornell_box",
+                "camera.width=12",
+                "camera.height=12",
+                f"render.spp={spp}",
+                f"render.seed={s}",
+            ).rgb
+            for s in seeds
+        ]
         return np.stack(images).var(axis=0, ddof=1).mean()
 
     assert pixel_variance(1, range(0, 24)) / pixel_variance(4, range(100, 124)) > 3.0
@@ -86,34 +107,59 @@ def test_lambertian_plane_under_a_uniform_sky():
     # an infinite diffuse plane under a constant sky sees the whole upper hemisphere of sky
     # and nothing else: L = rho * L_sky exactly (one bounce), whatever the view direction.
     scene = {
-        "camera": {"type": "pinhole", "position": [0, 1, 0], "look_at": [0, 0.5, -3],
-                   "fov": "40 deg", "width": 16, "height": 16},
+        "camera": {
+            "type": "pinhole",
+            "position": [0, 1, 0],
+            "look_at": [0, 0.5, -3],
+            "fov": "40 deg",
+            "width": 16,
+            "height": 16,
+        },
         "sky": {"type": "constant", "radiance": [2.0, 1.0, 0.5]},
         "render": {"spp": 64, "max_depth": 4},
-        "shapes": [{"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0],
-                    "bsdf": {"type": "lambertian", "reflectance": [0.5, 0.25, 0.8]}}],
+        "shapes": [
+            {
+                "type": "plane",
+                "point": [0, 0, 0],
+                "normal": [0, 1, 0],
+                "bsdf": {"type": "lambertian", "reflectance": [0.5, 0.25, 0.8]},
+            }
+        ],
     }
     image = render(scenes.load(scene))
     rows = image.rgb[10:]  # the lower rows see the plane
     expected = np.array([1.0, 0.25, 0.4])
     # cosine-weighted sampling of a Lambertian BSDF under a constant sky has zero variance
-    np.testing.assert_allclose(rows.reshape(-1, 3), np.tile(expected, (rows[..., 0].size, 1)),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        rows.reshape(-1, 3), np.tile(expected, (rows[..., 0].size, 1)), rtol=1e-12
+    )
     np.testing.assert_allclose(image.rgb[0], np.tile([2.0, 1.0, 0.5], (16, 1)), rtol=1e-12)
 
 
 def test_emitter_seen_directly_has_its_radiance():
     # a camera looking straight at a rectangle light sees exactly its radiance (bounce 0)
     scene = {
-        "camera": {"type": "pinhole", "position": [0, 0, 2], "look_at": [0, 0, 0],
-                   "fov": "10 deg", "width": 8, "height": 8},
+        "camera": {
+            "type": "pinhole",
+            "position": [0, 0, 2],
+            "look_at": [0, 0, 0],
+            "fov": "10 deg",
+            "width": 8,
+            "height": 8,
+        },
         "render": {"spp": 4, "max_depth": 2},
-        "shapes": [{"type": "rectangle", "bsdf": {"type": "lambertian", "reflectance": 0.0},
-                    "emitter": {"type": "area", "radiance": [3.0, 2.0, 1.0]}}],
+        "shapes": [
+            {
+                "type": "rectangle",
+                "bsdf": {"type": "lambertian", "reflectance": 0.0},
+                "emitter": {"type": "area", "radiance": [3.0, 2.0, 1.0]},
+            }
+        ],
     }
     image = render(scenes.load(scene))
-    np.testing.assert_allclose(image.rgb.reshape(-1, 3), np.tile([3.0, 2.0, 1.0], (64, 1)),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        image.rgb.reshape(-1, 3), np.tile([3.0, 2.0, 1.0], (64, 1)), rtol=1e-12
+    )
 
 
 @pytest.mark.parametrize("preset", ["cornell_box", "materials"])
@@ -124,9 +170,18 @@ def test_presets_render_finite(preset):
 
 def test_scene_without_shapes_shows_its_sky():
     # no [[shapes]]: every pixel is the constant sky (it used to fail in the estimator)
-    scene = {"camera": {"type": "pinhole", "position": [0, 0, 0], "look_at": [0, 0, -1],
-                        "fov": "60 deg", "width": 8, "height": 6},
-             "sky": {"type": "constant", "radiance": [0.5, 0.25, 1.0]}, "render": {"spp": 2}}
+    scene = {
+        "camera": {
+            "type": "pinhole",
+            "position": [0, 0, 0],
+            "look_at": [0, 0, -1],
+            "fov": "60 deg",
+            "width": 8,
+            "height": 6,
+        },
+        "sky": {"type": "constant", "radiance": [0.5, 0.25, 1.0]},
+        "render": {"spp": 2},
+    }
     image = render(scenes.load(scene))
     np.testing.assert_array_equal(image.rgb.reshape(-1, 3), np.tile([0.5, 0.25, 1.0], (48, 1)))
     np.testing.assert_array_equal(image.channels["samples"], 2)

@@ -45,14 +45,21 @@ class PublicApiGrey(geodesic.AbstractBSDF):
         pdf = self.pdf(wo, wi)
         cos = jnp.abs(wi[..., 2])
         weight = self.eval(wo, wi) * (cos / jnp.where(pdf > 0, pdf, 1.0))[..., None]
-        return geodesic.BSDFSample(wi=wi, weight=weight, pdf=pdf,
-                                   is_delta=jnp.zeros(wo.shape[:-1], dtype=bool))
+        return geodesic.BSDFSample(
+            wi=wi, weight=weight, pdf=pdf, is_delta=jnp.zeros(wo.shape[:-1], dtype=bool)
+        )
 
 
 def test_a_public_api_plugin_renders_the_furnace():
-    scene = scenes.load("furnace", overrides=[
-        'shapes[0].bsdf={type = "public_api_grey", albedo = 0.5}', "camera.width=8",
-        "camera.height=8", "render.spp=32"])
+    scene = scenes.load(
+        "furnace",
+        overrides=[
+            'shapes[0].bsdf={type = "public_api_grey", albedo = 0.5}',
+            "camera.width=8",
+            "camera.height=8",
+            "render.spp=32",
+        ],
+    )
     assert isinstance(scene.objects[0].bsdf, PublicApiGrey)
     image = geodesic.render(scene)
     mean = float(np.mean(image.channels["R"]))

@@ -17,8 +17,9 @@ def test_spectral_furnace_is_the_film_of_d65():
     BT.709's). Tolerance: 4 standard errors of the image mean (from the variance channels:
     the hero wavelengths and Russian roulette make each sample noisy) plus 2^-64 for the
     depth cut."""
-    scene = scenes.load("furnace", ["camera.width=24", "camera.height=24", "render.spp=16",
-                                    "render.color=spectral"])
+    scene = scenes.load(
+        "furnace", ["camera.width=24", "camera.height=24", "render.spp=16", "render.color=spectral"]
+    )
     image = geodesic.render(scene)
     expected = film_rgb_of_spectrum(d65)
     for c, name in enumerate("RGB"):

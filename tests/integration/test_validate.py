@@ -23,8 +23,9 @@ QUICK = ["dngr_fig12_speeds", "ellis_deflection", "synge_shadow"]  # seconds eac
 
 
 def _common():
-    spec = importlib.util.spec_from_file_location("_validation_common_under_test",
-                                                  ROOT / "validation" / "_common.py")
+    spec = importlib.util.spec_from_file_location(
+        "_validation_common_under_test", ROOT / "validation" / "_common.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -46,8 +47,9 @@ def test_quick_subset_passes_and_writes_report(tmp_path, capsys):
         for row in check["rows"]:
             # every row carries the compared numbers, its tolerance and where the number is from
             assert row["status"] == "PASS" and row["source"]
-            assert row["error"] <= row["tolerance"] * (abs(row["reference"])
-                                                       if row["relative"] else 1.0)
+            assert row["error"] <= row["tolerance"] * (
+                abs(row["reference"]) if row["relative"] else 1.0
+            )
     # the printed table names the quantity, both values, the tolerance and the verdict
     assert "static speed relative to the geodesic camera" in printed
     assert "-0.813" in printed and "PASS" in printed and "3 passed, 0 failed" in printed
@@ -56,9 +58,19 @@ def test_quick_subset_passes_and_writes_report(tmp_path, capsys):
 def test_list_and_unknown_names(capsys):
     assert main(["validate", "--list"]) == 0
     names = capsys.readouterr().out.split()
-    for required in ("bardeen_shadow", "synge_shadow", "darwin_deflection", "dngr_fig5_caustic",
-                     "dngr_fig12_speeds", "dngr_fig15_doppler", "luminet_disk", "photon_ring",
-                     "wormhole_rings", "ellis_deflection", "flat_cornell"):
+    for required in (
+        "bardeen_shadow",
+        "synge_shadow",
+        "darwin_deflection",
+        "dngr_fig5_caustic",
+        "dngr_fig12_speeds",
+        "dngr_fig15_doppler",
+        "luminet_disk",
+        "photon_ring",
+        "wormhole_rings",
+        "ellis_deflection",
+        "flat_cornell",
+    ):
         assert required in names
     assert main(["validate", "no_such_check"]) == 2
     assert "unknown check" in capsys.readouterr().err
@@ -66,7 +78,7 @@ def test_list_and_unknown_names(capsys):
 
 def test_a_failing_or_raising_check_makes_exit_code_1(tmp_path, monkeypatch, capsys):
     common = _common()
-    bad = common.row("a number", 1.0, 1.5, 0.1)   # off by 0.5 > 0.1: FAIL
+    bad = common.row("a number", 1.0, 1.5, 0.1)  # off by 0.5 > 0.1: FAIL
     good = common.row("another", 2.0, 2.05, 0.1)
     assert bad["status"] == "FAIL" and good["status"] == "PASS"
     assert common.row("relative", 100.0, 100.5, 1e-2, relative=True)["status"] == "PASS"
@@ -81,8 +93,12 @@ def test_a_failing_or_raising_check_makes_exit_code_1(tmp_path, monkeypatch, cap
                 raise RuntimeError("boom")
             return common.summary("fake", "fake", self.rows, quick=quick, seconds=0.0)
 
-    checks = {"fails": Fake([good, bad]), "raises": Fake(raises=True),
-              "skips": Fake([common.skip_row("x", "no mitsuba")]), "passes": Fake([good])}
+    checks = {
+        "fails": Fake([good, bad]),
+        "raises": Fake(raises=True),
+        "skips": Fake([common.skip_row("x", "no mitsuba")]),
+        "passes": Fake([good]),
+    }
     monkeypatch.setattr(common, "load_check", lambda name: checks[name])
     assert common.run_checks(["passes", "skips"], quick=True, out=tmp_path) == 0
     assert common.run_checks(["passes", "fails"], quick=True, out=tmp_path) == 1
@@ -108,7 +124,17 @@ def test_multisect_finds_a_step_and_flags_brackets_without_one():
 
 @pytest.mark.parametrize("name", ["dngr_fig12_speeds"])
 def test_script_runs_alone(tmp_path, name):
-    done = subprocess.run([sys.executable, str(ROOT / "validation" / f"{name}.py"), "--quick",
-                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "validation" / f"{name}.py"),
+            "--quick",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     assert json.loads((tmp_path / f"{name}.json").read_text())["status"] == "PASS"

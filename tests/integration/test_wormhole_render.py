@@ -22,22 +22,39 @@ from geodesic.rendering._render_wormhole import MirroredSky
 from scenes.cli import main
 
 RED, BLUE = [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
-TWO_CONSTANT_SKIES = {"upper": {"type": "constant", "radiance": RED},
-                      "lower": {"type": "constant", "radiance": BLUE}}
-GRID_SKIES = {"upper": {"type": "grid", "spacing": "7 deg"},
-              "lower": {"type": "grid", "spacing": "5 deg", "line_color": [1.0, 0.8, 0.4]}}
+TWO_CONSTANT_SKIES = {
+    "upper": {"type": "constant", "radiance": RED},
+    "lower": {"type": "constant", "radiance": BLUE},
+}
+GRID_SKIES = {
+    "upper": {"type": "grid", "spacing": "7 deg"},
+    "lower": {"type": "grid", "spacing": "5 deg", "line_color": [1.0, 0.8, 0.4]},
+}
 
 
 def film_scene(camera=None, sky=None, render=None):
     """Interstellar's wormhole (a = 0.005, W = 0.05) as a dict scene, small frames."""
-    cam = {"type": "pinhole", "position": [6.255, "90 deg", "0 deg"], "fov": "24 deg",
-           "width": 12, "height": 8}
+    cam = {
+        "type": "pinhole",
+        "position": [6.255, "90 deg", "0 deg"],
+        "fov": "24 deg",
+        "width": 12,
+        "height": 8,
+    }
     cam.update(camera or {})
     settings = {"spp": 1, "beams": True}
     settings.update(render or {})
-    return {"spacetime": {"type": "dneg_wormhole", "throat_radius": 1.0, "length": 0.005,
-                          "lensing_width": 0.05},
-            "camera": cam, "sky": sky or TWO_CONSTANT_SKIES, "render": settings}
+    return {
+        "spacetime": {
+            "type": "dneg_wormhole",
+            "throat_radius": 1.0,
+            "length": 0.005,
+            "lensing_width": 0.05,
+        },
+        "camera": cam,
+        "sky": sky or TWO_CONSTANT_SKIES,
+        "render": settings,
+    }
 
 
 def film_radius(l):
@@ -65,8 +82,9 @@ def test_disc_edge_is_arcsin_rho_over_r_and_aberrates():
     edge = math.asin(1.0 / r_c)
     assert abs(math.degrees(edge) - 8.155214) < 1e-6
     width, height, fov = 96, 54, math.radians(30.0)
-    image = geodesic.render(scenes.load(film_scene({"fov": "30 deg", "width": width,
-                                                    "height": height})))
+    image = geodesic.render(
+        scenes.load(film_scene({"fov": "30 deg", "width": width, "height": height}))
+    )
     status = image.channels["status"]
     assert set(np.unique(status)) == {0.0, 1.0}
     psi = pinhole_psi(width, height, fov)
@@ -78,9 +96,13 @@ def test_disc_edge_is_arcsin_rho_over_r_and_aberrates():
     # and measured from the status image alone: the disc's solid angle over the pixels'
     # solid angles gives the radius to within a pixel (the rim's pixel-quantisation error is
     # ~ pitch / sqrt(n_rim) << pitch)
-    omega = np.asarray(scenes.load(film_scene({"fov": "30 deg", "width": width,
-                                               "height": height})).camera.pixel_solid_angle(
-        np.stack(np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5), -1)))
+    omega = np.asarray(
+        scenes.load(
+            film_scene({"fov": "30 deg", "width": width, "height": height})
+        ).camera.pixel_solid_angle(
+            np.stack(np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5), -1)
+        )
+    )
     disc = float(np.sum(omega[status == 1.0]))
     measured = math.acos(1.0 - disc / (2.0 * math.pi))
     assert abs(measured - edge) < pitch
@@ -88,13 +110,22 @@ def test_disc_edge_is_arcsin_rho_over_r_and_aberrates():
     # cos psi' = (cos psi + beta) / (1 + beta cos psi), and blueshifted, g = 1 / (gamma (1 -
     # beta cos psi')) (the centre: sqrt((1 + beta) / (1 - beta)) = 2)
     beta = 0.6
-    moving = geodesic.render(scenes.load(film_scene({
-        "fov": "30 deg", "width": width, "height": height, "speed": beta,
-        "direction": [-1.0, 0.0, 0.0]})))
+    moving = geodesic.render(
+        scenes.load(
+            film_scene(
+                {
+                    "fov": "30 deg",
+                    "width": width,
+                    "height": height,
+                    "speed": beta,
+                    "direction": [-1.0, 0.0, 0.0],
+                }
+            )
+        )
+    )
     edge_moving = math.acos((math.cos(edge) + beta) / (1.0 + beta * math.cos(edge)))
     assert np.min(np.abs(psi - edge_moving)) > 1e-4
-    np.testing.assert_array_equal(moving.channels["status"],
-                                  np.where(psi < edge_moving, 1.0, 0.0))
+    np.testing.assert_array_equal(moving.channels["status"], np.where(psi < edge_moving, 1.0, 0.0))
     g = np.sqrt(1.0 - beta**2) / (1.0 - beta * np.cos(psi))
     # float64 closed form vs the camera's aberration chain: rounding only
     np.testing.assert_allclose(moving.channels["redshift"], g, rtol=1e-12)
@@ -158,12 +189,15 @@ def test_two_skies_inside_and_outside_the_disc():
     assert np.any(status == 1.0) and np.any(status == 0.0)
     # from the lower universe (l < 0, looking at the throat) the roles swap: the camera's own
     # sky (status 0) is the lower one, the far sky (1) the upper one
-    lower_side = geodesic.render(scenes.load(film_scene(
-        {"position": [-6.255, "90 deg", "0 deg"]})))
+    lower_side = geodesic.render(scenes.load(film_scene({"position": [-6.255, "90 deg", "0 deg"]})))
     np.testing.assert_array_equal(lower_side.channels["status"], status)  # same |l|: same disc
     flipped = lower_side.rgb
-    np.testing.assert_allclose(flipped[status == 1.0], np.broadcast_to(RED, rgb[status == 1.0].shape))
-    np.testing.assert_allclose(flipped[status == 0.0], np.broadcast_to(BLUE, rgb[status == 0.0].shape))
+    np.testing.assert_allclose(
+        flipped[status == 1.0], np.broadcast_to(RED, rgb[status == 1.0].shape)
+    )
+    np.testing.assert_allclose(
+        flipped[status == 0.0], np.broadcast_to(BLUE, rgb[status == 0.0].shape)
+    )
     # a single [sky] serves both universes
     single = scenes.load(film_scene(sky={"type": "constant", "radiance": RED}))
     np.testing.assert_allclose(geodesic.render(single).rgb, np.broadcast_to(RED, rgb.shape))
@@ -174,28 +208,57 @@ def test_mirror_lower_flips_the_far_sky_left_right():
     # phi -> -phi (e_phi = image right): mirroring the lower sky must mirror the disc's
     # content left-right exactly (even width: the pixel grid is symmetric), and leave the
     # (constant) upper sky alone
-    sky = {"upper": {"type": "constant", "radiance": RED},
-           "lower": {"type": "grid", "spacing": "4 deg"}}
+    sky = {
+        "upper": {"type": "constant", "radiance": RED},
+        "lower": {"type": "grid", "spacing": "4 deg"},
+    }
     plain = geodesic.render(scenes.load(film_scene({"width": 16, "height": 8}, sky)))
     mirror = scenes.load(film_scene({"width": 16, "height": 8}, {**sky, "mirror_lower": True}))
     assert isinstance(mirror.sky_lower, MirroredSky)
     mirrored = geodesic.render(mirror)
     inside = plain.channels["status"] == 1.0
     assert inside.sum() >= 8
-    np.testing.assert_allclose(mirrored.rgb[:, ::-1][inside], plain.rgb[inside], rtol=1e-9,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        mirrored.rgb[:, ::-1][inside], plain.rgb[inside], rtol=1e-9, atol=1e-12
+    )
     assert not np.allclose(mirrored.rgb[inside], plain.rgb[inside])  # the grid is not symmetric
     np.testing.assert_array_equal(mirrored.rgb[~inside], plain.rgb[~inside])
 
 
 def test_cli_renders_the_interstellar_preset_to_exr(tmp_path, capsys):
     out = tmp_path / "wormhole.exr"
-    code = main(["render", "interstellar_wormhole", "-o", str(out), "--width", "32",
-                 "--height", "18", "--set", "render.beams=false", "-q"])
+    code = main(
+        [
+            "render",
+            "interstellar_wormhole",
+            "-o",
+            str(out),
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--set",
+            "render.beams=false",
+            "-q",
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     channels, header = read_exr(out)
-    expected = {"R", "G", "B", "status", "sky.theta", "sky.phi", "beam.major", "beam.minor",
-                "beam.angle", "magnification", "redshift", "steps", "constraint"}
+    expected = {
+        "R",
+        "G",
+        "B",
+        "status",
+        "sky.theta",
+        "sky.phi",
+        "beam.major",
+        "beam.minor",
+        "beam.angle",
+        "magnification",
+        "redshift",
+        "steps",
+        "constraint",
+    }
     assert expected <= set(channels)
     assert channels["status"].shape == (18, 32)
     assert set(np.unique(channels["status"])) == {0.0, 1.0}
@@ -204,14 +267,24 @@ def test_cli_renders_the_interstellar_preset_to_exr(tmp_path, capsys):
     # the disc (status 1) covers the solid angle of arcsin(1 / r_c) (8.155 deg; 60 deg fov):
     # about pi (8.155 / 60)^2 / (18 / 32) of the frame, to the rim's pixel quantisation
     fraction = float(np.mean(channels["status"] == 1.0))
-    assert abs(fraction - math.pi * (math.tan(math.radians(8.155214)) / math.tan(
-        math.radians(30))) ** 2 / 4 * 32 / 18) < 0.02
+    assert (
+        abs(
+            fraction
+            - math.pi
+            * (math.tan(math.radians(8.155214)) / math.tan(math.radians(30))) ** 2
+            / 4
+            * 32
+            / 18
+        )
+        < 0.02
+    )
 
 
 def test_wormhole_scene_tables_load_override_and_round_trip():
     # overrides reach into the two sky tables; mirror_lower wraps the lower sky
-    scene = scenes.load("interstellar_wormhole",
-                        overrides=["sky.upper.count=10", "sky.mirror_lower=true"])
+    scene = scenes.load(
+        "interstellar_wormhole", overrides=["sky.upper.count=10", "sky.mirror_lower=true"]
+    )
     assert scene.sky.count == 10 and isinstance(scene.sky_lower, MirroredSky)
     metric = scene.spacetime
     # W = 1.42953 M (JVFT15 Eq. 7) and a = 0.005: the loader's length / lensing_width
@@ -224,11 +297,14 @@ def test_wormhole_scene_tables_load_override_and_round_trip():
     assert scenes.load("ellis_wormhole").spacetime.throat_radius == 1.0
     bad = [
         # M and W both given
-        film_scene() | {"spacetime": {"type": "dneg_wormhole", "lensing_mass": 0.1,
-                                      "lensing_width": 0.1}},
+        film_scene()
+        | {"spacetime": {"type": "dneg_wormhole", "lensing_mass": 0.1, "lensing_width": 0.1}},
         # two skies without a wormhole
-        {"spacetime": {"type": "schwarzschild"}, "camera": {"type": "pinhole"},
-         "sky": TWO_CONSTANT_SKIES},
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {"type": "pinhole"},
+            "sky": TWO_CONSTANT_SKIES,
+        },
         # an unknown key next to the two skies
         film_scene(sky={**TWO_CONSTANT_SKIES, "middle": {"type": "constant"}}),
     ]

@@ -56,11 +56,19 @@ def test_the_documented_folder_tree_is_the_package_tree():
     assert len(actual) > 100
     missing, stale = sorted(actual - documented), sorted(documented - actual)
     assert not missing and not stale, (
-        f"docs/architecture.md's folder tree: missing {missing}; not in the code {stale}")
+        f"docs/architecture.md's folder tree: missing {missing}; not in the code {stale}"
+    )
 
 
 def test_the_tree_reader_nests_by_indent():
-    text = ("x\n## Folder tree\n\n```text\ngeodesic/      the engine\n  ode/\n    _step.py  "
-            "one step\n  __init__.py\nmetrics/\n  _kerr.py\n```\n")
-    assert documented_tree(text) == {"geodesic", "geodesic/ode", "geodesic/ode/_step.py",
-                                     "metrics", "metrics/_kerr.py"}
+    text = (
+        "x\n## Folder tree\n\n```text\ngeodesic/      the engine\n  ode/\n    _step.py  "
+        "one step\n  __init__.py\nmetrics/\n  _kerr.py\n```\n"
+    )
+    assert documented_tree(text) == {
+        "geodesic",
+        "geodesic/ode",
+        "geodesic/ode/_step.py",
+        "metrics",
+        "metrics/_kerr.py",
+    }

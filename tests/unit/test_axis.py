@@ -42,8 +42,9 @@ STOPS = Stops(r_escape=1e4)
 
 def _unit(theta, phi):
     theta, phi = np.asarray(theta), np.asarray(phi)
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)],
-                    axis=-1)
+    return np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
 
 
 def _angle_between(u, v):
@@ -58,8 +59,10 @@ def _rays(metric, alphas, plane, position):
     alphas = np.asarray(alphas)
     side = np.sin(alphas)
     zero = np.zeros_like(alphas)
-    view = np.stack([-np.cos(alphas), side, zero] if plane == "meridian"
-                    else [-np.cos(alphas), zero, side], axis=-1)
+    view = np.stack(
+        [-np.cos(alphas), side, zero] if plane == "meridian" else [-np.cos(alphas), zero, side],
+        axis=-1,
+    )
     x_up = jnp.asarray(np.tile(position, (len(alphas), 1)))
     beams = observer_beams(metric, x_up, jnp.asarray(view), tetrad=metric.zamo_tetrad(x_up))
     p_down = beams.p_down
@@ -73,8 +76,13 @@ def _sky(metric, x_up, p_down, flow, with_side=False):
     """(status (n,), sky direction (n, 3)) of rays traced with ``flow``, rays only; with
     ``with_side``, also the sign of the final x1 (a wormhole's side: l > 0 or l < 0)."""
     n = x_up.shape[0]
-    beams = Beams(x_up=x_up, p_down=p_down, dx_up=jnp.zeros((n, 2, 4)),
-                  dp_down=jnp.zeros((n, 2, 4)), pixel_radius=jnp.zeros(n))
+    beams = Beams(
+        x_up=x_up,
+        p_down=p_down,
+        dx_up=jnp.zeros((n, 2, 4)),
+        dp_down=jnp.zeros((n, 2, 4)),
+        pixel_radius=jnp.zeros(n),
+    )
     hits = trace(metric, beams, STOPS, TraceSettings(flow=flow, beams=False))
     out = np.asarray(hits.status), _unit(hits.sky_theta, hits.sky_phi)
     return out + (np.sign(np.asarray(hits.x_up[:, 1])),) if with_side else out
@@ -98,9 +106,16 @@ def _scipy_mino_sky(x_up, p_down, mass, a):
             return dy
 
         escape.terminal = True
-        sol = solve_ivp(rhs, (0.0, -50.0), y0,
-                        method="DOP853", rtol=1e-12, atol=1e-14, events=escape,
-                        dense_output=True)
+        sol = solve_ivp(
+            rhs,
+            (0.0, -50.0),
+            y0,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-14,
+            events=escape,
+            dense_output=True,
+        )
         assert sol.status == 1, "the ray must escape (u = 0) in the Mino-time budget"
         y_end = sol.y_events[0][0]
         theta = np.linspace(0.0, sol.t_events[0][0], 20001)
@@ -169,9 +184,14 @@ def test_wormhole_rays_through_the_poles_match_rotated_equatorial_rays():
     assert np.any(sky[:, 0] < 0.0)
 
 
-SPHERICAL_METRICS = (metrics.Kerr(spin=0.0), metrics.Kerr(spin=0.9), metrics.Schwarzschild(),
-                     metrics.MinkowskiSpherical(), metrics.EllisWormhole(throat_radius=1.0),
-                     metrics.DnegWormhole.create())
+SPHERICAL_METRICS = (
+    metrics.Kerr(spin=0.0),
+    metrics.Kerr(spin=0.9),
+    metrics.Schwarzschild(),
+    metrics.MinkowskiSpherical(),
+    metrics.EllisWormhole(throat_radius=1.0),
+    metrics.DnegWormhole.create(),
+)
 
 
 @pytest.mark.parametrize("metric", SPHERICAL_METRICS, ids=lambda m: type(m).__name__)
@@ -188,8 +208,9 @@ def test_closed_forms_and_their_jvp_are_finite_on_the_axis(metric):
     p_down = jnp.array([[-1.0, 0.5, 3.0, 0.0]])
     for theta in (0.0, math.pi, 1e-200):
         x_up = jnp.array([[0.0, 10.0, theta, 0.3]])
-        out, tangent = jax.jvp(metric.hamiltonian_rhs, (x_up, p_down),
-                               (jnp.ones_like(x_up), jnp.ones_like(p_down)))
+        out, tangent = jax.jvp(
+            metric.hamiltonian_rhs, (x_up, p_down), (jnp.ones_like(x_up), jnp.ones_like(p_down))
+        )
         for part in (*out, *tangent):
             assert np.all(np.isfinite(np.asarray(part))), (theta, part)
         # 1e-12: at theta = pi, sin = 1.2e-16 leaves cos/sin^3 * 0 = 0 exactly; a residual
@@ -197,6 +218,7 @@ def test_closed_forms_and_their_jvp_are_finite_on_the_axis(metric):
         assert abs(float(out[1][0, 2])) < 1e-12 or isinstance(metric, metrics.Kerr)
     x_up = jnp.array([[0.0, 10.0, 0.7, 0.3]])
     p_down = jnp.array([[-1.0, 0.5, 3.0, 1.7]])
-    for closed, default in zip(metric.hamiltonian_rhs(x_up, p_down),
-                               AbstractMetric.hamiltonian_rhs(metric, x_up, p_down)):
+    for closed, default in zip(
+        metric.hamiltonian_rhs(x_up, p_down), AbstractMetric.hamiltonian_rhs(metric, x_up, p_down)
+    ):
         np.testing.assert_allclose(closed, default, rtol=1e-12, atol=1e-12)

@@ -25,12 +25,16 @@ def _pair(offset=0.0):
     meridian = np.stack([-c, -s * np.cos(offset), s * np.sin(offset)], axis=-1)
     equatorial = np.stack([-c, -s * np.sin(offset), s * np.cos(offset)], axis=-1)
     x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (len(PSI), 1))
-    return (metric, observer_beams(metric, x, meridian, pixel_radius=1e-3),
-            observer_beams(metric, x, equatorial, pixel_radius=1e-3))
+    return (
+        metric,
+        observer_beams(metric, x, meridian, pixel_radius=1e-3),
+        observer_beams(metric, x, equatorial, pixel_radius=1e-3),
+    )
 
 
-@pytest.mark.parametrize("settings", [TraceSettings(), RENDER_TRACE_SETTINGS],
-                         ids=["hamiltonian-tight", "render"])
+@pytest.mark.parametrize(
+    "settings", [TraceSettings(), RENDER_TRACE_SETTINGS], ids=["hamiltonian-tight", "render"]
+)
 @pytest.mark.parametrize("offset", [0.0, 2e-3])
 def test_beams_over_the_pole_match_the_turned_equatorial_beams(settings, offset):
     # offset 0: L = 0 exactly (the rays cross the pole); 2e-3 rad: the rays pass the pole at
@@ -50,10 +54,13 @@ def test_beams_over_the_pole_match_the_turned_equatorial_beams(settings, offset)
     # render settings (rtol 2e-8) add their own beam error, 1.7e-4 seen at magnification 6
     rtol = 1e-4 if settings is not RENDER_TRACE_SETTINGS else 1e-3
     for name in ("beam_major", "magnification"):
-        np.testing.assert_allclose(np.asarray(getattr(a, name)), np.asarray(getattr(b, name)),
-                                   rtol=rtol, err_msg=name)
-    np.testing.assert_allclose(np.abs(np.asarray(a.beam_minor)),
-                               np.abs(np.asarray(b.beam_minor)), rtol=rtol)
+        np.testing.assert_allclose(
+            np.asarray(getattr(a, name)), np.asarray(getattr(b, name)), rtol=rtol, err_msg=name
+        )
+    np.testing.assert_allclose(
+        np.abs(np.asarray(a.beam_minor)), np.abs(np.asarray(b.beam_minor)), rtol=rtol
+    )
+
     # the sky points are the same up to the 90 deg turn: equal angle from the hole's antipode
     # (the camera sits at theta = pi/2, phi = 0; the hole's far side is -x)
     def unit(h):

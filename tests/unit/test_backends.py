@@ -34,8 +34,9 @@ from geodesic.rays._beams import observer_beams  # noqa: E402
 from geodesic.rays._stops import Stops  # noqa: E402
 from geodesic.rays._trace import TraceSettings  # noqa: E402
 
-SETTINGS = TraceSettings(beams=False,
-                         integrator=IntegratorSettings(method="dop853", rtol=1e-12, atol=1e-14))
+SETTINGS = TraceSettings(
+    beams=False, integrator=IntegratorSettings(method="dop853", rtol=1e-12, atol=1e-14)
+)
 STOPS = Stops(r_escape=1e3)
 
 
@@ -84,8 +85,10 @@ def test_conserved_quantities(backend, name):
     hits = _hits(name, backend)
     assert np.all(np.isin(hits.status, [Status.SKY, Status.HORIZON]))
     start = {k: np.asarray(v) for k, v in metric.conserved(beams.x_up, beams.p_down).items()}
-    end = {k: np.asarray(v) for k, v in
-           metric.conserved(jnp.asarray(hits.x_up), jnp.asarray(hits.p_down)).items()}
+    end = {
+        k: np.asarray(v)
+        for k, v in metric.conserved(jnp.asarray(hits.x_up), jnp.asarray(hits.p_down)).items()
+    }
     for key in start:
         # E, L_z exact by symmetry of the flow; Q, B^2 by integration: ~1e-11 measured
         np.testing.assert_allclose(end[key], start[key], rtol=1e-9, atol=1e-9, err_msg=key)
@@ -120,8 +123,13 @@ def test_parity_final_states_and_sky(name):
     np.testing.assert_array_equal(torch_hits.status, jax_hits.status)
     # 1e-9 relative per component; the 1e-9 floor is for components that pass through 0
     for field in ("x_up", "p_down", "affine"):
-        np.testing.assert_allclose(getattr(torch_hits, field), getattr(jax_hits, field),
-                                   rtol=1e-9, atol=1e-9, err_msg=field)
+        np.testing.assert_allclose(
+            getattr(torch_hits, field),
+            getattr(jax_hits, field),
+            rtol=1e-9,
+            atol=1e-9,
+            err_msg=field,
+        )
     # sky angles in radians: 1e-9 absolute (1e-11 measured)
     np.testing.assert_allclose(torch_hits.sky_theta, jax_hits.sky_theta, atol=1e-9)
     np.testing.assert_allclose(torch_hits.sky_phi, jax_hits.sky_phi, atol=1e-9)
@@ -139,8 +147,7 @@ def _sky_phi(spin, backend):
         beams = observer_beams_torch(metric, _X, _VIEW)
         return trace(metric, beams, STOPS, SETTINGS, backend=TorchBackend()).sky_phi[0]
     beams = observer_beams(metric, _X, _VIEW, tetrad=metric.zamo_tetrad(jnp.asarray(_X)))
-    return trace(metric, beams, STOPS, SETTINGS,
-                 backend=JaxBackend(differentiable=True)).sky_phi[0]
+    return trace(metric, beams, STOPS, SETTINGS, backend=JaxBackend(differentiable=True)).sky_phi[0]
 
 
 def _autodiff(spin, backend):
@@ -153,18 +160,29 @@ def _autodiff(spin, backend):
     return float(jax.jvp(lambda s: _sky_phi(s, "jax"), (spin,), (1.0,))[1])
 
 
-@pytest.mark.parametrize("grad_backend", [
-    "torch",
-    # forward mode through the whole compiled loop: ~100 s to compile on a 2-core machine
-    pytest.param("jax", marks=pytest.mark.slow),
-])
+@pytest.mark.parametrize(
+    "grad_backend",
+    [
+        "torch",
+        # forward mode through the whole compiled loop: ~100 s to compile on a 2-core machine
+        pytest.param("jax", marks=pytest.mark.slow),
+    ],
+)
 def test_sky_angle_gradient_wrt_spin(grad_backend):
     spin, h = 0.6, 1e-4
     derivative = _autodiff(spin, grad_backend)
     with torch.no_grad():
-        values = [float(_sky_phi(torch.tensor(spin + d, dtype=torch.float64)
-                                 if grad_backend == "torch" else spin + d, grad_backend))
-                  for d in (h, -h)]
+        values = [
+            float(
+                _sky_phi(
+                    torch.tensor(spin + d, dtype=torch.float64)
+                    if grad_backend == "torch"
+                    else spin + d,
+                    grad_backend,
+                )
+            )
+            for d in (h, -h)
+        ]
     finite_difference = (values[0] - values[1]) / (2 * h)
     # FD truncation ~h^2 phi''' ~ 1e-8 and integration noise ~1e-12 / h ~ 1e-8: 1e-6 relative
     assert derivative == pytest.approx(finite_difference, rel=1e-6)
@@ -212,8 +230,10 @@ def _ellis_sweep(b, l_camera, rho=1.0):
         r2 = l * l + rho * rho
         return b / np.sqrt(r2 * (r2 - b * b))
 
-    parts = [quad(rate, -np.inf, 0.0, epsabs=1e-14, epsrel=1e-13),
-             quad(rate, 0.0, l_camera, epsabs=1e-14, epsrel=1e-13)]
+    parts = [
+        quad(rate, -np.inf, 0.0, epsabs=1e-14, epsrel=1e-13),
+        quad(rate, 0.0, l_camera, epsabs=1e-14, epsrel=1e-13),
+    ]
     return sum(value for value, _ in parts)
 
 
@@ -248,15 +268,18 @@ def test_autodiff_defaults_dispatch_torch_tensors():
     p = np.concatenate([-np.ones((5, 1)), rng.uniform(-0.5, 0.5, (5, 3))], axis=-1)
     tmetric = to_torch(metric)
     xt, pt = torch.as_tensor(x), torch.as_tensor(p)
-    pairs = [(metric.dg_dd(jnp.asarray(x)), tmetric.dg_dd(xt)),
-             (metric.radial_velocity(jnp.asarray(x), jnp.asarray(p)),
-              tmetric.radial_velocity(xt, pt))]
-    pairs += list(zip(metric.hamiltonian_rhs(jnp.asarray(x), jnp.asarray(p)),
-                      tmetric.hamiltonian_rhs(xt, pt)))
+    pairs = [
+        (metric.dg_dd(jnp.asarray(x)), tmetric.dg_dd(xt)),
+        (metric.radial_velocity(jnp.asarray(x), jnp.asarray(p)), tmetric.radial_velocity(xt, pt)),
+    ]
+    pairs += list(
+        zip(metric.hamiltonian_rhs(jnp.asarray(x), jnp.asarray(p)), tmetric.hamiltonian_rhs(xt, pt))
+    )
     for jax_value, torch_value in pairs:
         assert isinstance(torch_value, torch.Tensor)
-        np.testing.assert_allclose(torch_value.numpy(), np.asarray(jax_value), rtol=1e-12,
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            torch_value.numpy(), np.asarray(jax_value), rtol=1e-12, atol=1e-12
+        )
 
 
 def test_restart_from_a_disk_stop_does_not_stop_again(backend):
@@ -277,8 +300,13 @@ def test_restart_from_a_disk_stop_does_not_stop_again(backend):
     assert np.all(first.status == Status.DISK)
     # the plane cos(theta) = 0 to the located accuracy
     np.testing.assert_allclose(np.cos(first.x_up[:, 2]), 0.0, atol=1e-9)
-    again = Beams(x_up=first.x_up, p_down=first.p_down, dx_up=np.zeros((len(psi), 2, 4)),
-                  dp_down=np.zeros((len(psi), 2, 4)), pixel_radius=np.zeros(len(psi)))
+    again = Beams(
+        x_up=first.x_up,
+        p_down=first.p_down,
+        dx_up=np.zeros((len(psi), 2, 4)),
+        dp_down=np.zeros((len(psi), 2, 4)),
+        pixel_radius=np.zeros(len(psi)),
+    )
     second = to_numpy(trace(metric, again, stops, SETTINGS, backend=backend))
     # a real second leg is at least ~r long (it falls in, or escapes, or loops round)
     assert np.all(np.abs(second.affine) > 1.0), second.affine
@@ -316,11 +344,14 @@ def _throat_pixel(rho, backend):
     return _smooth_sky(hits.sky_theta, hits.sky_phi)[0]
 
 
-@pytest.mark.parametrize("grad_backend", [
-    "torch",
-    # forward mode through the whole compiled loop: a long compile on a 2-core machine
-    pytest.param("jax", marks=pytest.mark.slow),
-])
+@pytest.mark.parametrize(
+    "grad_backend",
+    [
+        "torch",
+        # forward mode through the whole compiled loop: a long compile on a 2-core machine
+        pytest.param("jax", marks=pytest.mark.slow),
+    ],
+)
 def test_pixel_gradient_wrt_throat_radius(grad_backend):
     rho, h = 1.0, 1e-5
     if grad_backend == "torch":
@@ -328,8 +359,10 @@ def test_pixel_gradient_wrt_throat_radius(grad_backend):
         _throat_pixel(r, "torch").backward()
         derivative = float(r.grad)
         with torch.no_grad():
-            values = [float(_throat_pixel(torch.tensor(rho + d, dtype=torch.float64), "torch"))
-                      for d in (h, -h)]
+            values = [
+                float(_throat_pixel(torch.tensor(rho + d, dtype=torch.float64), "torch"))
+                for d in (h, -h)
+            ]
     else:
         import jax
 
@@ -365,12 +398,12 @@ def test_beams_over_the_pole_agree_on_both_backends():
     metric = metrics.Schwarzschild()
     psi = np.radians([35.0, 50.0, 65.0, 40.0, 60.0])
     over = np.array([True, True, True, False, False])
-    view = np.stack([-np.cos(psi), np.where(over, -np.sin(psi), 0.0),
-                     np.where(over, 0.0, np.sin(psi))], axis=-1)
+    view = np.stack(
+        [-np.cos(psi), np.where(over, -np.sin(psi), 0.0), np.where(over, 0.0, np.sin(psi))], axis=-1
+    )
     x = np.tile([0.0, 10.0, np.pi / 2, 0.0], (5, 1))
     beams = observer_beams(metric, x, view, pixel_radius=1e-3)
-    np.testing.assert_array_equal(near_axis(beams.p_down, beams.dp_down, beams.pixel_radius),
-                                  over)
+    np.testing.assert_array_equal(near_axis(beams.p_down, beams.dp_down, beams.pixel_radius), over)
     settings = TraceSettings(integrator=IntegratorSettings(rtol=1e-10, atol=1e-12))
     stops = Stops(r_escape=1e3)
     on_jax = to_numpy(trace(metric, beams, stops, settings, backend="jax"))
@@ -378,8 +411,10 @@ def test_beams_over_the_pole_agree_on_both_backends():
     np.testing.assert_array_equal(on_jax.status, Status.SKY)
     np.testing.assert_array_equal(on_torch.status, Status.SKY)
     for name in ("sky_theta", "sky_phi"):
-        np.testing.assert_allclose(getattr(on_torch, name), getattr(on_jax, name), rtol=1e-8,
-                                   err_msg=name)
+        np.testing.assert_allclose(
+            getattr(on_torch, name), getattr(on_jax, name), rtol=1e-8, err_msg=name
+        )
     for name in ("beam_major", "beam_minor", "magnification"):
-        np.testing.assert_allclose(getattr(on_torch, name), getattr(on_jax, name), rtol=1e-5,
-                                   err_msg=name)
+        np.testing.assert_allclose(
+            getattr(on_torch, name), getattr(on_jax, name), rtol=1e-5, err_msg=name
+        )

@@ -35,30 +35,46 @@ def grey(x):
 
 SMOOTH_CASES = {
     "lambertian": Lambertian(reflectance=(0.2, 0.5, 0.9)),
-    "phong-n10": Phong(diffuse_reflectance=(0.5, 0.4, 0.3), specular_reflectance=(0.4, 0.5, 0.6),
-                       exponent=10.0),
-    "phong-n80-spec": Phong(diffuse_reflectance=grey(0.0), specular_reflectance=grey(1.0),
-                            exponent=80.0),
-    "phong-n0": Phong(diffuse_reflectance=grey(0.3), specular_reflectance=grey(0.2),
-                      exponent=0.0),
-    "blinn-n10": BlinnPhong(diffuse_reflectance=grey(0.5), specular_reflectance=grey(0.4),
-                            exponent=10.0),
-    "blinn-n200-spec": BlinnPhong(diffuse_reflectance=grey(0.0), specular_reflectance=grey(0.9),
-                                  exponent=200.0),
-    "ggx-0.1": Microfacet(distribution="ggx", roughness=0.1, specular_reflectance=grey(1.0),
-                          diffuse_reflectance=grey(0.0)),
-    "ggx-0.6-diffuse": Microfacet(distribution="ggx", roughness=0.6,
-                                  specular_reflectance=(0.5, 0.4, 0.3),
-                                  diffuse_reflectance=(0.4, 0.5, 0.6)),
-    "beckmann-0.1": Microfacet(distribution="beckmann", roughness=0.1,
-                               specular_reflectance=grey(1.0), diffuse_reflectance=grey(0.0)),
-    "beckmann-0.7-diffuse": Microfacet(distribution="beckmann", roughness=0.7,
-                                       specular_reflectance=grey(0.3),
-                                       diffuse_reflectance=grey(0.6)),
+    "phong-n10": Phong(
+        diffuse_reflectance=(0.5, 0.4, 0.3), specular_reflectance=(0.4, 0.5, 0.6), exponent=10.0
+    ),
+    "phong-n80-spec": Phong(
+        diffuse_reflectance=grey(0.0), specular_reflectance=grey(1.0), exponent=80.0
+    ),
+    "phong-n0": Phong(diffuse_reflectance=grey(0.3), specular_reflectance=grey(0.2), exponent=0.0),
+    "blinn-n10": BlinnPhong(
+        diffuse_reflectance=grey(0.5), specular_reflectance=grey(0.4), exponent=10.0
+    ),
+    "blinn-n200-spec": BlinnPhong(
+        diffuse_reflectance=grey(0.0), specular_reflectance=grey(0.9), exponent=200.0
+    ),
+    "ggx-0.1": Microfacet(
+        distribution="ggx",
+        roughness=0.1,
+        specular_reflectance=grey(1.0),
+        diffuse_reflectance=grey(0.0),
+    ),
+    "ggx-0.6-diffuse": Microfacet(
+        distribution="ggx",
+        roughness=0.6,
+        specular_reflectance=(0.5, 0.4, 0.3),
+        diffuse_reflectance=(0.4, 0.5, 0.6),
+    ),
+    "beckmann-0.1": Microfacet(
+        distribution="beckmann",
+        roughness=0.1,
+        specular_reflectance=grey(1.0),
+        diffuse_reflectance=grey(0.0),
+    ),
+    "beckmann-0.7-diffuse": Microfacet(
+        distribution="beckmann",
+        roughness=0.7,
+        specular_reflectance=grey(0.3),
+        diffuse_reflectance=grey(0.6),
+    ),
     "dichromatic-0.1": Dichromatic(body_reflectance=(0.8, 0.3, 0.1), roughness=0.1, ior=1.5),
     "dichromatic-0.5-white": Dichromatic(body_reflectance=grey(1.0), roughness=0.5, ior=1.5),
-    "dichromatic-0.08-ior2": Dichromatic(body_reflectance=(0.2, 0.9, 0.4), roughness=0.08,
-                                         ior=2.0),
+    "dichromatic-0.08-ior2": Dichromatic(body_reflectance=(0.2, 0.9, 0.4), roughness=0.08, ior=2.0),
 }
 DELTA_CASES = {
     "mirror": Mirror(reflectance=(0.9, 0.5, 0.2)),
@@ -98,7 +114,7 @@ def _padded(fn, bsdf, a, b):
     n = a.shape[0]
     chunks = []
     for start in range(0, n, N):
-        a_c, b_c = a[start:start + N], b[start:start + N]
+        a_c, b_c = a[start : start + N], b[start : start + N]
         m = a_c.shape[0]
         a_c = np.pad(a_c, ((0, N - m), (0, 0)), mode="edge")
         b_c = np.pad(b_c, ((0, N - m), (0, 0)), mode="edge")
@@ -140,8 +156,15 @@ def _random_directions(rng, n):
 
 def test_registry_declares_every_bsdf_with_documented_params():
     names = _registry.names("bsdf")
-    for name in ("lambertian", "phong", "blinn_phong", "microfacet", "mirror", "dielectric",
-                 "dichromatic"):
+    for name in (
+        "lambertian",
+        "phong",
+        "blinn_phong",
+        "microfacet",
+        "mirror",
+        "dielectric",
+        "dichromatic",
+    ):
         assert name in names
         cls = _registry.lookup("bsdf", name)
         params = _registry.parameters(cls)
@@ -189,8 +212,9 @@ def test_reciprocity(name):
     np.testing.assert_allclose(f_oi, f_io, rtol=1e-12, atol=0.0)
     # two-sided: mirroring both directions through the surface changes nothing
     flip = jnp.array([[1.0, 1.0, -1.0]])
-    np.testing.assert_allclose(np.asarray(_eval(bsdf, wo * flip, wi * flip)), f_oi,
-                               rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(
+        np.asarray(_eval(bsdf, wo * flip, wi * flip)), f_oi, rtol=1e-12, atol=0.0
+    )
 
 
 # ---------------------------------------------------------------- sample weights
@@ -273,8 +297,14 @@ def _albedo_estimates(bsdf, theta, n, seed):
     w_own = np.asarray(s.weight)
     u = rng.random((n, 2))  # uniform on wo's hemisphere: z = u0, phi = 2 pi u1
     r = np.sqrt(1.0 - u[:, 0] ** 2)
-    wi = np.stack([r * np.cos(2 * np.pi * u[:, 1]), r * np.sin(2 * np.pi * u[:, 1]),
-                   u[:, 0] * np.sign(np.cos(theta))], axis=-1)
+    wi = np.stack(
+        [
+            r * np.cos(2 * np.pi * u[:, 1]),
+            r * np.sin(2 * np.pi * u[:, 1]),
+            u[:, 0] * np.sign(np.cos(theta)),
+        ],
+        axis=-1,
+    )
     f = np.asarray(_eval(bsdf, wo, jnp.asarray(wi)))
     w_uni = f * (np.abs(wi[:, 2]) * 2.0 * np.pi)[:, None]
     stats = []
@@ -293,7 +323,12 @@ def test_energy_conservation_and_estimators_agree(name):
         assert np.all(a_own <= 1.0 + SIGMAS * e_own), (theta, a_own, e_own)
         assert np.all(a_uni <= 1.0 + SIGMAS * e_uni), (theta, a_uni, e_uni)
         assert np.all(np.abs(a_own - a_uni) <= SIGMAS * np.hypot(e_own, e_uni) + 1e-12), (
-            theta, a_own, e_own, a_uni, e_uni)
+            theta,
+            a_own,
+            e_own,
+            a_uni,
+            e_uni,
+        )
 
 
 def test_phong_albedo_at_normal_incidence_is_ks():
@@ -309,8 +344,11 @@ def test_blinn_phong_normal_incidence_albedo_closed_form():
     c^(n+1) (2c^2 - 1) dc (h at theta, wi at 2 theta, d omega_i = 4 cos(theta_h) d omega_h)."""
     n, ks = 10.0, 0.5
     c0 = 1.0 / np.sqrt(2.0)
-    closed = ks * (n + 8.0) * (2.0 * (1.0 - c0 ** (n + 4.0)) / (n + 4.0)
-                               - (1.0 - c0 ** (n + 2.0)) / (n + 2.0))
+    closed = (
+        ks
+        * (n + 8.0)
+        * (2.0 * (1.0 - c0 ** (n + 4.0)) / (n + 4.0) - (1.0 - c0 ** (n + 2.0)) / (n + 2.0))
+    )
     bsdf = BlinnPhong(diffuse_reflectance=grey(0.0), specular_reflectance=grey(ks), exponent=n)
     (a, e), _ = _albedo_estimates(bsdf, 0.0, N, 8)
     np.testing.assert_array_less(np.abs(a - closed), SIGMAS * e + 1e-12)
@@ -353,8 +391,7 @@ def test_lambertian_closed_forms():
     wi = _random_directions(rng, n)
     same = wo[:, 2] * wi[:, 2] > 0
     f = np.asarray(_eval(bsdf, jnp.asarray(wo), jnp.asarray(wi)))
-    np.testing.assert_allclose(f[same], np.broadcast_to(rho / np.pi, (same.sum(), 3)),
-                               rtol=1e-15)
+    np.testing.assert_allclose(f[same], np.broadcast_to(rho / np.pi, (same.sum(), 3)), rtol=1e-15)
     assert np.all(f[~same] == 0.0)
     pdf = np.asarray(_pdf(bsdf, jnp.asarray(wo), jnp.asarray(wi)))
     np.testing.assert_allclose(pdf[same], np.abs(wi[same, 2]) / np.pi, rtol=1e-15)
@@ -376,8 +413,7 @@ def test_mirror():
     wo = _random_directions(rng, 1000)
     s = _sample(bsdf, jnp.asarray(wo), jnp.asarray(rng.random((1000, 3))))
     np.testing.assert_array_equal(np.asarray(s.wi), wo * np.array([-1.0, -1.0, 1.0]))
-    np.testing.assert_array_equal(np.asarray(s.weight), np.broadcast_to([0.9, 0.5, 0.2],
-                                                                         (1000, 3)))
+    np.testing.assert_array_equal(np.asarray(s.weight), np.broadcast_to([0.9, 0.5, 0.2], (1000, 3)))
     assert np.all(np.asarray(s.is_delta))
     assert np.all(np.asarray(_eval(bsdf, jnp.asarray(wo), s.wi)) == 0.0)
     assert np.all(np.asarray(_pdf(bsdf, jnp.asarray(wo), s.wi)) == 0.0)
@@ -414,10 +450,18 @@ def test_fresnel_against_angle_form():
     theta_i = np.linspace(0.01, 1.55, 50)
     theta_t = np.arcsin(np.sin(theta_i) / eta)
     r_s, r_p, cos_t = fresnel_dielectric_sp(jnp.asarray(np.cos(theta_i)), eta)
-    np.testing.assert_allclose(np.asarray(r_s), np.sin(theta_i - theta_t) ** 2
-                               / np.sin(theta_i + theta_t) ** 2, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(np.asarray(r_p), np.tan(theta_i - theta_t) ** 2
-                               / np.tan(theta_i + theta_t) ** 2, rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(
+        np.asarray(r_s),
+        np.sin(theta_i - theta_t) ** 2 / np.sin(theta_i + theta_t) ** 2,
+        rtol=1e-12,
+        atol=1e-15,
+    )
+    np.testing.assert_allclose(
+        np.asarray(r_p),
+        np.tan(theta_i - theta_t) ** 2 / np.tan(theta_i + theta_t) ** 2,
+        rtol=1e-10,
+        atol=1e-15,
+    )
     np.testing.assert_allclose(np.asarray(cos_t), np.cos(theta_t), rtol=1e-14)
 
 
@@ -431,8 +475,9 @@ def test_dielectric_total_internal_reflection():
         wo = direction(np.pi - theta)  # below: inside the glass
         assert float(fresnel_dielectric(wo[2], 1.5)) == 1.0
         s = _sample(bsdf, _broadcast_wo(wo, 10_000), jnp.asarray(rng.random((10_000, 3))))
-        np.testing.assert_allclose(np.asarray(s.wi), np.broadcast_to(
-            wo * np.array([-1.0, -1.0, 1.0]), (10_000, 3)), atol=0)
+        np.testing.assert_allclose(
+            np.asarray(s.wi), np.broadcast_to(wo * np.array([-1.0, -1.0, 1.0]), (10_000, 3)), atol=0
+        )
         assert np.all(np.asarray(s.weight) == 1.0)
 
 
@@ -460,13 +505,16 @@ def test_dielectric_sampling(name, theta_deg):
         sin_o = np.hypot(wo[0], wo[1])
         np.testing.assert_allclose(n_t * np.hypot(t[:, 0], t[:, 1]), n_o * sin_o, atol=1e-12)
         if sin_o > 0:  # the refracted tangential part is antiparallel to wo's
-            np.testing.assert_allclose(t[:, :2] / np.hypot(t[:, 0], t[:, 1])[:, None],
-                                       np.broadcast_to(-wo[:2] / sin_o, (len(t), 2)),
-                                       atol=1e-12)
+            np.testing.assert_allclose(
+                t[:, :2] / np.hypot(t[:, 0], t[:, 1])[:, None],
+                np.broadcast_to(-wo[:2] / sin_o, (len(t), 2)),
+                atol=1e-12,
+            )
         np.testing.assert_allclose(weight[~reflected], (n_o / n_t) ** 2, rtol=1e-14)
     np.testing.assert_array_equal(weight[reflected], 1.0)
-    np.testing.assert_array_equal(wi[reflected], np.broadcast_to(
-        wo * np.array([-1.0, -1.0, 1.0]), (int(reflected.sum()), 3)))
+    np.testing.assert_array_equal(
+        wi[reflected], np.broadcast_to(wo * np.array([-1.0, -1.0, 1.0]), (int(reflected.sum()), 3))
+    )
 
 
 # ---------------------------------------------------------------- no NaN
@@ -474,18 +522,20 @@ def test_dielectric_sampling(name, theta_deg):
 
 def _edge_directions():
     tiny = 1e-300
-    return np.array([
-        [1.0, 0.0, 0.0],            # in the tangent plane
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0],            # the normal
-        [0.0, 0.0, -1.0],
-        [np.sqrt(1 - 1e-16), 0.0, 1e-8],   # grazing
-        [np.sqrt(1 - 1e-16), 0.0, -1e-8],
-        [1.0, 0.0, tiny],
-        [0.6, 0.0, 0.8],
-        [-0.6, 0.0, 0.8],           # the mirror direction of the previous one
-        [-0.6, 0.0, -0.8],          # the exact opposite of [0.6, 0, 0.8]
-    ])
+    return np.array(
+        [
+            [1.0, 0.0, 0.0],  # in the tangent plane
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],  # the normal
+            [0.0, 0.0, -1.0],
+            [np.sqrt(1 - 1e-16), 0.0, 1e-8],  # grazing
+            [np.sqrt(1 - 1e-16), 0.0, -1e-8],
+            [1.0, 0.0, tiny],
+            [0.6, 0.0, 0.8],
+            [-0.6, 0.0, 0.8],  # the mirror direction of the previous one
+            [-0.6, 0.0, -0.8],  # the exact opposite of [0.6, 0, 0.8]
+        ]
+    )
 
 
 @pytest.mark.parametrize("name", list(ALL_CASES))

@@ -9,8 +9,14 @@ from scenes.cameras import PinholeCamera
 
 
 def _camera(width=64, height=48, fov_deg=60.0):
-    return PinholeCamera(position=(1.0, 2.0, 3.0), look_at=(1.0, 2.0, 0.0), up=(0.0, 1.0, 0.0),
-                         fov=math.radians(fov_deg), width=width, height=height)
+    return PinholeCamera(
+        position=(1.0, 2.0, 3.0),
+        look_at=(1.0, 2.0, 0.0),
+        up=(0.0, 1.0, 0.0),
+        fov=math.radians(fov_deg),
+        width=width,
+        height=height,
+    )
 
 
 def test_centre_and_edges():

@@ -20,9 +20,9 @@ from scenes._color import (
 
 # ITU-R BT.709 / sRGB linear RGB -> XYZ (IEC 61966-2-1 to four digits), written out here so
 # that the check of the chromaticities does not go through colour-science.
-_XYZ_FROM_RGB = np.array([[0.4124, 0.3576, 0.1805],
-                          [0.2126, 0.7152, 0.0722],
-                          [0.0193, 0.1192, 0.9505]])
+_XYZ_FROM_RGB = np.array(
+    [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
+)
 
 
 def _planckian_xy_kim2002(temperature_k):
@@ -95,9 +95,13 @@ def test_fast_table_agrees_with_the_exact_path(white_balance):
     # them across the whole range, both ends and a few random temperatures
     midpoints = 0.5 * (log_t_nodes[1:] + log_t_nodes[:-1])
     rng = np.random.default_rng(3)
-    temperatures = np.concatenate([
-        np.exp(midpoints[::41]), [_color.TABLE_MIN_K, _color.TABLE_MAX_K, 6500.0],
-        np.exp(rng.uniform(math.log(500.0), math.log(1e5), 10))])
+    temperatures = np.concatenate(
+        [
+            np.exp(midpoints[::41]),
+            [_color.TABLE_MIN_K, _color.TABLE_MAX_K, 6500.0],
+            np.exp(rng.uniform(math.log(500.0), math.log(1e5), 10)),
+        ]
+    )
     fast = np.asarray(blackbody_rgb_fast(temperatures, white_balance=white_balance))
     exact = np.stack([blackbody_rgb(t, white_balance=white_balance) for t in temperatures])
     error = np.max(np.abs(fast - exact), axis=1) / np.max(np.abs(exact), axis=1)
@@ -124,8 +128,9 @@ def test_parse_temperature():
 
 
 def test_radiance_from_rgb_and_grey():
-    np.testing.assert_array_equal(radiance_from_spec([18.387, 13.9873, 6.75357]),
-                                  [18.387, 13.9873, 6.75357])
+    np.testing.assert_array_equal(
+        radiance_from_spec([18.387, 13.9873, 6.75357]), [18.387, 13.9873, 6.75357]
+    )
     np.testing.assert_array_equal(radiance_from_spec((0, 1, 2)), [0.0, 1.0, 2.0])
     np.testing.assert_array_equal(radiance_from_spec(np.array([1.0, 2.0, 3.0])), [1, 2, 3])
     np.testing.assert_array_equal(radiance_from_spec(0.5), [0.5, 0.5, 0.5])
@@ -142,21 +147,24 @@ def test_radiance_from_blackbody_table():
     np.testing.assert_allclose(white, 1.0, atol=1e-6)
 
 
-@pytest.mark.parametrize("value, message", [
-    ([1.0, 2.0], "expected three non-negative numbers.*got 2 values"),
-    ([1.0, -0.5, 2.0], r"radiance\[1\]: expected a non-negative finite number; got -0.5"),
-    ([1.0, "red", 2.0], r"radiance\[1\]: expected a non-negative number; got str 'red'"),
-    (-1.0, "expected a non-negative finite number; got -1.0"),
-    (float("nan"), "non-negative finite"),
-    ("white", "got str 'white'"),
-    (True, "got the boolean True"),
-    ({"type": "spectrum"}, 'must have type = "blackbody"; got type = \'spectrum\''),
-    ({"type": "blackbody"}, "needs temperature"),
-    ({"type": "blackbody", "temperature": 5000, "scal": 2}, r"unknown key\(s\) \['scal'\]"),
-    ({"type": "blackbody", "temperature": "hot"}, "radiance.temperature: expected a positive"),
-    ({"type": "blackbody", "temperature": 5000, "scale": -1}, "radiance.scale: expected"),
-    (np.zeros((3, 1)), "got 3 values"),
-])
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        ([1.0, 2.0], "expected three non-negative numbers.*got 2 values"),
+        ([1.0, -0.5, 2.0], r"radiance\[1\]: expected a non-negative finite number; got -0.5"),
+        ([1.0, "red", 2.0], r"radiance\[1\]: expected a non-negative number; got str 'red'"),
+        (-1.0, "expected a non-negative finite number; got -1.0"),
+        (float("nan"), "non-negative finite"),
+        ("white", "got str 'white'"),
+        (True, "got the boolean True"),
+        ({"type": "spectrum"}, 'must have type = "blackbody"; got type = \'spectrum\''),
+        ({"type": "blackbody"}, "needs temperature"),
+        ({"type": "blackbody", "temperature": 5000, "scal": 2}, r"unknown key\(s\) \['scal'\]"),
+        ({"type": "blackbody", "temperature": "hot"}, "radiance.temperature: expected a positive"),
+        ({"type": "blackbody", "temperature": 5000, "scale": -1}, "radiance.scale: expected"),
+        (np.zeros((3, 1)), "got 3 values"),
+    ],
+)
 def test_radiance_spec_errors_say_what_was_expected_and_found(value, message):
     with pytest.raises(ValueError, match=message):
         radiance_from_spec(value)

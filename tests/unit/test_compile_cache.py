@@ -34,10 +34,16 @@ print(float(jax.jit(lambda x: jax.numpy.sin(x) * 3.0 + x ** 2)(0.5)))
 print(sum(name == "/jax/compilation_cache/cache_hits" for name in hits))
 print(worker_environment()["JAX_COMPILATION_CACHE_DIR"])
 """
-    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                           timeout=120, env={**__import__("os").environ,
-                                             "BEAMTRACER_CACHE_DIR": "off"})
-            for _ in range(2)]
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env={**__import__("os").environ, "BEAMTRACER_CACHE_DIR": "off"},
+        )
+        for _ in range(2)
+    ]
     for run in runs:
         assert run.returncode == 0, run.stderr
     first, second = (run.stdout.split() for run in runs)

@@ -40,8 +40,12 @@ from geodesic.runtime._padding import padded_call
 #: in this process, at tolerances 2000x tighter than its rtol 2e-8: the straight-line limit
 #: is asked for to 1e-8 rad, which the renderer's own tolerance (position errors ~ 2e-8 r
 #: over ~10 M: ~3e-8 rad, measured) cannot resolve
-SETTINGS = dataclasses.replace(RENDER_TRACE_SETTINGS, threads=1, parallel="threads",
-                               integrator=IntegratorSettings(rtol=1e-11, atol=1e-13))
+SETTINGS = dataclasses.replace(
+    RENDER_TRACE_SETTINGS,
+    threads=1,
+    parallel="threads",
+    integrator=IntegratorSettings(rtol=1e-11, atol=1e-13),
+)
 
 
 def _vertices(metric, n, seed):
@@ -57,8 +61,9 @@ def _vertices(metric, n, seed):
 
 
 def _solve(metric, vertices, r_y, phi_y):
-    return connect(metric, *vertices, r_y, phi_y, connection_stops(Stops(r_escape=1e4)),
-                   SETTINGS, "jax")
+    return connect(
+        metric, *vertices, r_y, phi_y, connection_stops(Stops(r_escape=1e4)), SETTINGS, "jax"
+    )
 
 
 def _launch(metric, vertices, w):
@@ -91,8 +96,9 @@ def test_flat_limit_connection_is_the_straight_line(flat_limit):
     angle = np.linalg.norm(np.cross(line, found.w), axis=1)
     assert angle.max() < 1e-8, angle
     np.testing.assert_allclose(found.x_up[:, 1], r_y, rtol=0, atol=1e-9 * 21)
-    np.testing.assert_allclose(np.angle(np.exp(1j * (found.x_up[:, 3] - phi_y))), 0.0,
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        np.angle(np.exp(1j * (found.x_up[:, 3] - phi_y))), 0.0, rtol=0, atol=1e-9
+    )
 
 
 def test_flat_limit_angular_diameter_distance_is_the_euclidean_distance(flat_limit):
@@ -112,9 +118,13 @@ def _swept_angle(b, u_start, u_end):
     """Schwarzschild (M = 1) orbit of a photon with impact parameter b moving monotonically in
     u = 1/r: dphi/du = 1 / sqrt(1/b^2 - u^2 (1 - 2u)) (e.g. Misner, Thorne & Wheeler eq.
     25.57), integrated by quadrature."""
-    value, _ = integrate.quad(lambda u: 1.0 / math.sqrt(1.0 / b**2 - u * u * (1.0 - 2.0 * u)),
-                              min(u_start, u_end), max(u_start, u_end), epsabs=1e-13,
-                              epsrel=1e-12)
+    value, _ = integrate.quad(
+        lambda u: 1.0 / math.sqrt(1.0 / b**2 - u * u * (1.0 - 2.0 * u)),
+        min(u_start, u_end),
+        max(u_start, u_end),
+        epsabs=1e-13,
+        epsrel=1e-12,
+    )
     return value
 
 
@@ -134,8 +144,9 @@ def test_schwarzschild_connection_ends_on_y_and_sweeps_the_orbit_equations_angle
     assert found.converged.all(), found.iterations
     assert found.iterations.max() <= 8
     np.testing.assert_allclose(found.x_up[:, 1], r_y, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(np.angle(np.exp(1j * (found.x_up[:, 3] - phi_y))), 0.0,
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        np.angle(np.exp(1j * (found.x_up[:, 3] - phi_y))), 0.0, rtol=0, atol=1e-9
+    )
     x_new, p_new = _launch(metric, vertices, found.w)
     # p_r of the same sign at both ends: r monotonic along the ray, no periapsis between
     assert np.all(np.sign(p_new[:, 1]) == np.sign(found.p_down[:, 1]))
@@ -144,8 +155,11 @@ def test_schwarzschild_connection_ends_on_y_and_sweeps_the_orbit_equations_angle
     b = angular / energy
     x_world = np.asarray(world_position(metric, jnp.asarray(x_new)))
     y_world = np.stack([r_y * np.cos(phi_y), r_y * np.sin(phi_y), np.zeros(8)], axis=-1)
-    swept = np.arccos(np.sum(x_world * y_world, axis=1)
-                      / np.linalg.norm(x_world, axis=1) / np.linalg.norm(y_world, axis=1))
+    swept = np.arccos(
+        np.sum(x_world * y_world, axis=1)
+        / np.linalg.norm(x_world, axis=1)
+        / np.linalg.norm(y_world, axis=1)
+    )
     expected = [_swept_angle(b[i], 1.0 / x_new[i, 1], 1.0 / r_y[i]) for i in range(8)]
     np.testing.assert_allclose(swept, expected, rtol=0, atol=1e-8)
     # and the bending is real: the connections are not the straight lines
@@ -211,10 +225,17 @@ def test_jacobian_of_the_hit_is_the_finite_difference_of_traced_hits():
     eps = 1e-5
     stops = connection_stops(Stops(r_escape=1e4))
     for k, tangent in enumerate((t_1, t_2)):
-        plus, minus = (trace_launch(metric, *vertices, found.w + sign * eps * tangent, stops,
-                                    SETTINGS, "jax") for sign in (1.0, -1.0))
-        difference = np.stack([plus.x_up[:, 1] - minus.x_up[:, 1],
-                               np.angle(np.exp(1j * (plus.x_up[:, 3] - minus.x_up[:, 3])))],
-                              axis=-1) / (2 * eps)
-        np.testing.assert_allclose(difference, found.jacobian[:, :, k], rtol=0,
-                                   atol=1e-6 * np.abs(found.jacobian).max())
+        plus, minus = (
+            trace_launch(metric, *vertices, found.w + sign * eps * tangent, stops, SETTINGS, "jax")
+            for sign in (1.0, -1.0)
+        )
+        difference = np.stack(
+            [
+                plus.x_up[:, 1] - minus.x_up[:, 1],
+                np.angle(np.exp(1j * (plus.x_up[:, 3] - minus.x_up[:, 3]))),
+            ],
+            axis=-1,
+        ) / (2 * eps)
+        np.testing.assert_allclose(
+            difference, found.jacobian[:, :, k], rtol=0, atol=1e-6 * np.abs(found.jacobian).max()
+        )

@@ -28,8 +28,14 @@ def darwin(periastron):
 
 def periastron_of(b):
     """P with b = sqrt(P^3 / (P - 2)), P > 3."""
-    return np.array([scipy.optimize.brentq(lambda p: p**3 / (p - 2) - bb**2, 3.0, 2 * bb + 10,
-                                           xtol=1e-15, rtol=1e-15) for bb in b])
+    return np.array(
+        [
+            scipy.optimize.brentq(
+                lambda p: p**3 / (p - 2) - bb**2, 3.0, 2 * bb + 10, xtol=1e-15, rtol=1e-15
+            )
+            for bb in b
+        ]
+    )
 
 
 def test_deflection_darwin_and_weak_field():
@@ -46,8 +52,13 @@ def test_deflection_darwin_and_weak_field():
     x = np.stack([0 * b, np.full_like(b, r_far), np.full_like(b, np.pi / 2), 0 * b], -1)
     p = np.stack([-np.ones_like(b), p_r, 0 * b, b], -1)
     n = len(b)
-    beams = Beams(x_up=jnp.asarray(x), p_down=jnp.asarray(p), dx_up=jnp.zeros((n, 2, 4)),
-                  dp_down=jnp.zeros((n, 2, 4)), pixel_radius=jnp.zeros(n))
+    beams = Beams(
+        x_up=jnp.asarray(x),
+        p_down=jnp.asarray(p),
+        dx_up=jnp.zeros((n, 2, 4)),
+        dp_down=jnp.zeros((n, 2, 4)),
+        pixel_radius=jnp.zeros(n),
+    )
     # rtol 1e-13: the small deflections at large b need ~1e-13 absolute in phi over 2e7 M
     tight = TraceSettings(beams=False, integrator=IntegratorSettings(rtol=1e-13, atol=1e-15))
     hits = trace(metric, beams, Stops(r_escape=r_far), tight)
@@ -61,8 +72,9 @@ def test_deflection_darwin_and_weak_field():
     error = np.angle(np.exp(1j * (deflection - exact)))
     np.testing.assert_array_less(np.abs(error), 1e-8 * exact)
     # the Darwin table (validation/data/darwin_deflection.csv, 1e-9) is covered by the formula
-    np.testing.assert_allclose(darwin(np.array([4.0, 100.0])), [2.184100188, 0.040795613],
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        darwin(np.array([4.0, 100.0])), [2.184100188, 0.040795613], atol=1e-9
+    )
     # weak field: 4/b + 15 pi / (4 b^2) holds to its next term 128 / (3 b^3) (Keeton &
     # Petters 2005, PRD 72 104006, eq. 37), and with that term to O(170 / b^4) (1e-8 relative)
     weak = 4 / b + 15 * np.pi / (4 * b**2)

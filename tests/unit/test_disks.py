@@ -41,9 +41,16 @@ def _isco(spin):
 
 # --- kinematics ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("spin, r, expected", [
-    (0.0, None, 0.500), (0.6, None, 0.577), (0.999, None, 0.553), (0.6, 9.26, 0.349),
-])
+
+@pytest.mark.parametrize(
+    "spin, r, expected",
+    [
+        (0.0, None, 0.500),
+        (0.6, None, 0.577),
+        (0.999, None, 0.553),
+        (0.6, 9.26, 0.349),
+    ],
+)
 def test_zamo_relative_speed_dngr(spin, r, expected):
     # DNGR section 4.4 and eq. A.7 (Fig. 15 is a = 0.6: 0.349 at r = 9.26 holds for
     # a = 0.6; a = 0.999 gives 0.335). Three printed digits: tolerance half a unit, 5e-4.
@@ -73,8 +80,9 @@ def test_four_velocity_is_unit_timelike_geodesic(spin):
     np.testing.assert_allclose(jnp.einsum("...i,...i->...", u_down, u_up), -1.0, atol=1e-11)
     np.testing.assert_allclose(-u_down[:, 0], orbit.energy, rtol=1e-11)
     np.testing.assert_allclose(u_down[:, 3], orbit.angular_momentum, rtol=1e-11)
-    dg_dr = jax.jit(jax.vmap(jax.jacfwd(
-        lambda rr: metric.g_dd(jnp.array([0.0, rr, math.pi / 2, 0.0])))))(r)
+    dg_dr = jax.jit(
+        jax.vmap(jax.jacfwd(lambda rr: metric.g_dd(jnp.array([0.0, rr, math.pi / 2, 0.0]))))
+    )(r)
     om = orbit.omega
     radial = dg_dr[:, 0, 0] + 2 * om * dg_dr[:, 0, 3] + om**2 * dg_dr[:, 3, 3]
     np.testing.assert_allclose(radial, 0.0, atol=1e-12)
@@ -82,12 +90,20 @@ def test_four_velocity_is_unit_timelike_geodesic(spin):
 
 # --- redshift --------------------------------------------------------------------------------
 
+
 def _hit(r, b, p_r=0.3):
     """Equatorial hit at r with p_t = -1, p_phi = b (p_r arbitrary: g does not use it)."""
     r = jnp.asarray(r, dtype=jnp.float64)
     x_up = jnp.stack([jnp.zeros_like(r), r, jnp.full_like(r, math.pi / 2), jnp.zeros_like(r)], -1)
-    p_down = jnp.stack([-jnp.ones_like(r), jnp.full_like(r, p_r), jnp.zeros_like(r),
-                        jnp.broadcast_to(jnp.asarray(b, dtype=jnp.float64), r.shape)], -1)
+    p_down = jnp.stack(
+        [
+            -jnp.ones_like(r),
+            jnp.full_like(r, p_r),
+            jnp.zeros_like(r),
+            jnp.broadcast_to(jnp.asarray(b, dtype=jnp.float64), r.shape),
+        ],
+        -1,
+    )
     return x_up, p_down
 
 
@@ -95,8 +111,9 @@ def test_redshift_schwarzschild_zero_b():
     # g(b = 0) = sqrt(1 - 3/r) (docs/theory/redshift.md): 0.707107 at r = 6, 0.836660 at
     # r = 10 (six printed digits, 5e-7), and the closed form itself to rounding (1e-14).
     x_up, p_down = _hit(jnp.array([6.0, 10.0, 37.0]), 0.0)
-    g = redshift(metrics.Schwarzschild() if hasattr(metrics, "Schwarzschild") else 0.0,
-                 x_up, p_down, 1.0)
+    g = redshift(
+        metrics.Schwarzschild() if hasattr(metrics, "Schwarzschild") else 0.0, x_up, p_down, 1.0
+    )
     np.testing.assert_allclose(g[:2], [0.707107, 0.836660], atol=5e-7)
     np.testing.assert_allclose(g, np.sqrt(1 - 3 / x_up[:, 1]), rtol=1e-14)
     np.testing.assert_allclose(zero_angular_momentum_redshift(x_up[:, 1], 0.0), g, rtol=1e-14)
@@ -124,11 +141,11 @@ def test_redshift_against_zamo_frame_doppler(spin):
     v = zamo_relative_speed(r, spin)
     gamma = 1 / jnp.sqrt(1 - v**2)
     e_zamo = (1.0 - ls.omega * b) / ls.alpha
-    np.testing.assert_allclose(g, camera_energy / (gamma * (e_zamo - v * b / ls.varpi)),
-                               rtol=1e-12)
+    np.testing.assert_allclose(g, camera_energy / (gamma * (e_zamo - v * b / ls.varpi)), rtol=1e-12)
     orbit = keplerian_orbit(r, spin)
-    np.testing.assert_allclose(g, camera_energy / (orbit.u_t_up * (1 - orbit.omega * b)),
-                               rtol=1e-13)
+    np.testing.assert_allclose(
+        g, camera_energy / (orbit.u_t_up * (1 - orbit.omega * b)), rtol=1e-13
+    )
     # the ratio does not depend on the sign convention of p (same p at both ends)
     np.testing.assert_allclose(redshift(spin, x_up, -p_down, -camera_energy), g, rtol=1e-15)
 
@@ -154,9 +171,11 @@ def test_redshift_never_nan():
 
 # --- Page-Thorne flux ------------------------------------------------------------------------
 
+
 def _pt_quadrature(r, spin):
     """F = f / (4 pi r), f = -Omega_r (E - Omega L)^-2 int_{r_isco}^r (E - Omega L) L_r dr
     (Page & Thorne 1974), with BPT72 orbits written here and derivatives by autodiff."""
+
     def omega(x):
         return 1.0 / (x**1.5 + spin)
 
@@ -171,8 +190,9 @@ def _pt_quadrature(r, spin):
 
     d_ang_mom = jax.grad(ang_mom)
     integrand = jax.jit(lambda x: (energy(x) - omega(x) * ang_mom(x)) * d_ang_mom(x))
-    integral, _ = integrate.quad(lambda x: float(integrand(x)), _isco(spin), r,
-                                 epsabs=0.0, epsrel=1e-13, limit=200)
+    integral, _ = integrate.quad(
+        lambda x: float(integrand(x)), _isco(spin), r, epsabs=0.0, epsrel=1e-13, limit=200
+    )
     f = -jax.grad(omega)(r) * (energy(r) - omega(r) * ang_mom(r)) ** -2 * integral
     return float(f) / (4 * math.pi * r)
 
@@ -191,8 +211,16 @@ def test_page_thorne_flux_schwarzschild_closed_form():
     # the a = 0 limit, coefficient sqrt(3)/2 and natural log; to rounding, 1e-12.
     r = np.array([6.5, 9.55, 20.0, 400.0])
     s3, s6 = math.sqrt(3), math.sqrt(6)
-    closed = 3 / (8 * math.pi) * (np.sqrt(r) - s6 + s3 / 2 * np.log(
-        (np.sqrt(r) + s3) * (s6 - s3) / ((np.sqrt(r) - s3) * (s6 + s3)))) / ((r - 3) * r**2.5)
+    closed = (
+        3
+        / (8 * math.pi)
+        * (
+            np.sqrt(r)
+            - s6
+            + s3 / 2 * np.log((np.sqrt(r) + s3) * (s6 - s3) / ((np.sqrt(r) - s3) * (s6 + s3)))
+        )
+        / ((r - 3) * r**2.5)
+    )
     np.testing.assert_allclose(page_thorne_flux(jnp.asarray(r), 0.0), closed, rtol=1e-12)
 
 
@@ -216,7 +244,8 @@ def test_page_thorne_flux_never_nan():
         f = page_thorne_flux(r, spin)
         np.testing.assert_array_equal(f, 0.0)
         grads = jax.vmap(jax.grad(page_thorne_flux), in_axes=(0, None))(
-            jnp.array([_isco(spin), _isco(spin) + 1.0, 1.0]), spin)
+            jnp.array([_isco(spin), _isco(spin) + 1.0, 1.0]), spin
+        )
         assert np.all(np.isfinite(grads))
 
 
@@ -286,16 +315,19 @@ def test_page_thorne_temperature_and_brightness_profile():
     s3, s6 = math.sqrt(3), math.sqrt(6)
 
     def closed(x):
-        return (np.sqrt(x) - s6 + s3 / 2 * np.log((np.sqrt(x) + s3) * (s6 - s3)
-                                                   / ((np.sqrt(x) - s3) * (s6 + s3)))) / (
-            (x - 3) * x**2.5)
+        return (
+            np.sqrt(x)
+            - s6
+            + s3 / 2 * np.log((np.sqrt(x) + s3) * (s6 - s3) / ((np.sqrt(x) - s3) * (s6 + s3)))
+        ) / ((x - 3) * x**2.5)
 
     ratio = closed(np.asarray(r)) / closed(9.55092808)
     np.testing.assert_allclose(luminance(rgb) / 3.0, ratio, rtol=1e-9)
     for colour, q in zip(rgb, ratio):
         exact = blackbody_rgb(6000.0 * q**0.25, white_balance=True, clip_negative=True)
-        np.testing.assert_allclose(colour / luminance(colour), exact,
-                                   atol=TABLE_RELATIVE_ACCURACY * np.max(exact) * 2)
+        np.testing.assert_allclose(
+            colour / luminance(colour), exact, atol=TABLE_RELATIVE_ACCURACY * np.max(exact) * 2
+        )
 
 
 def test_texture_swatches_and_image():
@@ -310,13 +342,16 @@ def test_texture_swatches_and_image():
     rgb, alpha = disk.emission(jnp.array([r]), jnp.array([phi + 4 * math.pi]), jnp.array([0.5]))
     np.testing.assert_allclose(rgb[0], cells[ring, sector], rtol=1e-12)
     beamed = TextureDisk(inner_radius=9.26, outer_radius=18.70, beaming=True)
-    lum = [luminance(beamed.emission(jnp.array([r]), jnp.array([phi]), jnp.array([g]))[0])[0]
-           for g in (1.0, 1.5)]
+    lum = [
+        luminance(beamed.emission(jnp.array([r]), jnp.array([phi]), jnp.array([g]))[0])[0]
+        for g in (1.0, 1.5)
+    ]
     np.testing.assert_allclose(lum[1] / lum[0], 1.5**4, rtol=1e-12)
     texels = jnp.arange(2 * 4 * 3, dtype=jnp.float64).reshape(2, 4, 3) / 24.0
     image = TextureDisk(path="unused.exr", texels=texels, inner_radius=10.0, outer_radius=20.0)
-    rgb, _ = image.emission(jnp.array([12.5]), jnp.array([(2.5 / 4) * 2 * math.pi]),
-                            jnp.array([1.0]))
+    rgb, _ = image.emission(
+        jnp.array([12.5]), jnp.array([(2.5 / 4) * 2 * math.pi]), jnp.array([1.0])
+    )
     np.testing.assert_allclose(rgb[0], texels[0, 2], rtol=1e-12)
 
 
@@ -325,8 +360,9 @@ def test_emission_never_nan_and_masks_extent(cls):
     # All switches on, a = 0.999: inside the horizon, at the ISCO exactly, between the photon
     # orbit and the ISCO, beyond r_out, non-finite r or phi, and g = 0, negative, nan, inf.
     # Off the disk rgb = alpha = 0; on it with an unusable g rgb = 0 but alpha = opacity.
-    disk = cls(doppler_color=True, beaming=True, gravitational_shift=False,
-               opacity=0.7).for_spacetime(metrics.Kerr(spin=0.999))
+    disk = cls(
+        doppler_color=True, beaming=True, gravitational_shift=False, opacity=0.7
+    ).for_spacetime(metrics.Kerr(spin=0.999))
     r_isco = _isco(0.999)
     r = jnp.array([0.5, 1.0, 1.1, r_isco, 25.0, jnp.nan, jnp.inf, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0])
     phi = jnp.array([0.0] * 11 + [jnp.nan, 1.0])
@@ -363,29 +399,51 @@ def test_inner_radius_inside_isco_warns_when_placed_around_a_hole():
 
 # --- registry and parameters -----------------------------------------------------------------
 
+
 def test_registered_and_parameters():
     assert lookup("disk", "page_thorne") is PageThorneDisk
     assert lookup("disk", "blackbody") is BlackbodyDisk
     assert lookup("disk", "texture") is TextureDisk
-    common = {"inner_radius", "outer_radius", "opacity", "brightness", "doppler_color",
-              "beaming", "gravitational_shift"}
+    common = {
+        "inner_radius",
+        "outer_radius",
+        "opacity",
+        "brightness",
+        "doppler_color",
+        "beaming",
+        "gravitational_shift",
+    }
     for cls in (PageThorneDisk, BlackbodyDisk, TextureDisk):
         names = {field.name for field in parameters(cls)}
         assert common <= names and "spin" not in names and "mass" not in names
     assert BlackbodyDisk().temperature == 4500.0
 
 
-@pytest.mark.parametrize("value, expected", [
-    ("isco", "isco"), (" ISCO ", "isco"), (6, 6.0), (9.26, 9.26), ("6.5", 6.5), ("6 M", 6.0),
-])
+@pytest.mark.parametrize(
+    "value, expected",
+    [
+        ("isco", "isco"),
+        (" ISCO ", "isco"),
+        (6, 6.0),
+        (9.26, 9.26),
+        ("6.5", 6.5),
+        ("6 M", 6.0),
+    ],
+)
 def test_inner_radius_parsing(value, expected):
     assert BlackbodyDisk.from_params(inner_radius=value).inner_radius == expected
 
 
-@pytest.mark.parametrize("params", [
-    {"inner_radius": "inner"}, {"inner_radius": -1.0}, {"inner_radius": True},
-    {"inner_radius": float("nan")}, {"inner_radius": 30.0, "outer_radius": 20.0},
-])
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"inner_radius": "inner"},
+        {"inner_radius": -1.0},
+        {"inner_radius": True},
+        {"inner_radius": float("nan")},
+        {"inner_radius": 30.0, "outer_radius": 20.0},
+    ],
+)
 def test_inner_radius_errors(params):
     with pytest.raises(ValueError):
         BlackbodyDisk.from_params(**params)
@@ -407,11 +465,19 @@ def test_loader_builds_disk_tables():
     from scenes._context import _Context
 
     ctx = _Context(file=None, base_dir=Path.cwd(), lines={}, origins={})
-    disk, _ = build_plugin("disk", {"type": "texture", "inner_radius": "9.26",
-                                    "outer_radius": 18.70, "rings": 5}, ("disk",), ctx)
+    disk, _ = build_plugin(
+        "disk",
+        {"type": "texture", "inner_radius": "9.26", "outer_radius": 18.70, "rings": 5},
+        ("disk",),
+        ctx,
+    )
     assert isinstance(disk, TextureDisk) and disk.inner_radius == 9.26 and disk.rings == 5
-    disk, _ = build_plugin("disk", {"type": "page_thorne", "peak_temperature": "7000 K",
-                                    "beaming": True}, ("disk",), ctx)
+    disk, _ = build_plugin(
+        "disk",
+        {"type": "page_thorne", "peak_temperature": "7000 K", "beaming": True},
+        ("disk",),
+        ctx,
+    )
     assert disk.peak_temperature == 7000.0 and disk.beaming and disk.inner_radius == "isco"
 
 
@@ -429,8 +495,7 @@ def test_docstring_snippets_load_with_a_plain_number_inner_radius(cls, tmp_path)
     table = tomllib.loads(snippet)["disk"]
     ctx = _Context(file=None, base_dir=tmp_path, lines={}, origins={})
     disk, source = build_plugin("disk", table, ("disk",), ctx)
-    assert isinstance(disk, cls) and disk.inner_radius == parse_inner_radius(
-        table["inner_radius"])
+    assert isinstance(disk, cls) and disk.inner_radius == parse_inner_radius(table["inner_radius"])
     for value, expected in ((7, 7.0), (9.26, 9.26), ("9.26", 9.26), ("isco", "isco")):
         disk, source = build_plugin("disk", {**table, "inner_radius": value}, ("disk",), ctx)
         assert disk.inner_radius == expected and source["inner_radius"] == value
@@ -442,18 +507,22 @@ def test_loader_refuses_bad_inner_radius_with_the_key_path(tmp_path):
     from scenes._errors import SceneError
     from scenes._loader import load
 
-    head = ('[spacetime]\ntype = "kerr"\nspin = 0.6\n[camera]\ntype = "pinhole"\n'
-            'position = [30.0, "90 deg", "0 deg"]\n'
-            '[sky]\ntype = "constant"\n[disk]\ntype = "blackbody"\nouter_radius = 20.0\n')
+    head = (
+        '[spacetime]\ntype = "kerr"\nspin = 0.6\n[camera]\ntype = "pinhole"\n'
+        'position = [30.0, "90 deg", "0 deg"]\n'
+        '[sky]\ntype = "constant"\n[disk]\ntype = "blackbody"\nouter_radius = 20.0\n'
+    )
     path = tmp_path / "scene.toml"
     path.write_text(head + "inner_radius = 8\n")
     assert load(path).disk.inner_radius == 8.0
     # the loader's own checks name the key and its line (12); the disk's parser (a word that
     # is neither "isco" nor a number) names the [disk] table and quotes the value
-    for bad, where, reason in (("true", "scene.toml:12: disk.inner_radius", "(a bool"),
-                               ("[8.0]", "scene.toml:12: disk.inner_radius", "(a list)"),
-                               ("-2.0", "scene.toml:12: disk.inner_radius", "below the minimum"),
-                               ('"inner"', "scene.toml", "'inner'")):
+    for bad, where, reason in (
+        ("true", "scene.toml:12: disk.inner_radius", "(a bool"),
+        ("[8.0]", "scene.toml:12: disk.inner_radius", "(a list)"),
+        ("-2.0", "scene.toml:12: disk.inner_radius", "below the minimum"),
+        ('"inner"', "scene.toml", "'inner'"),
+    ):
         path.write_text(head + f"inner_radius = {bad}\n")
         with pytest.raises(SceneError) as info:
             load(path)

@@ -23,25 +23,44 @@ from geodesic.rendering._surfaces import observer_tetrad
 from geodesic.runtime._padding import padded_call
 
 #: tight tolerances (in this process): the flat limit is asked for to 1e-8
-SETTINGS = dataclasses.replace(RENDER_TRACE_SETTINGS, threads=1, parallel="threads",
-                               integrator=IntegratorSettings(rtol=1e-11, atol=1e-13))
+SETTINGS = dataclasses.replace(
+    RENDER_TRACE_SETTINGS,
+    threads=1,
+    parallel="threads",
+    integrator=IntegratorSettings(rtol=1e-11, atol=1e-13),
+)
 
 
 def _scene(scale):
     """A square emitter of side 2 scale facing -z at height 6 scale above a point on the
     world's x axis, x = 10 scale; a Schwarzschild hole of mass 1 at the origin."""
-    return scenes.load({
-        "spacetime": {"type": "schwarzschild"},
-        "camera": {"type": "pinhole", "position": [30.0 * scale, "80 deg", "0 deg"],
-                   "frame": "static", "look_at": "center", "width": 4, "height": 4},
-        "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
-        "render": {"spp": 1, "escape_radius": 100.0 * scale},
-        "shapes": [{"type": "rectangle", "to_world": [
-            {"translate": [10.0 * scale, 0.0, 6.0 * scale]},
-            {"rotate": {"axis": [1, 0, 0], "angle": "180 deg"}},
-            {"scale": [scale, scale, scale]}],
-            "bsdf": {"type": "lambertian", "reflectance": [0.5] * 3},
-            "emitter": {"type": "area", "radiance": [1.0, 1.0, 1.0]}}]})
+    return scenes.load(
+        {
+            "spacetime": {"type": "schwarzschild"},
+            "camera": {
+                "type": "pinhole",
+                "position": [30.0 * scale, "80 deg", "0 deg"],
+                "frame": "static",
+                "look_at": "center",
+                "width": 4,
+                "height": 4,
+            },
+            "sky": {"type": "constant", "radiance": [0.0, 0.0, 0.0]},
+            "render": {"spp": 1, "escape_radius": 100.0 * scale},
+            "shapes": [
+                {
+                    "type": "rectangle",
+                    "to_world": [
+                        {"translate": [10.0 * scale, 0.0, 6.0 * scale]},
+                        {"rotate": {"axis": [1, 0, 0], "angle": "180 deg"}},
+                        {"scale": [scale, scale, scale]},
+                    ],
+                    "bsdf": {"type": "lambertian", "reflectance": [0.5] * 3},
+                    "emitter": {"type": "area", "radiance": [1.0, 1.0, 1.0]},
+                }
+            ],
+        }
+    )
 
 
 def _vertices(scene, scale, n, seed):
@@ -52,26 +71,40 @@ def _vertices(scene, scale, n, seed):
     rng = np.random.default_rng(seed)
     world = np.stack([rng.uniform(7, 13, n), rng.uniform(-3, 3, n), np.zeros(n)], -1) * scale
     r = np.linalg.norm(world, axis=1)
-    x_up = np.stack([np.zeros(n), r, np.arccos(world[:, 2] / r),
-                     np.mod(np.arctan2(world[:, 1], world[:, 0]), 2 * np.pi)], -1)
-    np.testing.assert_allclose(np.asarray(world_position(metric, jnp.asarray(x_up))), world,
-                               rtol=1e-12, atol=1e-12 * scale)
+    x_up = np.stack(
+        [
+            np.zeros(n),
+            r,
+            np.arccos(world[:, 2] / r),
+            np.mod(np.arctan2(world[:, 1], world[:, 0]), 2 * np.pi),
+        ],
+        -1,
+    )
+    np.testing.assert_allclose(
+        np.asarray(world_position(metric, jnp.asarray(x_up))), world, rtol=1e-12, atol=1e-12 * scale
+    )
     tetrad = np.asarray(observer_tetrad(metric, jnp.asarray(x_up), jnp.zeros(n)))
     normal = np.tile([0.0, -1.0, 0.0], (n, 1))  # -theta-hat: world +z on the equator
     wo = normal.copy()
     shape = scene.objects[0].shape
     y, y_normal, _ = (np.asarray(a) for a in shape.sample_area(rng.uniform(0, 1, (n, 2))))
-    return metric, (x_up, tetrad, normal, side_normal(normal, normal, wo), np.zeros(n),
-                    np.zeros(n)), \
-        world, y, y_normal
+    return (
+        metric,
+        (x_up, tetrad, normal, side_normal(normal, normal, wo), np.zeros(n), np.zeros(n)),
+        world,
+        y,
+        y_normal,
+    )
 
 
 def _solve(scene, vertices, y, y_normal):
-    stops = Stops(r_escape=float(scene.settings.escape_radius),
-                  shapes=tuple(o.shape for o in scene.objects))
+    stops = Stops(
+        r_escape=float(scene.settings.escape_radius), shapes=tuple(o.shape for o in scene.objects)
+    )
     status = np.full(y.shape[0], SHAPE_STATUS_BASE)
-    return connect_to_emitter(scene.spacetime, *vertices, y, y_normal, status, stops, SETTINGS,
-                              "jax"), stops
+    return connect_to_emitter(
+        scene.spacetime, *vertices, y, y_normal, status, stops, SETTINGS, "jax"
+    ), stops
 
 
 def test_flat_limit_is_the_straight_segment_and_kajiyas_geometry_term():
@@ -87,8 +120,9 @@ def test_flat_limit_is_the_straight_segment_and_kajiyas_geometry_term():
     assert found.converged.all(), found.iterations
     assert found.iterations.max() == 1  # the straight line is within the tolerance
     # the ray starts 1e-7 (1 + r) off the surface (leave_surface), 3e-7 of D^2 here
-    x_new = padded_call(lambda *a: launch_beams(metric, *a)[0], *vertices[:3],
-                        *vertices[4:], found.w)
+    x_new = padded_call(
+        lambda *a: launch_beams(metric, *a)[0], *vertices[:3], *vertices[4:], found.w
+    )
     d = y - np.asarray(world_position(metric, jnp.asarray(x_new)))
     distance = np.linalg.norm(d, axis=1)
     hit = np.asarray(world_position(metric, jnp.asarray(found.x_up)))
@@ -128,15 +162,20 @@ def test_schwarzschild_connection_hits_y_and_its_jacobian_is_the_traced_maps():
     sub = tuple(np.asarray(a)[ok] for a in vertices)
     x_up, tetrad, normal, _, level, omega = sub
     rays = dataclasses.replace(SETTINGS, beams=False)
-    hits = trace_launch(metric, x_up, tetrad, normal, level, omega, found.w[ok], stops, rays,
-                        "jax")
+    hits = trace_launch(metric, x_up, tetrad, normal, level, omega, found.w[ok], stops, rays, "jax")
     assert (np.asarray(hits.status) == SHAPE_STATUS_BASE).all()
     hit = np.asarray(world_position(metric, jnp.asarray(hits.x_up)))
     np.testing.assert_allclose(hit, y[ok], rtol=0, atol=1e-7)
-    _, _, t_1, t_2 = padded_call(lambda *a: tangent_plane_jacobian(metric, *a), hits.x_up,
-                                 hits.p_down, hits.dx_up, y_normal[ok])
-    _, _, _, a_1, a_2 = padded_call(lambda *a: launch_beams(metric, *a), *sub[:3], level,
-                                    omega, found.w[ok])
+    _, _, t_1, t_2 = padded_call(
+        lambda *a: tangent_plane_jacobian(metric, *a),
+        hits.x_up,
+        hits.p_down,
+        hits.dx_up,
+        y_normal[ok],
+    )
+    _, _, _, a_1, a_2 = padded_call(
+        lambda *a: launch_beams(metric, *a), *sub[:3], level, omega, found.w[ok]
+    )
     h = 1e-5
     columns = []
     for axis in (a_1, a_2):
@@ -144,8 +183,7 @@ def test_schwarzschild_connection_hits_y_and_its_jacobian_is_the_traced_maps():
         for sign in (1.0, -1.0):
             w = found.w[ok] + sign * h * axis
             w /= np.linalg.norm(w, axis=1, keepdims=True)
-            end = trace_launch(metric, x_up, tetrad, normal, level, omega, w, stops, rays,
-                               "jax")
+            end = trace_launch(metric, x_up, tetrad, normal, level, omega, w, stops, rays, "jax")
             ends.append(np.asarray(world_position(metric, jnp.asarray(end.x_up))))
         columns.append((ends[0] - ends[1]) / (2 * h))
     # the ends lie on the (flat) emitter: their differences are in its plane already
@@ -160,9 +198,13 @@ def test_an_occluded_point_is_out_of_the_class():
     scale = 1.0
     scene = _scene(scale)
     tree = scene.source
-    tree["shapes"].append({"type": "rectangle", "to_world": [
-        {"translate": [10.0, 0.0, 3.0]}, {"scale": [20.0, 20.0, 20.0]}],
-        "bsdf": {"type": "lambertian", "reflectance": [0.5] * 3}})
+    tree["shapes"].append(
+        {
+            "type": "rectangle",
+            "to_world": [{"translate": [10.0, 0.0, 3.0]}, {"scale": [20.0, 20.0, 20.0]}],
+            "bsdf": {"type": "lambertian", "reflectance": [0.5] * 3},
+        }
+    )
     blocked = scenes.load(tree)
     metric, vertices, _, y, y_normal = _vertices(blocked, scale, 4, seed=4)
     found, _ = _solve(blocked, vertices, y, y_normal)

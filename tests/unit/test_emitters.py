@@ -42,8 +42,7 @@ def test_shapes_jit_vmap_and_grad():
     batched = jax.vmap(lambda e: e.emitted(jnp.ones(())))(AreaEmitter(radiance=jnp.ones((6, 3))))
     assert batched.shape == (6, 3)
     # d(sum of emitted radiance over 2 front-facing samples)/d(rgb) = 2 per channel
-    grad = jax.grad(lambda rgb: AreaEmitter(radiance=rgb).emitted(jnp.ones(2)).sum())(
-        jnp.ones(3))
+    grad = jax.grad(lambda rgb: AreaEmitter(radiance=rgb).emitted(jnp.ones(2)).sum())(jnp.ones(3))
     np.testing.assert_array_equal(grad, [2.0, 2.0, 2.0])
 
 
@@ -52,8 +51,9 @@ def test_registered_with_its_parameters_and_blackbody_radiance():
     kinds = {field.name: field.metadata["kind"] for field in parameters(AreaEmitter)}
     assert kinds == {"radiance": "radiance", "two_sided": "bool"}
     # what the loader builds from { type = "blackbody", temperature = "4500 K", scale = 10 }
-    emitter = AreaEmitter(radiance=radiance_from_spec(
-        {"type": "blackbody", "temperature": "4500 K", "scale": 10.0}))
+    emitter = AreaEmitter(
+        radiance=radiance_from_spec({"type": "blackbody", "temperature": "4500 K", "scale": 10.0})
+    )
     front = emitter.emitted(jnp.array(1.0))
     assert abs(float(luminance(front)) - 10.0) < 1e-12  # the scale is the luminance
     assert front[0] > front[1] > front[2] > 0  # 4500 K: warm (R > G > B)

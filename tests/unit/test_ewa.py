@@ -23,7 +23,7 @@ def test_pyramid_keeps_the_mean():
     image = np.random.default_rng(0).random((16, 32, 3))
     pyramid = build_mip_pyramid(image)
     assert pyramid.n_levels == 5  # 16x32 ... 1x2
-    last = np.asarray(pyramid.texels)[int(pyramid.offsets[-1]):]
+    last = np.asarray(pyramid.texels)[int(pyramid.offsets[-1]) :]
     np.testing.assert_allclose(last.mean(axis=0), image.mean(axis=(0, 1)), rtol=1e-12)
 
 
@@ -35,8 +35,16 @@ def test_large_footprint_on_a_checkerboard_gives_its_mean():
     pyramid = build_mip_pyramid(board)
     theta = np.array([1.2, math.pi / 2, 2.0])
     phi = np.array([0.0, 2.0, 6.1])
-    rgb = np.asarray(lookup(pyramid, theta, phi, np.full(3, 0.8), np.array([0.8, -0.5, 0.3]),
-                            np.array([0.0, 0.7, 2.0])))
+    rgb = np.asarray(
+        lookup(
+            pyramid,
+            theta,
+            phi,
+            np.full(3, 0.8),
+            np.array([0.8, -0.5, 0.3]),
+            np.array([0.0, 0.7, 2.0]),
+        )
+    )
     np.testing.assert_allclose(rgb, 0.5, rtol=0.01)
 
 
@@ -74,10 +82,19 @@ def test_anisotropic_footprints_blur_only_along_their_major_axis(varying):
         theta, phi = 4 * period + np.array([crest, trough]), np.full(2, 1.0)  # 4 P = pi/2
     major, minor = 1.6 * period, 0.2 * period  # axis ratio 8, the clamp
     along_pattern = 0.0 if varying == "theta" else math.pi / 2  # major axis across the stripes
-    across = np.asarray(lookup(pyramid, theta, phi, np.full(2, major), np.full(2, minor),
-                               np.full(2, along_pattern)))
-    along = np.asarray(lookup(pyramid, theta, phi, np.full(2, major), np.full(2, minor),
-                              np.full(2, along_pattern + math.pi / 2)))
+    across = np.asarray(
+        lookup(pyramid, theta, phi, np.full(2, major), np.full(2, minor), np.full(2, along_pattern))
+    )
+    along = np.asarray(
+        lookup(
+            pyramid,
+            theta,
+            phi,
+            np.full(2, major),
+            np.full(2, minor),
+            np.full(2, along_pattern + math.pi / 2),
+        )
+    )
     # a Gaussian of std sigma multiplies a cosine of period P by exp(-2 pi^2 sigma^2 / P^2):
     # sigma = 0.3 x 1.6 P: 0.0106 (blurred away); sigma = 0.3 x 0.2 P: 0.93 (kept; the mip
     # box and the bilinear tent of levels 1-2 take up to ~8 % more)
@@ -93,13 +110,29 @@ def test_seam_and_pole_continuity():
     pyramid = build_mip_pyramid(image)
     eps = 1e-7
     for theta in (0.4, 1.5, 2.9):
-        rgb = np.asarray(lookup(pyramid, np.full(2, theta), np.array([eps, 2 * math.pi - eps]),
-                                np.full(2, 0.05), np.full(2, 0.02), np.full(2, 0.3)))
+        rgb = np.asarray(
+            lookup(
+                pyramid,
+                np.full(2, theta),
+                np.array([eps, 2 * math.pi - eps]),
+                np.full(2, 0.05),
+                np.full(2, 0.02),
+                np.full(2, 0.3),
+            )
+        )
         # continuous: the two sides differ by ~ eps x gradient
         np.testing.assert_allclose(rgb[0], rgb[1], atol=1e-5)
     # across the north pole: theta = +-eps along the meridians phi and phi + pi
-    rgb = np.asarray(lookup(pyramid, np.array([eps, eps]), np.array([1.0, 1.0 + math.pi]),
-                            np.full(2, 0.05), np.full(2, 0.05), np.array([0.0, 0.0])))
+    rgb = np.asarray(
+        lookup(
+            pyramid,
+            np.array([eps, eps]),
+            np.array([1.0, 1.0 + math.pi]),
+            np.full(2, 0.05),
+            np.full(2, 0.05),
+            np.array([0.0, 0.0]),
+        )
+    )
     # the same round footprint seen from two meridians: equal up to the clamped linearisation
     # of the map at the pole (module docstring), ~1 % of this noise texture's range
     np.testing.assert_allclose(rgb[0], rgb[1], atol=0.02)
@@ -119,9 +152,15 @@ def test_constant_skies_are_constant_for_any_footprint():
         rgb = np.asarray(beam_radiance(sky, theta, phi, major, minor, angle, np.ones(n)))
         # float32 texels of 0.2, 0.3, 0.5, and weights summing to 1 in float64
         np.testing.assert_allclose(rgb, np.broadcast_to(value, (n, 3)), rtol=1e-7)
-    bad = np.asarray(image_sky.incoming_beam(np.array([np.nan, 1.0]), np.array([0.0, 1.0]),
-                                             np.array([0.1, np.inf]), np.array([0.1, 0.1]),
-                                             np.zeros(2)))
+    bad = np.asarray(
+        image_sky.incoming_beam(
+            np.array([np.nan, 1.0]),
+            np.array([0.0, 1.0]),
+            np.array([0.1, np.inf]),
+            np.array([0.1, 0.1]),
+            np.zeros(2),
+        )
+    )
     assert np.all(np.isfinite(bad))
 
 

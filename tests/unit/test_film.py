@@ -25,10 +25,15 @@ def _channels(height=3, width=5, seed=0):
     rgb = rng.lognormal(0.0, 3.0, size=(3, height, width)).astype(np.float32)
     special = np.array([0.0, -0.0, 1e-42, 3.4e38, -2.5, 9.0], dtype=np.float32)  # denormal, max
     theta = rng.uniform(0, np.pi, (height, width)).astype(np.float32)
-    theta.flat[:special.size] = special
-    return {"R": rgb[0], "G": rgb[1], "B": rgb[2],
-            "status": rng.integers(0, 10, (height, width)).astype(np.float32),
-            "bounce.0": rgb[1] * 0.5, "sky.theta": theta}
+    theta.flat[: special.size] = special
+    return {
+        "R": rgb[0],
+        "G": rgb[1],
+        "B": rgb[2],
+        "status": rng.integers(0, 10, (height, width)).astype(np.float32),
+        "bounce.0": rgb[1] * 0.5,
+        "sky.theta": theta,
+    }
 
 
 def test_exr_round_trip_is_bit_exact_and_keeps_exactly_the_channels(tmp_path):
@@ -53,9 +58,17 @@ def test_exr_float64_input_is_stored_as_its_float32_rounding(tmp_path):
 
 def test_exr_header_round_trip(tmp_path):
     scene = 'title = "Gargantua, α = 0.999"\n[camera]\nfov = "60 deg"\n'
-    header = {"scene": scene, "seed": 7, "spp": 64, "render_seconds": 12.5,
-              "time_fraction": 0.1, "version": "0.1.0", "big_seed": 2**40, "complete": True,
-              "np_int": np.int64(-3)}
+    header = {
+        "scene": scene,
+        "seed": 7,
+        "spp": 64,
+        "render_seconds": 12.5,
+        "time_fraction": 0.1,
+        "version": "0.1.0",
+        "big_seed": 2**40,
+        "complete": True,
+        "np_int": np.int64(-3),
+    }
     write_exr(tmp_path / "h.exr", {"R": np.zeros((2, 2))}, header)
     _, back = read_exr(tmp_path / "h.exr")
     assert set(back) == set(header)  # structural attributes are not reported
@@ -71,8 +84,11 @@ def test_exr_header_round_trip(tmp_path):
     assert raw["beamtracer.version"] == "0.1.0"  # OpenEXR drops a plain "version" attribute
     assert raw["compression"] == OpenEXR.ZIP_COMPRESSION
     # declared linear Rec.709 / D65: the BT.709-6 xy of the primaries and white
-    np.testing.assert_allclose(np.ravel(raw["chromaticities"]),
-                               [0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290], atol=1e-7)
+    np.testing.assert_allclose(
+        np.ravel(raw["chromaticities"]),
+        [0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290],
+        atol=1e-7,
+    )
 
 
 def test_exr_rejects_bad_input(tmp_path):
@@ -83,8 +99,9 @@ def test_exr_rejects_bad_input(tmp_path):
     with pytest.raises(TypeError, match="note"):
         write_exr(tmp_path / "x.exr", {"R": np.zeros((2, 2))}, {"note": None})
     with pytest.raises(ValueError, match="both"):
-        write_exr(tmp_path / "x.exr", {"R": np.zeros((2, 2))},
-                  {"version": "1", "beamtracer.version": "2"})
+        write_exr(
+            tmp_path / "x.exr", {"R": np.zeros((2, 2))}, {"version": "1", "beamtracer.version": "2"}
+        )
     assert os.listdir(tmp_path) == []
     with pytest.raises(FileNotFoundError, match="missing.exr"):
         read_exr(tmp_path / "missing.exr")
@@ -98,6 +115,7 @@ def _failing_writer(error):
         with open(path, "wb") as file:  # a half-written file, as a crash would leave
             file.write(b"\x76\x2f\x31\x01 partial")
         raise error
+
     return write
 
 
@@ -156,8 +174,11 @@ def test_filmic_curve_is_monotone_bounded_and_matches_the_narkowicz_fit():
 def test_exposure_one_stop_doubles_the_input():
     rgb = np.random.default_rng(1).lognormal(-1.0, 1.0, (4, 4, 3))
     for curve in ("filmic", "linear"):
-        np.testing.assert_allclose(tonemap(rgb, exposure_stops=1.0, curve=curve),
-                                   tonemap(2.0 * rgb, curve=curve), rtol=1e-14)
+        np.testing.assert_allclose(
+            tonemap(rgb, exposure_stops=1.0, curve=curve),
+            tonemap(2.0 * rgb, curve=curve),
+            rtol=1e-14,
+        )
     assert abs(tonemap(np.array([0.09]), 1.0, "linear")[0] - 0.4613561295) < 1e-9
     assert tonemap(np.array([2.0]), curve="linear")[0] == 1.0  # "linear" clamps
     with pytest.raises(ValueError, match="tone curve"):

@@ -32,9 +32,13 @@ def kerr_p_down(a, r, theta, b, q, sign_r=+1.0, sign_theta=+1.0):
 def ray_beams(x_up, p_down):
     x_up, p_down = np.asarray(x_up, float), np.asarray(p_down, float)
     n = x_up.shape[0]
-    return Beams(x_up=jnp.asarray(x_up), p_down=jnp.asarray(p_down),
-                 dx_up=jnp.zeros((n, 2, 4)), dp_down=jnp.zeros((n, 2, 4)),
-                 pixel_radius=jnp.zeros(n))
+    return Beams(
+        x_up=jnp.asarray(x_up),
+        p_down=jnp.asarray(p_down),
+        dx_up=jnp.zeros((n, 2, 4)),
+        dp_down=jnp.zeros((n, 2, 4)),
+        pixel_radius=jnp.zeros(n),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -72,8 +76,7 @@ def test_kerr_invariants_conserved(kerr_rays):
     # 1e-9 relative at rtol 1e-10 (measured <= 9.7e-10, the ray near the axis)
     for key in ("E", "L_z"):
         np.testing.assert_array_equal(np.asarray(end[key]), np.asarray(start[key]))
-    np.testing.assert_allclose(np.asarray(end["Q"]), np.asarray(start["Q"]), rtol=1e-9,
-                               atol=1e-9)
+    np.testing.assert_allclose(np.asarray(end["Q"]), np.asarray(start["Q"]), rtol=1e-9, atol=1e-9)
     # H = 0 to 1e-9 relative to the size of its terms: max |H| along escaping rays (terms
     # ~ p_t^2 = 1; measured 5e-10); at the horizon stop, relative to Delta p_r^2 / rho^2 ~ 1e3
     # (the BL terms grow as 1/Delta and cancel)
@@ -100,7 +103,8 @@ def test_kerr_rays_finish_at_their_surface(kerr_rays):
     assert np.all((theta >= 0) & (theta <= np.pi)) and np.all((phi >= 0) & (phi < 2 * np.pi))
     sky = status == Status.SKY
     assert np.all(np.isfinite(np.asarray(hits.sky_theta))) and np.all(
-        np.asarray(hits.sky_theta)[~sky] == 0)
+        np.asarray(hits.sky_theta)[~sky] == 0
+    )
 
 
 def _straight_line_sky(p_cartesian):
@@ -171,8 +175,8 @@ def test_poles_boyer_lindquist_agrees_with_kerr_schild():
         for field in (h.x_up, h.p_down, h.sky_theta, h.sky_phi):
             assert np.all(np.isfinite(np.asarray(field)))
     # 1e-7 rad: both sky maps carry O(a M / r^2) ~ 1e-8 of frame dragging beyond r = 1e4
-    np.testing.assert_allclose(np.asarray(hits_bl.sky_theta)[sky],
-                               np.asarray(hits_ks.sky_theta)[sky], atol=1e-7)
+    np.testing.assert_allclose(
+        np.asarray(hits_bl.sky_theta)[sky], np.asarray(hits_ks.sky_theta)[sky], atol=1e-7
+    )
     dphi = np.angle(np.exp(1j * (np.asarray(hits_bl.sky_phi) - np.asarray(hits_ks.sky_phi))))
-    np.testing.assert_allclose(dphi[sky] * np.sin(np.asarray(hits_bl.sky_theta)[sky]), 0,
-                               atol=1e-7)
+    np.testing.assert_allclose(dphi[sky] * np.sin(np.asarray(hits_bl.sky_theta)[sky]), 0, atol=1e-7)

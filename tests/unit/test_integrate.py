@@ -130,7 +130,9 @@ def test_dopri5_embedded_and_dense_order():
 
 # --- convergence order ---------------------------------------------------------------------
 
-_FIXED = {m: IntegratorSettings(method=m, adaptive=False, max_steps=10_000) for m in ("dopri5", "dop853")}
+_FIXED = {
+    m: IntegratorSettings(method=m, adaptive=False, max_steps=10_000) for m in ("dopri5", "dop853")
+}
 
 
 def _slope(rhs, y0, y_exact, t_end, method, n_steps):
@@ -177,7 +179,9 @@ def test_adaptive_kepler_reaches_tolerance():
     y0 = kepler_at_pericentre([e])
     errors = []
     for rtol in (1e-8, 1e-10, 1e-12):
-        res = integrate(kepler, jnp.asarray(y0), 2 * np.pi, IntegratorSettings(rtol=rtol, atol=1e-2 * rtol))
+        res = integrate(
+            kepler, jnp.asarray(y0), 2 * np.pi, IntegratorSettings(rtol=rtol, atol=1e-2 * rtol)
+        )
         assert int(res.status[0]) == Status.MAX_STEPS  # the default status at the end of the span
         assert float(res.t[0]) == 2 * np.pi
         y = np.asarray(res.y)[0]
@@ -213,7 +217,18 @@ def test_ray_result_independent_of_batch_slots_and_chunks():
     t_end = rng.uniform(1.0, 60.0, 24)
     y0 = kepler_at_apocentre(ecc)
     kw = dict(events=_INDEP_EVENTS)
-    fields = ("y", "t", "h", "status", "event_index", "n_accepted", "n_rejected", "event_count", "event_t", "event_y")
+    fields = (
+        "y",
+        "t",
+        "h",
+        "status",
+        "event_index",
+        "n_accepted",
+        "n_rejected",
+        "event_count",
+        "event_t",
+        "event_y",
+    )
     reference = trace_batched(kepler, y0, t_end, _INDEP_SETTINGS, slots=16, chunk=5, **kw)
     statuses = set(reference.status.tolist())
     assert statuses == {Status.HORIZON, Status.MAX_STEPS}, statuses
@@ -223,14 +238,22 @@ def test_ray_result_independent_of_batch_slots_and_chunks():
     # (a ray's arithmetic is elementwise and its own, and the batch is padded to full vector
     # blocks, BATCH_MULTIPLE, so neither its neighbours, its slot nor the chunking matter)
     perm = rng.permutation(24)
-    permuted = trace_batched(kepler, y0[perm], t_end[perm], _INDEP_SETTINGS, slots=16, chunk=37, **kw)
+    permuted = trace_batched(
+        kepler, y0[perm], t_end[perm], _INDEP_SETTINGS, slots=16, chunk=37, **kw
+    )
     permuted = jax.tree_util.tree_map(lambda a: a[np.argsort(perm)], permuted)
     for field in fields:
-        np.testing.assert_array_equal(getattr(permuted, field), getattr(reference, field), err_msg=field)
+        np.testing.assert_array_equal(
+            getattr(permuted, field), getattr(reference, field), err_msg=field
+        )
     for i in (0, 5, 11, 23):  # a ray alone
-        alone = jax.device_get(integrate(kepler, jnp.asarray(y0[i : i + 1]), t_end[i], _INDEP_SETTINGS, **kw))
+        alone = jax.device_get(
+            integrate(kepler, jnp.asarray(y0[i : i + 1]), t_end[i], _INDEP_SETTINGS, **kw)
+        )
         for field in fields:
-            np.testing.assert_array_equal(getattr(alone, field)[0], getattr(reference, field)[i], err_msg=field)
+            np.testing.assert_array_equal(
+                getattr(alone, field)[0], getattr(reference, field)[i], err_msg=field
+            )
     # another working-batch size (32): XLA may emit other instruction sequences, the stages
     # differ by ulps and the error estimate (a difference of O(1) stage values) by ~1e-7
     # relative, so the step sequence is another valid one: outcomes and step counts agree,
@@ -238,7 +261,9 @@ def test_ray_result_independent_of_batch_slots_and_chunks():
     # cut by max_steps stop at slightly different t (not compared)
     wide = jax.device_get(integrate(kepler, jnp.asarray(y0), t_end, _INDEP_SETTINGS, **kw))
     for field in ("status", "event_index", "n_accepted", "event_count"):
-        np.testing.assert_array_equal(getattr(wide, field), getattr(reference, field), err_msg=field)
+        np.testing.assert_array_equal(
+            getattr(wide, field), getattr(reference, field), err_msg=field
+        )
     stopped = reference.status == Status.HORIZON
     np.testing.assert_allclose(wide.t[stopped], reference.t[stopped], rtol=1e-7)
     np.testing.assert_allclose(wide.y[stopped], reference.y[stopped], rtol=0, atol=1e-7)
@@ -252,8 +277,11 @@ def test_tail_shrinking_keeps_every_result_bitwise(monkeypatch):
 
     shrinks = []
     original = scheduler_module._shrink_batch
-    monkeypatch.setattr(scheduler_module, "_shrink_batch",
-                        lambda *a, **k: shrinks.append(k["n_slots"]) or original(*a, **k))
+    monkeypatch.setattr(
+        scheduler_module,
+        "_shrink_batch",
+        lambda *a, **k: shrinks.append(k["n_slots"]) or original(*a, **k),
+    )
     rng = np.random.default_rng(3)
     ecc = rng.permutation(np.linspace(0.0, 0.9, 300))
     t_end = rng.uniform(1.0, 60.0, 300)
@@ -262,10 +290,19 @@ def test_tail_shrinking_keeps_every_result_bitwise(monkeypatch):
     shrunk = trace_batched(kepler, y0, t_end, _INDEP_SETTINGS, slots=256, chunk=5, **kw)
     assert shrinks == [64]
     never = trace_batched(kepler, y0, t_end, _INDEP_SETTINGS, slots=16, chunk=7, **kw)
-    for field in ("y", "t", "h", "status", "event_index", "n_accepted", "n_rejected",
-                  "event_count", "event_t", "event_y"):
-        np.testing.assert_array_equal(getattr(shrunk, field), getattr(never, field),
-                                      err_msg=field)
+    for field in (
+        "y",
+        "t",
+        "h",
+        "status",
+        "event_index",
+        "n_accepted",
+        "n_rejected",
+        "event_count",
+        "event_t",
+        "event_y",
+    ):
+        np.testing.assert_array_equal(getattr(shrunk, field), getattr(never, field), err_msg=field)
 
 
 # --- events ------------------------------------------------------------------------------------
@@ -280,7 +317,9 @@ _HALF_FALL = Event(height_minus_half, direction=-1, status=Status.HORIZON)
 def test_event_ball_landing(method):
     # y(t) = y0 + v0 t - t^2/2 lands at t* = v0 + sqrt(v0^2 + 2 y0) with speed -sqrt(v0^2 + 2 y0)
     y0 = np.array([[0.0, 1.0], [0.5, 2.0], [3.0, -0.5]])
-    res = integrate(ball, jnp.asarray(y0), 100.0, IntegratorSettings(method=method), events=(_FALL,))
+    res = integrate(
+        ball, jnp.asarray(y0), 100.0, IntegratorSettings(method=method), events=(_FALL,)
+    )
     speed = np.sqrt(y0[:, 1] ** 2 + 2 * y0[:, 0])
     np.testing.assert_array_equal(np.asarray(res.status), Status.DISK)
     np.testing.assert_array_equal(np.asarray(res.event_index), 0)
@@ -297,7 +336,9 @@ def test_event_direction_filter():
     # the three directions watched at once as non-terminal events record their first crossing
     t1, t2 = 2 - math.sqrt(2), 2 + math.sqrt(2)
     events = tuple(dataclasses.replace(ev, terminal=False) for ev in (_RISE, _FALL, _ANY))
-    res = integrate(ball, jnp.asarray([[-1.0, 2.0]]), 6.0, IntegratorSettings(max_step=0.5), events=events)
+    res = integrate(
+        ball, jnp.asarray([[-1.0, 2.0]]), 6.0, IntegratorSettings(max_step=0.5), events=events
+    )
     np.testing.assert_array_equal(np.asarray(res.event_count[0]), [1, 1, 2])
     # 1e-10: the solution is quadratic, so the dense output is exact; 1e-12 root tolerance
     np.testing.assert_allclose(np.asarray(res.event_t[0]), [t1, t2, t1], rtol=0, atol=1e-10)
@@ -307,7 +348,14 @@ def test_earliest_of_two_events_wins():
     # falling from 1 (v0 = 0): y = 0.5 at t = 1, y = 0 at t = sqrt(2); the exact quadratic lets
     # the first step (h0 = 10) be accepted with both crossings inside it; the earlier event is
     # listed second, so the winner is not simply the first one in the tuple
-    res = integrate(ball, jnp.asarray([[1.0, 0.0]]), 100.0, IntegratorSettings(), events=(_FALL, _HALF_FALL), h0=10.0)
+    res = integrate(
+        ball,
+        jnp.asarray([[1.0, 0.0]]),
+        100.0,
+        IntegratorSettings(),
+        events=(_FALL, _HALF_FALL),
+        h0=10.0,
+    )
     assert int(res.n_accepted[0]) == 1
     assert int(res.event_index[0]) == 1
     assert int(res.status[0]) == Status.HORIZON
@@ -320,7 +368,13 @@ def test_earliest_of_two_events_wins():
 def test_nonterminal_event_counts_and_records_first_crossing():
     # x = cos t crosses 0 at pi/2 + k pi: 10 times in [0, 10 pi]
     event = Event(height, direction=0, terminal=False)
-    res = integrate(oscillator, jnp.asarray([[1.0, 0.0]]), 10 * np.pi, IntegratorSettings(rtol=1e-11, atol=1e-13), events=(event,))
+    res = integrate(
+        oscillator,
+        jnp.asarray([[1.0, 0.0]]),
+        10 * np.pi,
+        IntegratorSettings(rtol=1e-11, atol=1e-13),
+        events=(event,),
+    )
     assert int(res.status[0]) == Status.MAX_STEPS  # reached the end of the span
     assert int(res.event_count[0, 0]) == 10
     assert int(res.event_index[0]) == -1
@@ -340,7 +394,9 @@ def test_nan_ray_fails_without_affecting_others():
     assert int(both.status[1]) == Status.MAX_STEPS  # end of span
     np.testing.assert_allclose(float(both.y[1, 0]), 5.0, rtol=1e-14)
     for field in ("y", "t", "n_accepted", "n_rejected"):
-        np.testing.assert_array_equal(np.asarray(getattr(both, field))[1], np.asarray(getattr(alone, field))[0])
+        np.testing.assert_array_equal(
+            np.asarray(getattr(both, field))[1], np.asarray(getattr(alone, field))[0]
+        )
     # a non-finite initial state fails at once
     bad = integrate(guarded_line, jnp.asarray([[np.nan, 1.0]]), 5.0)
     assert int(bad.status[0]) == Status.FAILED and int(bad.n_accepted[0]) == 0
@@ -360,7 +416,9 @@ def test_max_steps_gives_max_steps_status():
 
 def test_backward_integration():
     # integrating x'' = -x from t = 0 to -2 gives x = cos(-2), v = -sin(-2)
-    res = integrate(oscillator, jnp.asarray([[1.0, 0.0]]), -2.0, IntegratorSettings(rtol=1e-12, atol=1e-14))
+    res = integrate(
+        oscillator, jnp.asarray([[1.0, 0.0]]), -2.0, IntegratorSettings(rtol=1e-12, atol=1e-14)
+    )
     assert float(res.t[0]) == -2.0
     # 1e-10: ~30 steps at rtol 1e-12
     np.testing.assert_allclose(np.asarray(res.y[0]), [math.cos(2.0), math.sin(2.0)], atol=1e-10)
@@ -373,7 +431,7 @@ def _schwarzschild_h(y):
     """H = 1/2 g^{mu nu} p_mu p_nu in the equatorial plane, y = (t, r, phi, p_t, p_r, p_phi)."""
     r = y[..., 1]
     f = 1.0 - 2.0 / r
-    return 0.5 * (-y[..., 3] ** 2 / f + f * y[..., 4] ** 2 + y[..., 5] ** 2 / r**2)
+    return 0.5 * (-(y[..., 3] ** 2) / f + f * y[..., 4] ** 2 + y[..., 5] ** 2 / r**2)
 
 
 _grad_h = jax.grad(lambda y: jnp.sum(_schwarzschild_h(y)))
@@ -429,7 +487,13 @@ def test_schwarzschild_deflection_darwin():
     # (quadrature to 1e-12 relative; ~b/R = 1e-2 at b = 101, so no first-order estimate)
     tail = np.array(
         [
-            scipy.integrate.quad(lambda u, bb=bb: bb / np.sqrt(1 - bb**2 * u**2 * (1 - 2 * u)), 0, 1 / _R_FAR, epsabs=0, epsrel=1e-12)[0]
+            scipy.integrate.quad(
+                lambda u, bb=bb: bb / np.sqrt(1 - bb**2 * u**2 * (1 - 2 * u)),
+                0,
+                1 / _R_FAR,
+                epsabs=0,
+                epsrel=1e-12,
+            )[0]
             for bb in b
         ]
     )
@@ -455,8 +519,9 @@ def test_unlocated_event_stops_at_the_end_of_the_crossing_step():
     # the dense output is exact for this quadratic, so the step end is y(steps h) to 1e-12
     t_end = steps * 0.3
     assert abs(float(res.t[0]) - t_end) < 1e-12
-    np.testing.assert_allclose(np.asarray(res.y[0]), [t_end - t_end ** 2 / 2, 1.0 - t_end],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        np.asarray(res.y[0]), [t_end - t_end**2 / 2, 1.0 - t_end], atol=1e-12
+    )
     assert float(res.y[0, 0]) < 0  # past the surface by up to one step
     located = integrate(ball, y0, 100.0, settings, events=(_FALL,), h0=0.3)
     assert abs(float(located.t[0]) - t_star) < 1e-10

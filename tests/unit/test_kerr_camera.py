@@ -27,16 +27,71 @@ from scenes.cameras._kerr_camera import KerrCamera
 # Row 2's beta = 0.408196 is the circular-orbit speed (A.7) rounded to 6 digits; its 1e-8 digits
 # need the unrounded speed, so it is built as the "circular-orbit" camera.
 REGRESSION_ROWS = [
-    (0.999, 6.03, math.pi / 2, "zamo", 1.2, 0.9,
-     -5.747223701, 7.849580900, 1.282237172, -0.890608720, 2.801710353),
-    (0.999, 6.03, math.pi / 2, "circular-orbit", 1.2, 0.9,
-     -3.543121150, 12.789911854, 1.636737014, -1.136835126, 3.576298625),
-    (0.6, 10.0, 1.2, "zamo", 2.0, 2.5,
-     -5.720743971, 26.847861375, 1.125519265, 0.914854285, -4.684919682),
-    (0.9, 8.0, 1.0, "zamo", 1.7, -0.6,
-     4.315238191, 8.817888119, 1.136391697, -1.066988990, -1.173504390),
-    (0.0, 10.0, math.pi / 2, "zamo", 1.3, 1.0,
-     -9.065089516, 8.944452914, 1.118033989, -0.650765887, 2.990727824),
+    (
+        0.999,
+        6.03,
+        math.pi / 2,
+        "zamo",
+        1.2,
+        0.9,
+        -5.747223701,
+        7.849580900,
+        1.282237172,
+        -0.890608720,
+        2.801710353,
+    ),
+    (
+        0.999,
+        6.03,
+        math.pi / 2,
+        "circular-orbit",
+        1.2,
+        0.9,
+        -3.543121150,
+        12.789911854,
+        1.636737014,
+        -1.136835126,
+        3.576298625,
+    ),
+    (
+        0.6,
+        10.0,
+        1.2,
+        "zamo",
+        2.0,
+        2.5,
+        -5.720743971,
+        26.847861375,
+        1.125519265,
+        0.914854285,
+        -4.684919682,
+    ),
+    (
+        0.9,
+        8.0,
+        1.0,
+        "zamo",
+        1.7,
+        -0.6,
+        4.315238191,
+        8.817888119,
+        1.136391697,
+        -1.066988990,
+        -1.173504390,
+    ),
+    (
+        0.0,
+        10.0,
+        math.pi / 2,
+        "zamo",
+        1.3,
+        1.0,
+        -9.065089516,
+        8.944452914,
+        1.118033989,
+        -0.650765887,
+        2.990727824,
+    ),
 ]
 
 
@@ -49,10 +104,12 @@ def _jitted(method):
     return jax.jit(lambda cam, *args: getattr(cam, method)(*args))
 
 
-_direction, _fido, _momentum = (_jitted(m) for m in ("camera_direction", "_fido_direction",
-                                                     "momentum"))
-_solid_angle, _radius, _frequency = (_jitted(m) for m in ("pixel_solid_angle", "pixel_radius",
-                                                          "frequency_ratio"))
+_direction, _fido, _momentum = (
+    _jitted(m) for m in ("camera_direction", "_fido_direction", "momentum")
+)
+_solid_angle, _radius, _frequency = (
+    _jitted(m) for m in ("pixel_solid_angle", "pixel_radius", "frequency_ratio")
+)
 
 
 def _pixels(cam, n=7):
@@ -63,13 +120,29 @@ def _pixels(cam, n=7):
 
 
 CAMERAS = [
-    KerrCamera(r=6.03, spin=0.999, frame="circular-orbit", projection="equirectangular",
-               width=64, height=32),
+    KerrCamera(
+        r=6.03,
+        spin=0.999,
+        frame="circular-orbit",
+        projection="equirectangular",
+        width=64,
+        height=32,
+    ),
     KerrCamera(r=2.6, spin=0.999, frame="static", fov=math.radians(120), width=40, height=30),
-    KerrCamera(r=8.0, theta=1.0, spin=0.9, speed=0.7, direction=(0.3, -0.5, 0.2),
-               look_at="direction", look_direction=(0.2, 1.0, -0.4), width=30, height=20),
-    KerrCamera(r=10.0, theta=0.4, spin=0.0, frame="zamo", projection="equirectangular",
-               width=20, height=10),
+    KerrCamera(
+        r=8.0,
+        theta=1.0,
+        spin=0.9,
+        speed=0.7,
+        direction=(0.3, -0.5, 0.2),
+        look_at="direction",
+        look_direction=(0.2, 1.0, -0.4),
+        width=30,
+        height=20,
+    ),
+    KerrCamera(
+        r=10.0, theta=0.4, spin=0.0, frame="zamo", projection="equirectangular", width=20, height=10
+    ),
 ]
 
 
@@ -82,14 +155,22 @@ def test_regression_table(row):
     @jax.jit
     def evaluate(cam, theta_cs, phi_cs):
         beams = cam.beams_from_sky_angles(theta_cs, phi_cs)
-        return (beams, *cam.constants_of(beams.p_down),
-                cam.frequency_ratio_from_sky_angles(theta_cs, phi_cs))
+        return (
+            beams,
+            *cam.constants_of(beams.p_down),
+            cam.frequency_ratio_from_sky_angles(theta_cs, phi_cs),
+        )
 
     beams, b, q, f = evaluate(cam, jnp.asarray([theta_cs]), jnp.asarray([phi_cs]))
     # the table prints 9-10 significant digits: 1e-8 absolute covers the rounding (<= 5e-10)
     # plus the transcription of inputs, and fails on any formula slip
-    for got, want in [(b, b_ref), (q, q_ref), (f, f_ref), (beams.p_down[:, 1], p_r_ref),
-                      (beams.p_down[:, 2], p_theta_ref)]:
+    for got, want in [
+        (b, b_ref),
+        (q, q_ref),
+        (f, f_ref),
+        (beams.p_down[:, 1], p_r_ref),
+        (beams.p_down[:, 2], p_theta_ref),
+    ]:
         assert abs(float(got[0]) - want) < 1e-8
     assert float(beams.p_down[0, 0]) == -1.0
 
@@ -120,6 +201,7 @@ def test_null_condition_of_beams(cam):
     assert float(jnp.max(jnp.abs(h))) < 1e-12  # |p| ~ 1-10: H = 0 to rounding
     assert float(jnp.max(jnp.abs(beams.dp_down[..., 0]))) == 0.0  # p_t = -1 for every ray
     assert float(jnp.max(jnp.abs(beams.dx_up))) == 0.0
+
     # H(p + eps dp) = O(eps^2): halving eps must quarter it (order 2 to 2%), never halve it
     def h_at(eps):
         x_up = jnp.broadcast_to(beams.x_up[:, None, :], beams.dp_down.shape)
@@ -147,8 +229,13 @@ def test_fido_tetrad_gives_same_momentum():
         p_up_unnormalised = tetrad[0][None, :] + jnp.einsum("bi,ij->bj", n_fido, tetrad[1:])
         p_down = jnp.einsum("ij,bj->bi", metric.g_dd(x_up), p_up_unnormalised)
         u_up = cam.four_velocity()
-        return (p_down / -p_down[:, :1], cam.momentum(look), u_up @ metric.g_dd(x_up) @ u_up,
-                -jnp.einsum("bi,i->b", cam.momentum(look), u_up), cam._frequency_ratio_of(look))
+        return (
+            p_down / -p_down[:, :1],
+            cam.momentum(look),
+            u_up @ metric.g_dd(x_up) @ u_up,
+            -jnp.einsum("bi,i->b", cam.momentum(look), u_up),
+            cam._frequency_ratio_of(look),
+        )
 
     p_tetrad, p_closed, u_norm, f_from_u, f_closed = routes(cam, _pixels(cam, 5))
     assert np.allclose(p_tetrad, p_closed, rtol=0, atol=1e-12)  # energy at infinity 1 both
@@ -178,11 +265,18 @@ def test_aberration_matches_dngr_a9_and_limits():
     assert np.allclose(np.linalg.norm(got, axis=-1), 1.0, atol=1e-13)  # stays a unit vector
     # the basis is DNGR's (A.10) columns: a proper rotation with e_y = B, e_x . e_theta = 0
     kappa = np.hypot(b_hat[:, 0], b_hat[:, 2])
-    assert np.allclose(basis[:, :, 0], np.stack([b_hat[:, 2] / kappa, 0 * kappa,
-                                                 -b_hat[:, 0] / kappa], -1), atol=1e-15)
-    assert np.allclose(basis[:, :, 2], np.stack([b_hat[:, 0] * b_hat[:, 1] / kappa, -kappa,
-                                                 b_hat[:, 1] * b_hat[:, 2] / kappa], -1),
-                       atol=1e-15)
+    assert np.allclose(
+        basis[:, :, 0],
+        np.stack([b_hat[:, 2] / kappa, 0 * kappa, -b_hat[:, 0] / kappa], -1),
+        atol=1e-15,
+    )
+    assert np.allclose(
+        basis[:, :, 2],
+        np.stack(
+            [b_hat[:, 0] * b_hat[:, 1] / kappa, -kappa, b_hat[:, 1] * b_hat[:, 2] / kappa], -1
+        ),
+        atol=1e-15,
+    )
     assert np.allclose(np.linalg.det(basis), 1.0, atol=1e-13)
     assert np.allclose(basis[:, :, 1], b_hat, atol=1e-15)
     # beta -> 0: the FIDO sees the camera's directions, and the change is linear in beta
@@ -195,16 +289,33 @@ def test_aberration_matches_dngr_a9_and_limits():
 
 
 def test_zamo_camera_sees_fido_directions():
-    cam = KerrCamera(r=7.0, theta=1.1, spin=0.7, speed=0.0, look_at="direction",
-                     look_direction=(0.3, 0.4, 1.0), projection="equirectangular",
-                     width=16, height=8)
+    cam = KerrCamera(
+        r=7.0,
+        theta=1.1,
+        spin=0.7,
+        speed=0.0,
+        look_at="direction",
+        look_direction=(0.3, 0.4, 1.0),
+        projection="equirectangular",
+        width=16,
+        height=8,
+    )
     look = _direction(cam, _pixels(cam, 5))[0]
     n_fido, _ = _fido(cam, look)
     assert np.allclose(n_fido, -look, atol=1e-15)
     # a tiny speed moves the momenta by O(beta): continuity at beta = 0
-    slow = KerrCamera(r=7.0, theta=1.1, spin=0.7, speed=1e-9, direction=(1.0, 2.0, 3.0),
-                      look_at="direction", look_direction=(0.3, 0.4, 1.0),
-                      projection="equirectangular", width=16, height=8)
+    slow = KerrCamera(
+        r=7.0,
+        theta=1.1,
+        spin=0.7,
+        speed=1e-9,
+        direction=(1.0, 2.0, 3.0),
+        look_at="direction",
+        look_direction=(0.3, 0.4, 1.0),
+        projection="equirectangular",
+        width=16,
+        height=8,
+    )
     assert np.allclose(_momentum(slow, look), _momentum(cam, look), atol=1e-7)
 
 
@@ -212,20 +323,40 @@ def test_forward_blueshift_in_flat_space():
     beta = 0.6
     far = 1e12  # E_F = 1/alpha = 1 + O(1/r): 1e-12
     for direction in [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0)]:
-        cam = KerrCamera(r=far, spin=0.0, speed=beta, direction=direction,
-                         look_at="direction", look_direction=direction, width=8, height=8)
+        cam = KerrCamera(
+            r=far,
+            spin=0.0,
+            speed=beta,
+            direction=direction,
+            look_at="direction",
+            look_direction=direction,
+            width=8,
+            height=8,
+        )
         centre = jnp.asarray([[4.0, 4.0]])
         f = float(_frequency(cam, centre)[0])
         assert abs(f - math.sqrt((1 + beta) / (1 - beta))) < 1e-10
-        backward = KerrCamera(r=far, spin=0.0, speed=beta, direction=direction,
-                              look_at="direction",
-                              look_direction=tuple(-c for c in direction), width=8, height=8)
+        backward = KerrCamera(
+            r=far,
+            spin=0.0,
+            speed=beta,
+            direction=direction,
+            look_at="direction",
+            look_direction=tuple(-c for c in direction),
+            width=8,
+            height=8,
+        )
         f_back = float(_frequency(backward, centre)[0])
         assert abs(f_back - math.sqrt((1 - beta) / (1 + beta))) < 1e-10
     # transverse (in the camera frame): time dilation only, f = sqrt(1 - beta^2)
     n_side = jnp.asarray([[1.0, 0.0, 0.0]])
-    assert abs(float(doppler_factor(n_side, jnp.asarray([0.0, 0.0, 1.0]), beta)[0])
-               - math.sqrt(1 - beta**2)) < 1e-15
+    assert (
+        abs(
+            float(doppler_factor(n_side, jnp.asarray([0.0, 0.0, 1.0]), beta)[0])
+            - math.sqrt(1 - beta**2)
+        )
+        < 1e-15
+    )
 
 
 # ----------------------------------------------------------------------------- projections
@@ -259,8 +390,9 @@ def test_equirectangular_corners_and_dngr_angles():
     rng = np.random.default_rng(2)
     xy = jnp.asarray(rng.uniform(0, 1, (30, 2)) * [40.0, 20.0])
     got = _direction(cam, xy)[0]
-    want = _jitted("camera_direction_from_sky_angles")(cam, math.pi * xy[:, 1] / 20.0,
-                                                2 * math.pi * (1 - xy[:, 0] / 40.0))[0]
+    want = _jitted("camera_direction_from_sky_angles")(
+        cam, math.pi * xy[:, 1] / 20.0, 2 * math.pi * (1 - xy[:, 0] / 40.0)
+    )[0]
     assert np.allclose(got, want, atol=1e-14)
 
 
@@ -329,8 +461,15 @@ def test_synge_shadow_radius():
     sin psi = (3 sqrt 3 / r) sqrt(1 - 2 / r) (validation/data/synge_shadow.csv: 44.786210 deg
     at r = 6.03)."""
     for r, psi_table in [(6.03, 44.786210), (30.0, 9.632732)]:
-        cam = KerrCamera(r=r, spin=0.0, frame="static", theta=1.0,
-                         projection="equirectangular", width=360, height=180)
+        cam = KerrCamera(
+            r=r,
+            spin=0.0,
+            frame="static",
+            theta=1.0,
+            projection="equirectangular",
+            width=360,
+            height=180,
+        )
         psi = _edge_angle(cam, lambda b, q: jnp.sqrt(b * b + q), math.sqrt(27.0), 180.0, 359.0)
         closed = math.degrees(math.asin(math.sqrt(27.0) / r * math.sqrt(1 - 2 / r)))
         assert abs(psi - closed) < 1e-9  # bisection to 1e-15 px; the formulas are exact
@@ -349,8 +488,14 @@ def test_jit_grad_and_finite_fallbacks():
     assert np.allclose(grid.dp_down.reshape(-1, 2, 4), flat.dp_down, atol=1e-14)
 
     def mean_shift(r, spin):
-        moved = KerrCamera(r=r, spin=spin, frame="circular-orbit",
-                           projection="equirectangular", width=64, height=32)
+        moved = KerrCamera(
+            r=r,
+            spin=spin,
+            frame="circular-orbit",
+            projection="equirectangular",
+            width=64,
+            height=32,
+        )
         return jnp.mean(moved.frequency_ratio(xy))
 
     d_r, d_spin = jax.jit(jax.grad(mean_shift, argnums=(0, 1)))(6.03, 0.9)
@@ -361,11 +506,13 @@ def test_jit_grad_and_finite_fallbacks():
     assert abs(float(d_r - fd_r)) < 1e-8 and abs(float(d_spin - fd_spin)) < 1e-8
     # a static camera inside the ergosphere (no static observer) and a look direction
     # parallel to up stay finite instead of NaN
-    odd = [KerrCamera(r=1.9, spin=0.9, frame="static"),
-           KerrCamera(look_at="direction", look_direction=(0.0, -1.0, 0.0)),
-           KerrCamera(speed=0.5, direction=(0.0, 1.0, 0.0)),
-           KerrCamera(speed=0.5, direction=(0.0, 0.0, 0.0)),
-           KerrCamera(theta=0.0, spin=0.9, speed=0.3)]  # on the axis: varpi = 0
+    odd = [
+        KerrCamera(r=1.9, spin=0.9, frame="static"),
+        KerrCamera(look_at="direction", look_direction=(0.0, -1.0, 0.0)),
+        KerrCamera(speed=0.5, direction=(0.0, 1.0, 0.0)),
+        KerrCamera(speed=0.5, direction=(0.0, 0.0, 0.0)),
+        KerrCamera(theta=0.0, spin=0.9, speed=0.3),
+    ]  # on the axis: varpi = 0
     for c in odd:
         beams = _beams(c, _pixels(c, 3))
         assert bool(jnp.all(jnp.isfinite(beams.p_down)) & jnp.all(jnp.isfinite(beams.dp_down)))
@@ -377,9 +524,18 @@ def test_built_by_the_loader_near_a_black_hole():
     # class is no registered type of its own any more)
     cam = KerrCamera().with_spacetime(Kerr(mass=1.0, spin=0.6))
     assert cam.spin == 0.6
-    scene = load({"spacetime": {"type": "kerr", "spin": 0.6},
-                  "camera": {"type": "equirectangular", "position": [8.0, "60 deg", "10 deg"],
-                             "frame": "circular-orbit", "width": 8, "height": 4}})
+    scene = load(
+        {
+            "spacetime": {"type": "kerr", "spin": 0.6},
+            "camera": {
+                "type": "equirectangular",
+                "position": [8.0, "60 deg", "10 deg"],
+                "frame": "circular-orbit",
+                "width": 8,
+                "height": 4,
+            },
+        }
+    )
     built = scene.camera
     assert type(built) is KerrCamera and built.spin == 0.6
     assert (built.r, built.theta, built.phi) == (8.0, math.radians(60.0), math.radians(10.0))

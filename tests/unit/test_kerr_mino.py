@@ -35,8 +35,14 @@ def _random_rays(n, seed=0, null=True):
     random local directions of the static observer (null), or random covectors."""
     rng = np.random.default_rng(seed)
     metric = metrics.Kerr(spin=SPIN)
-    x = np.column_stack([rng.normal(size=n), rng.uniform(2.5, 60.0, n),
-                         rng.uniform(0.3, np.pi - 0.3, n), rng.uniform(0, 2 * np.pi, n)])
+    x = np.column_stack(
+        [
+            rng.normal(size=n),
+            rng.uniform(2.5, 60.0, n),
+            rng.uniform(0.3, np.pi - 0.3, n),
+            rng.uniform(0, 2 * np.pi, n),
+        ]
+    )
     if not null:
         return metric, jnp.asarray(x), jnp.asarray(rng.normal(size=(n, 4)))
     view = rng.normal(size=(n, 3))
@@ -49,10 +55,20 @@ def test_tangent_matches_jvp():
     # (not necessarily physical) states: both are exact, so only rounding differs (1e-12)
     rng = np.random.default_rng(3)
     n = 64
-    y = np.column_stack([rng.normal(size=n), rng.uniform(1e-3, 0.6, n),
-                         rng.uniform(0.05, 3.1, n), rng.normal(size=n), rng.normal(size=n),
-                         rng.normal(size=n), rng.uniform(0.5, 2.0, n), 3 * rng.normal(size=n),
-                         rng.uniform(1.0, 30.0, n), rng.normal(size=n)])
+    y = np.column_stack(
+        [
+            rng.normal(size=n),
+            rng.uniform(1e-3, 0.6, n),
+            rng.uniform(0.05, 3.1, n),
+            rng.normal(size=n),
+            rng.normal(size=n),
+            rng.normal(size=n),
+            rng.uniform(0.5, 2.0, n),
+            3 * rng.normal(size=n),
+            rng.uniform(1.0, 30.0, n),
+            rng.normal(size=n),
+        ]
+    )
     tangents = [jnp.asarray(rng.normal(size=(n, MINO_SIZE))) for _ in range(2)]
     f, out = mino_rhs_with_tangents(jnp.asarray(y), tangents, 1.0, SPIN)
     np.testing.assert_allclose(f, mino_rhs(jnp.asarray(y), 1.0, SPIN), rtol=1e-12, atol=1e-15)
@@ -88,16 +104,17 @@ def test_rhs_is_hamilton_in_mino_time():
     sigma = r**2 + (a * np.cos(theta)) ** 2
     u = 1 / r
     np.testing.assert_allclose(dy[:, 0], sigma * dx[:, 0], rtol=1e-11)
-    np.testing.assert_allclose(dy[:, 1], -u**2 * sigma * dx[:, 1], rtol=1e-11, atol=1e-14)
+    np.testing.assert_allclose(dy[:, 1], -(u**2) * sigma * dx[:, 1], rtol=1e-11, atol=1e-14)
     np.testing.assert_allclose(dy[:, 2], sigma * dx[:, 2], rtol=1e-11, atol=1e-13)
     # psi = phi - a F(r), dF/dr = 1 / Delta: dpsi/dtau = Sigma (dphi/dlambda - a r' / Delta)
     delta = r**2 - 2 * m * r + a**2
-    np.testing.assert_allclose(dy[:, 3], sigma * (dx[:, 3] - a * dx[:, 1] / delta),
-                               rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(
+        dy[:, 3], sigma * (dx[:, 3] - a * dx[:, 1] / delta), rtol=1e-11, atol=1e-13
+    )
     np.testing.assert_allclose(dy[:, DTHETA], sigma * dp[:, 2], rtol=1e-9, atol=1e-11)
     delta_scaled = 1 - 2 * m * u + a**2 * u**2
     p_r = np.asarray(p[:, 1])
-    d_u_dlambda = -u**2 * dx[:, 1]
+    d_u_dlambda = -(u**2) * dx[:, 1]
     du_ref = -((-2 * m + 2 * a**2 * u) * d_u_dlambda * p_r + delta_scaled * dp[:, 1]) * sigma
     np.testing.assert_allclose(dy[:, DU], du_ref, rtol=1e-9, atol=1e-11)
     np.testing.assert_allclose(dy[:, AFFINE], sigma, rtol=1e-14)
@@ -133,22 +150,34 @@ def test_trace_mino_matches_hamiltonian(kerr_beams):
     sky = status == 0
     for hits in (ham, mino):
         assert np.all(np.asarray(hits.magnification)[sky] > 0)
-    n_h = np.stack([np.sin(ham.sky_theta) * np.cos(ham.sky_phi),
-                    np.sin(ham.sky_theta) * np.sin(ham.sky_phi), np.cos(ham.sky_theta)], -1)
-    n_m = np.stack([np.sin(mino.sky_theta) * np.cos(mino.sky_phi),
-                    np.sin(mino.sky_theta) * np.sin(mino.sky_phi), np.cos(mino.sky_theta)], -1)
+    n_h = np.stack(
+        [
+            np.sin(ham.sky_theta) * np.cos(ham.sky_phi),
+            np.sin(ham.sky_theta) * np.sin(ham.sky_phi),
+            np.cos(ham.sky_theta),
+        ],
+        -1,
+    )
+    n_m = np.stack(
+        [
+            np.sin(mino.sky_theta) * np.cos(mino.sky_phi),
+            np.sin(mino.sky_theta) * np.sin(mino.sky_phi),
+            np.cos(mino.sky_theta),
+        ],
+        -1,
+    )
     assert np.max(np.linalg.norm(n_h - n_m, axis=-1)[sky]) < 1e-8
     for field in ("beam_major", "beam_minor"):
         ref = np.asarray(getattr(ham, field))[sky]
         assert np.max(np.abs(np.asarray(getattr(mino, field))[sky] / ref - 1)) < 1e-6, field
     # the end states lie on the same stop surfaces, with the same conserved quantities
-    np.testing.assert_allclose(np.asarray(mino.x_up[:, 1]), np.asarray(ham.x_up[:, 1]),
-                               rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(mino.x_up[:, 1]), np.asarray(ham.x_up[:, 1]), rtol=1e-9)
     c_ref = metric.conserved(beams.x_up, beams.p_down)
     c_end = metric.conserved(mino.x_up, mino.p_down)
     for key, tol in (("E", 1e-14), ("L_z", 1e-14), ("Q", 1e-9)):
-        np.testing.assert_allclose(np.asarray(c_end[key]), np.asarray(c_ref[key]), rtol=tol,
-                                   atol=tol)
+        np.testing.assert_allclose(
+            np.asarray(c_end[key]), np.asarray(c_ref[key]), rtol=tol, atol=tol
+        )
     assert np.max(np.asarray(mino.constraint)) < 1e-9
 
 
@@ -171,8 +200,14 @@ def test_render_settings_keep_sky_points_and_beams(kerr_beams):
     sky = status == 0
 
     def unit(h):
-        return np.stack([np.sin(h.sky_theta) * np.cos(h.sky_phi),
-                         np.sin(h.sky_theta) * np.sin(h.sky_phi), np.cos(h.sky_theta)], -1)
+        return np.stack(
+            [
+                np.sin(h.sky_theta) * np.cos(h.sky_phi),
+                np.sin(h.sky_theta) * np.sin(h.sky_phi),
+                np.cos(h.sky_theta),
+            ],
+            -1,
+        )
 
     assert np.max(np.linalg.norm(unit(fast) - unit(ref), axis=-1)[sky]) < 1e-6
     for field in ("beam_major", "beam_minor"):

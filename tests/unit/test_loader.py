@@ -35,14 +35,16 @@ REL = 1e-15  # unit conversions are one multiplication by an exact factor
 
 # --- test-only plugins -----------------------------------------------------------------------
 
+
 @register("camera", "_t_cam")
 @pytree_dataclass
 class _Cam(AbstractCamera):
     width: int = param(kind="int", doc="required width", min=1, static=True)
     height: int = param(16, kind="int", doc="height", min=1, static=True)
     position: object = param((0.0, 0.0, 5.0), kind="vec3", doc="pinhole")
-    fov: float = param(math.radians(40.0), kind="angle", unit="deg", doc="fov",
-                       min=1e-6, max=math.pi - 1e-6)
+    fov: float = param(
+        math.radians(40.0), kind="angle", unit="deg", doc="fov", min=1e-6, max=math.pi - 1e-6
+    )
     mode: str = param("fast", kind="choice", choices=("fast", "exact"), doc="mode", static=True)
 
     def generate_rays(self, pixel_xy):
@@ -72,7 +74,7 @@ class _Ball(AbstractShape):
         raise NotImplementedError
 
     def area(self):
-        return 4 * math.pi * self.radius ** 2
+        return 4 * math.pi * self.radius**2
 
 
 @register("bsdf", "_t_matte")
@@ -127,17 +129,27 @@ def _scene(**changes):
     tree = {
         "camera": {"type": "_t_cam", "width": 32, "fov": "90 deg"},
         "sky": {"type": "_t_sky", "level": 0.25},
-        "bsdfs": {"grey": {"type": "_t_matte"}, "red": {"type": "_t_matte",
-                                                     "reflectance": [0.8, 0.1, 0.1]}},
-        "shapes": [{"type": "_t_ball", "name": "ball", "radius": 2.0, "bsdf": "red",
-                    "emitter": {"type": "_t_glow", "power": 3}},
-                   {"type": "_t_ball", "bsdf": {"type": "_t_matte", "roughness": 0.5}}],
+        "bsdfs": {
+            "grey": {"type": "_t_matte"},
+            "red": {"type": "_t_matte", "reflectance": [0.8, 0.1, 0.1]},
+        },
+        "shapes": [
+            {
+                "type": "_t_ball",
+                "name": "ball",
+                "radius": 2.0,
+                "bsdf": "red",
+                "emitter": {"type": "_t_glow", "power": 3},
+            },
+            {"type": "_t_ball", "bsdf": {"type": "_t_matte", "roughness": 0.5}},
+        ],
     }
     tree.update(changes)
     return tree
 
 
 # --- reading ---------------------------------------------------------------------------------
+
 
 def test_dict_scene_converts_values_and_fills_defaults(no_plugin_packages):
     scene = load(_scene())
@@ -161,15 +173,19 @@ def test_dict_scene_converts_values_and_fills_defaults(no_plugin_packages):
     assert source["camera"]["fov"] == "90 deg"
     assert source["render"]["max_depth"] == 8 and source["render"]["backend"] == "jax"
     assert source["shapes"][0]["name"] == "ball" and source["shapes"][0]["bsdf"] == "red"
-    assert source["shapes"][1]["bsdf"] == {"type": "_t_matte", "reflectance": [0.5, 0.5, 0.5],
-                                           "roughness": 0.5}
+    assert source["shapes"][1]["bsdf"] == {
+        "type": "_t_matte",
+        "reflectance": [0.5, 0.5, 0.5],
+        "roughness": 0.5,
+    }
 
 
 def test_plain_number_angle_is_in_the_params_unit(no_plugin_packages):
     scene = load(_scene(camera={"type": "_t_cam", "width": 4, "fov": 30}))
     assert scene.camera.fov == pytest.approx(math.pi / 6, rel=REL)
-    scene = load(_scene(camera={"type": "_t_cam", "width": 4, "fov": {"value": 1800,
-                                                                      "unit": "arcmin"}}))
+    scene = load(
+        _scene(camera={"type": "_t_cam", "width": 4, "fov": {"value": 1800, "unit": "arcmin"}})
+    )
     assert scene.camera.fov == pytest.approx(math.pi / 6, rel=REL)
 
 
@@ -183,7 +199,8 @@ def test_kinds_temperature_radiance_table_ref_path_transform(no_plugin_packages,
         'halo = {type = "_t_glow", temperature = "4500 K", power = [1, 2, 3]}\n'
         '[bsdfs.grey]\ntype = "_t_matte"\n'
         '[[shapes]]\ntype = "_t_ball"\ntexture = "tex.png"\nbsdf = "grey"\n'
-        'to_world = [{translate = [1, 2, 3]}, {rotate = {axis = [0, 0, 1], angle = 90}}]\n')
+        'to_world = [{translate = [1, 2, 3]}, {rotate = {axis = [0, 0, 1], angle = 90}}]\n'
+    )
     scene = load(scene_file)
     assert scene.path == str(scene_file)
     assert scene.sky.halo.temperature == 4500.0
@@ -208,29 +225,35 @@ def test_dump_scene_round_trips(no_plugin_packages, tmp_path):
 
 
 def test_toml_writer_round_trips_awkward_values():
-    data = {"a": 1, "s": 'quote " back \\ tab\t nl\n \u00e9 \x7f',
-            "x": [1.5, -2e-300, float("inf")],
-            "empty": [], "t": {"inner": {"deep": True}, "k with space": "v"},
-            "arr": [{"name": "a", "nested": {"p": [1, 2]}, "ops": [{"m": 1}]}, {"name": "b"}]}
+    data = {
+        "a": 1,
+        "s": 'quote " back \\ tab\t nl\n \u00e9 \x7f',
+        "x": [1.5, -2e-300, float("inf")],
+        "empty": [],
+        "t": {"inner": {"deep": True}, "k with space": "v"},
+        "arr": [{"name": "a", "nested": {"p": [1, 2]}, "ops": [{"m": 1}]}, {"name": "b"}],
+    }
     assert tomllib.loads(dumps(data)) == data
 
 
 def test_key_lines_counts_tables_arrays_and_inline_keys():
-    text = ('# comment\n'                       # 1
-            '[camera]\n'                        # 2
-            'fov = "40 deg" # trailing\n'       # 3
-            '[[shapes]]\n'                      # 4
-            'name = "a"\n'                      # 5
-            '[[shapes]]\n'                      # 6
-            's = """multi\n[fake]\n"""\n'       # 7-9
-            'bsdf = {type = "x", r = [1,\n'     # 10
-            '  2]}\n'                           # 11
-            'ops = [\n'                         # 12
-            '  {translate = [0, 1, 2]},\n'      # 13
-            '  {rotate = {angle = 3}},\n'       # 14
-            ']\n'                               # 15
-            '[shapes.emitter]\n'                # 16
-            'radiance = 1\n')                   # 17
+    text = (
+        '# comment\n'  # 1
+        '[camera]\n'  # 2
+        'fov = "40 deg" # trailing\n'  # 3
+        '[[shapes]]\n'  # 4
+        'name = "a"\n'  # 5
+        '[[shapes]]\n'  # 6
+        's = """multi\n[fake]\n"""\n'  # 7-9
+        'bsdf = {type = "x", r = [1,\n'  # 10
+        '  2]}\n'  # 11
+        'ops = [\n'  # 12
+        '  {translate = [0, 1, 2]},\n'  # 13
+        '  {rotate = {angle = 3}},\n'  # 14
+        ']\n'  # 15
+        '[shapes.emitter]\n'  # 16
+        'radiance = 1\n'
+    )  # 17
     lines = key_lines(text)
     assert lines[("camera",)] == 2 and lines[("camera", "fov")] == 3
     assert lines[("shapes", 0)] == 4 and lines[("shapes", 0, "name")] == 5
@@ -277,26 +300,53 @@ def _sky_text():
     return '\n[sky]\ntype = "_t_sky"\n'
 
 
-@pytest.mark.parametrize("old, new, line, key_path, words", [
-    # bad unit: the brief's message, word for word from "camera.fov" on
-    ('fov = "40 deg"', 'fov = "40 degs"', 4, "camera.fov",
-     ['camera.fov: expected an angle between 5.72958e-05 and 180 deg (a number in deg or a '
-      'string like "40 deg"), found "40 degs" (unknown unit "degs"']),
-    ('type = "_t_cam"', 'type = "_t_camm"', 2, "camera.type", ["_t_cam", '"_t_camm"']),
-    ("width = 8", "widht = 8", 3, "camera.widht", ['did you mean "width"?']),
-    ("width = 8", 'width = "8"', 3, "camera.width", ["an integer >= 1", 'found "8"', "a string"]),
-    ("radius = 0.5", "radius = -1.0", 17, "shapes[1].radius", ["below the minimum", ">= 0"]),
-    ("radius = 0.5", "center = [1, 2]", 17, "shapes[1].center", ["2 elements, need 3"]),
-    ("width = 8", "", 1, "camera.width", ['missing required key "width"']),
-    ('bsdf = "grey"\n[[shapes]]', 'bsdf = "gery"\n[[shapes]]', 14, "shapes[0].bsdf",
-     ['"grey", "shiny"', 'did you mean "grey"?']),
-    ("radius = 0.5", "radius = 0.0", 15, "shapes[1]", ["radius must be > 0"]),
-    ("[bsdfs.grey]\ntype", "[bsdfs.grey]\nreflectance = [0.5, 1.2, 0.5]\ntype", 7,
-     "bsdfs.grey.reflectance[1]", ["above the maximum", "between 0 and 1"]),
-    ("width = 8", "width = = 8", 3, None, ["invalid TOML", "column 9"]),
-])
-def test_error_names_file_line_and_key_path(no_plugin_packages, tmp_path, old, new, line,
-                                            key_path, words):
+@pytest.mark.parametrize(
+    "old, new, line, key_path, words",
+    [
+        # bad unit: the brief's message, word for word from "camera.fov" on
+        (
+            'fov = "40 deg"',
+            'fov = "40 degs"',
+            4,
+            "camera.fov",
+            [
+                'camera.fov: expected an angle between 5.72958e-05 and 180 deg (a number in deg or a '
+                'string like "40 deg"), found "40 degs" (unknown unit "degs"'
+            ],
+        ),
+        ('type = "_t_cam"', 'type = "_t_camm"', 2, "camera.type", ["_t_cam", '"_t_camm"']),
+        ("width = 8", "widht = 8", 3, "camera.widht", ['did you mean "width"?']),
+        (
+            "width = 8",
+            'width = "8"',
+            3,
+            "camera.width",
+            ["an integer >= 1", 'found "8"', "a string"],
+        ),
+        ("radius = 0.5", "radius = -1.0", 17, "shapes[1].radius", ["below the minimum", ">= 0"]),
+        ("radius = 0.5", "center = [1, 2]", 17, "shapes[1].center", ["2 elements, need 3"]),
+        ("width = 8", "", 1, "camera.width", ['missing required key "width"']),
+        (
+            'bsdf = "grey"\n[[shapes]]',
+            'bsdf = "gery"\n[[shapes]]',
+            14,
+            "shapes[0].bsdf",
+            ['"grey", "shiny"', 'did you mean "grey"?'],
+        ),
+        ("radius = 0.5", "radius = 0.0", 15, "shapes[1]", ["radius must be > 0"]),
+        (
+            "[bsdfs.grey]\ntype",
+            "[bsdfs.grey]\nreflectance = [0.5, 1.2, 0.5]\ntype",
+            7,
+            "bsdfs.grey.reflectance[1]",
+            ["above the maximum", "between 0 and 1"],
+        ),
+        ("width = 8", "width = = 8", 3, None, ["invalid TOML", "column 9"]),
+    ],
+)
+def test_error_names_file_line_and_key_path(
+    no_plugin_packages, tmp_path, old, new, line, key_path, words
+):
     text = _GOOD_FILE + _sky_text()
     assert old in text
     error, path = _error_for(tmp_path, text.replace(old, new, 1))
@@ -320,14 +370,18 @@ def test_syntax_error_line_comes_from_tomllib(no_plugin_packages, tmp_path):
 
 def test_unknown_top_level_table_and_bad_trees_are_scene_errors(no_plugin_packages):
     bad_trees = [
-        _scene(camra={}),                                       # unknown top-level key
-        {"sky": {"type": "_t_sky"}},                            # no camera
-        _scene(camera="pinhole"),                               # not a table
-        _scene(camera={"width": 3}),                            # no type
-        _scene(camera={"type": 3, "width": 3}),                 # type not a string
-        _scene(shapes={"type": "_t_ball"}),                     # not an array of tables
-        _scene(shapes=[{"type": "_t_ball", "name": "a", "bsdf": "grey"},
-                        {"type": "_t_ball", "name": "a", "bsdf": "grey"}]),
+        _scene(camra={}),  # unknown top-level key
+        {"sky": {"type": "_t_sky"}},  # no camera
+        _scene(camera="pinhole"),  # not a table
+        _scene(camera={"width": 3}),  # no type
+        _scene(camera={"type": 3, "width": 3}),  # type not a string
+        _scene(shapes={"type": "_t_ball"}),  # not an array of tables
+        _scene(
+            shapes=[
+                {"type": "_t_ball", "name": "a", "bsdf": "grey"},
+                {"type": "_t_ball", "name": "a", "bsdf": "grey"},
+            ]
+        ),
         _scene(render={"spp": 0}),
         _scene(render={"backend": "cuda"}),
         _scene(render={"spp": True}),
@@ -352,11 +406,21 @@ def test_unknown_top_level_table_and_bad_trees_are_scene_errors(no_plugin_packag
 
 # --- overrides -------------------------------------------------------------------------------
 
+
 def test_overrides_set_existing_and_known_keys(no_plugin_packages):
-    scene = load(_scene(), overrides=["render.spp=4", 'camera.fov="30 deg"', "camera.mode=exact",
-                                      "shapes.1.radius=0.5", "shapes.ball.emitter.power=[1, 2, 3]",
-                                      "shapes[0].center=[0, 1, 0]", 'bsdfs.blue={type="_t_matte"}',
-                                      'shapes.1.bsdf="blue"'])
+    scene = load(
+        _scene(),
+        overrides=[
+            "render.spp=4",
+            'camera.fov="30 deg"',
+            "camera.mode=exact",
+            "shapes.1.radius=0.5",
+            "shapes.ball.emitter.power=[1, 2, 3]",
+            "shapes[0].center=[0, 1, 0]",
+            'bsdfs.blue={type="_t_matte"}',
+            'shapes.1.bsdf="blue"',
+        ],
+    )
     assert scene.settings.spp == 4
     assert scene.camera.fov == pytest.approx(math.pi / 6, rel=REL)
     assert scene.camera.mode == "exact"  # a bare string, not TOML
@@ -395,6 +459,7 @@ def test_apply_overrides_alone_leaves_the_input_unchanged():
 
 # --- presets and plugins ---------------------------------------------------------------------
 
+
 def test_presets_are_listed_and_loaded_by_name(no_plugin_packages, tmp_path, monkeypatch):
     (tmp_path / "tiny.toml").write_text("# A tiny scene.\n# more\n" + _GOOD_FILE + _sky_text())
     (tmp_path / "blank.toml").write_text('[camera]\ntype = "_t_cam"\nwidth = 1\n')
@@ -423,10 +488,15 @@ def test_real_presets_load_with_the_real_plugins():
     assert len(scene.objects) == 8 and scene.objects[0].name == "light"
     assert scene.camera.fov == pytest.approx(math.radians(39.3077), rel=REL)
     # mitsuba 3's own matrix for the light (float32, hence 1e-6)
-    mitsuba_light = [[0.23, 0, 0, 0], [0, -8.30516e-09, -0.19, 0.99], [0, 0.19, -8.30516e-09, 0.01],
-                     [0, 0, 0, 1]]
-    np.testing.assert_allclose(np.asarray(scene.objects[0].shape.to_world), mitsuba_light,
-                               atol=1e-6)
+    mitsuba_light = [
+        [0.23, 0, 0, 0],
+        [0, -8.30516e-09, -0.19, 0.99],
+        [0, 0.19, -8.30516e-09, 0.01],
+        [0, 0, 0, 1],
+    ]
+    np.testing.assert_allclose(
+        np.asarray(scene.objects[0].shape.to_world), mitsuba_light, atol=1e-6
+    )
     assert scene.objects[0].emitter is not None and scene.objects[1].emitter is None
     for name in names:
         text = (presets_dir() / f"{name}.toml").read_text()
@@ -439,16 +509,20 @@ def test_real_presets_load_with_the_real_plugins():
 
 def test_real_plugin_errors_name_the_key_path():
     _real_plugins()
-    with pytest.raises(SceneError, match=r"shapes\[1\].bsdf.roughness: expected a number between "
-                                         r"0.001 and 1, found 2"):
+    with pytest.raises(
+        SceneError,
+        match=r"shapes\[1\].bsdf.roughness: expected a number between "
+        r"0.001 and 1, found 2",
+    ):
         load("materials", overrides=["shapes.1.bsdf={type='microfacet', roughness=2}"])
     with pytest.raises(SceneError, match=r"shapes\[0\].emitter.radiance.temperature"):
         load("materials", overrides=["shapes.light.emitter.radiance.temperature='5500 deg'"])
 
 
 def test_python_trees_may_use_tuples_and_arrays(no_plugin_packages):
-    tree = _scene(camera={"type": "_t_cam", "width": np.int64(4),
-                          "position": np.array([1.0, 2, 3])})
+    tree = _scene(
+        camera={"type": "_t_cam", "width": np.int64(4), "position": np.array([1.0, 2, 3])}
+    )
     tree["shapes"][0]["center"] = (0.5, 0.5, 0.5)
     scene = load(tree)
     np.testing.assert_array_equal(scene.camera.position, [1.0, 2.0, 3.0])
@@ -457,8 +531,9 @@ def test_python_trees_may_use_tuples_and_arrays(no_plugin_packages):
     assert isinstance(tree["camera"]["position"], np.ndarray)  # the caller's tree is untouched
 
 
-def test_override_paths_are_relative_to_the_working_directory(no_plugin_packages, tmp_path,
-                                                               monkeypatch):
+def test_override_paths_are_relative_to_the_working_directory(
+    no_plugin_packages, tmp_path, monkeypatch
+):
     (tmp_path / "scene").mkdir()
     (tmp_path / "scene" / "s.toml").write_text(_GOOD_FILE + _sky_text())
     (tmp_path / "here.png").write_bytes(b"x")
@@ -485,9 +560,26 @@ def test_bad_input_raises_only_scene_errors():
     import copy
     import random
 
-    junk = ["x", "40 degs", "4500 K", -1.0, 0, 1e300, float("nan"), True, [], [1, 2],
-            [1, 2, 3, 4], {"type": "nope"}, {}, {"value": 1, "unit": "deg"}, [[1]],
-            [{"bogus": 1}], "white", {"type": "blackbody"}]
+    junk = [
+        "x",
+        "40 degs",
+        "4500 K",
+        -1.0,
+        0,
+        1e300,
+        float("nan"),
+        True,
+        [],
+        [1, 2],
+        [1, 2, 3, 4],
+        {"type": "nope"},
+        {},
+        {"value": 1, "unit": "deg"},
+        [[1]],
+        [{"bogus": 1}],
+        "white",
+        {"type": "blackbody"},
+    ]
     rng = random.Random(0)
     for preset in ("materials", "cornell_box"):
         tree = tomllib.loads((presets_dir() / f"{preset}.toml").read_text())
@@ -502,5 +594,6 @@ def test_bad_input_raises_only_scene_errors():
             try:
                 load(mutated)
             except SceneError as error:
-                assert error.key_path is None or error.key_path.split("[")[0].split(".")[0] \
-                    in loader.TOP_KEYS + (path[0],)
+                assert error.key_path is None or error.key_path.split("[")[0].split(".")[
+                    0
+                ] in loader.TOP_KEYS + (path[0],)

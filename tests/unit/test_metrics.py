@@ -46,10 +46,12 @@ class fast:  # noqa: N801 (reads as a function)
 
     def __getattr__(self, name):
         def method(*args, **kwargs):
-            return _jitted_method(self.metric, name, self.default, tuple(sorted(kwargs.items())),
-                                  *args)
+            return _jitted_method(
+                self.metric, name, self.default, tuple(sorted(kwargs.items())), *args
+            )
 
         return method
+
 
 ETA = np.diag([-1.0, 1.0, 1.0, 1.0])
 
@@ -65,8 +67,14 @@ METRICS = {
     "kerr_schild_out_a0.999": KerrSchild(mass=1.0, spin=0.999, ingoing=False),
     "kerr_schild_m2_a0.9": KerrSchild(mass=2.0, spin=0.9),
 }
-CLOSED_FORM_METRICS = ["minkowski", "minkowski_spherical", "schwarzschild_m2.5", "kerr_a0.6",
-                       "kerr_a0.999", "kerr_m2_a0.9"]
+CLOSED_FORM_METRICS = [
+    "minkowski",
+    "minkowski_spherical",
+    "schwarzschild_m2.5",
+    "kerr_a0.6",
+    "kerr_a0.999",
+    "kerr_m2_a0.9",
+]
 
 
 def mass_of(metric):
@@ -96,17 +104,24 @@ def sample_points(metric, rng, n=48):
         return jnp.asarray(np.concatenate([rng.normal(0, 10, (len(x), 1)), x], axis=-1))
     x_bl = bl_points(rng, n, mass_of(metric), spin_of(metric))
     if isinstance(metric, KerrSchild):
-        return metrics.kerr_schild_from_boyer_lindquist(x_bl, metric.mass, metric.spin,
-                                                        metric.ingoing)
+        return metrics.kerr_schild_from_boyer_lindquist(
+            x_bl, metric.mass, metric.spin, metric.ingoing
+        )
     return x_bl
 
 
 def ks_interior_and_axis_points(metric):
     """Kerr-Schild events where Boyer-Lindquist fails: on the axis, inside the horizon."""
     r_plus = metric.horizon_radius()
-    pts = [[0.0, 0.0, 0.0, 5.0], [1.0, 0.0, 0.0, -7.0], [2.0, 1e-9, -1e-9, 3.0],
-           [0.0, 0.0, 0.0, 0.7 * r_plus], [0.0, 0.3, 0.2, 0.5 * r_plus],
-           [0.0, 0.5 * r_plus, 0.1, 0.9], [0.0, 0.0, 0.0, 1.01 * r_plus]]
+    pts = [
+        [0.0, 0.0, 0.0, 5.0],
+        [1.0, 0.0, 0.0, -7.0],
+        [2.0, 1e-9, -1e-9, 3.0],
+        [0.0, 0.0, 0.0, 0.7 * r_plus],
+        [0.0, 0.3, 0.2, 0.5 * r_plus],
+        [0.0, 0.5 * r_plus, 0.1, 0.9],
+        [0.0, 0.0, 0.0, 1.01 * r_plus],
+    ]
     return jnp.asarray(pts)
 
 
@@ -125,8 +140,11 @@ def scaled_allclose(actual, expected, rel, axes=None):
     actual, expected = np.asarray(actual), np.asarray(expected)
     if axes is None:
         axes = tuple(range(1, expected.ndim))
-    scale = np.maximum(np.max(np.abs(expected), axis=axes, keepdims=True), 1.0) if axes \
+    scale = (
+        np.maximum(np.max(np.abs(expected), axis=axes, keepdims=True), 1.0)
+        if axes
         else np.maximum(np.abs(expected), 1.0)
+    )
     error = np.max(np.abs(actual - expected) / scale)
     assert error <= rel, f"max scaled error {error:.3e} > {rel:.1e}"
 
@@ -175,8 +193,9 @@ def test_closed_form_derivatives_match_autodiff(name, rng):
     p_down = jnp.asarray(rng.normal(size=x_up.shape))  # Hamilton's equations hold off shell too
     scaled_allclose(fast(metric).dg_dd(x_up), fast(metric, default=True).dg_dd(x_up), 1e-10)
     # d g^uu = -g^uu (d g_dd) g^uu against autodiff of the closed-form g^uu
-    dg_uu_auto = jnp.moveaxis(jax.jit(lambda x: _autodiff.coordinate_partials(
-        metric.g_uu, x))(x_up), 0, -3)
+    dg_uu_auto = jnp.moveaxis(
+        jax.jit(lambda x: _autodiff.coordinate_partials(metric.g_uu, x))(x_up), 0, -3
+    )
     scaled_allclose(fast(metric).dg_uu(x_up), dg_uu_auto, 1e-10)
     dx, dp = fast(metric).hamiltonian_rhs(x_up, p_down)
     dx_auto, dp_auto = fast(metric, default=True).hamiltonian_rhs(x_up, p_down)
@@ -202,8 +221,9 @@ def test_batch_shapes_and_jit(rng):
     assert fast(metric).zamo_tetrad(x_up).shape == (2, 3, 4, 4)
     assert fast(metric).g_dd(x_up[0, 0]).shape == (4, 4)  # one unbatched event
     # eager and jitted agree (XLA may reorder the arithmetic: a few ulps)
-    for got, want in zip(fast(metric).hamiltonian_rhs(x_up, p_down),
-                         metric.hamiltonian_rhs(x_up, p_down)):
+    for got, want in zip(
+        fast(metric).hamiltonian_rhs(x_up, p_down), metric.hamiltonian_rhs(x_up, p_down)
+    ):
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-14)
 
 
@@ -227,8 +247,7 @@ def test_parameters_are_pytree_leaves_and_differentiable():
     spins = jnp.asarray([0.0, 0.3, 0.9])
     batched = jax.jit(jax.vmap(lambda s: Kerr(mass=1.0, spin=s).g_dd(x_up)))(spins)
     for i, s in enumerate([0.0, 0.3, 0.9]):
-        np.testing.assert_allclose(batched[i], fast(Kerr(mass=1.0, spin=s)).g_dd(x_up),
-                                   rtol=1e-15)
+        np.testing.assert_allclose(batched[i], fast(Kerr(mass=1.0, spin=s)).g_dd(x_up), rtol=1e-15)
     # dr_+/d chi = -chi / sqrt(1 - chi^2)
     grad_r_plus = jax.grad(lambda s: Kerr(mass=1.0, spin=s).horizon_radius())(0.6)
     np.testing.assert_allclose(grad_r_plus, -0.6 / 0.8, rtol=1e-14)
@@ -262,15 +281,19 @@ def test_kerr_with_zero_spin_is_schwarzschild(rng):
     p_down = jnp.asarray(rng.normal(size=x_up.shape))
     # same components from different formulas: a few ulps, hence 1e-14 relative
     for method in ("g_dd", "g_uu", "dg_dd"):
-        np.testing.assert_allclose(getattr(fast(kerr), method)(x_up),
-                                   getattr(fast(schw), method)(x_up),
-                                   rtol=1e-14, atol=1e-14)
-    for got, want in zip(fast(kerr).hamiltonian_rhs(x_up, p_down),
-                         fast(schw).hamiltonian_rhs(x_up, p_down)):
+        np.testing.assert_allclose(
+            getattr(fast(kerr), method)(x_up),
+            getattr(fast(schw), method)(x_up),
+            rtol=1e-14,
+            atol=1e-14,
+        )
+    for got, want in zip(
+        fast(kerr).hamiltonian_rhs(x_up, p_down), fast(schw).hamiltonian_rhs(x_up, p_down)
+    ):
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-14)
-    np.testing.assert_allclose(fast(kerr).zamo_tetrad(x_up), fast(schw).static_tetrad(x_up),
-                               rtol=1e-14,
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        fast(kerr).zamo_tetrad(x_up), fast(schw).static_tetrad(x_up), rtol=1e-14, atol=1e-14
+    )
 
 
 def test_zero_mass_is_minkowski(rng):
@@ -280,12 +303,15 @@ def test_zero_mass_is_minkowski(rng):
     # M = 0 exactly (a = spin M = 0 too): exactly flat
     for metric in (Kerr(mass=0.0, spin=0.9), Schwarzschild(mass=0.0)):
         np.testing.assert_allclose(fast(metric).g_dd(x_sph), fast(flat_sph).g_dd(x_sph), atol=1e-15)
-    np.testing.assert_allclose(KerrSchild(mass=0.0, spin=0.9).g_dd(x_cart), fast(flat).g_dd(x_cart),
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        KerrSchild(mass=0.0, spin=0.9).g_dd(x_cart), fast(flat).g_dd(x_cart), atol=1e-15
+    )
     # M -> 0: the deviation is O(M / r) with r >= 0.5 here, so below 1e-8 for M = 1e-9
-    for metric, x, ref in ((Kerr(mass=1e-9, spin=0.9), x_sph, flat_sph),
-                           (Schwarzschild(mass=1e-9), x_sph, flat_sph),
-                           (KerrSchild(mass=1e-9, spin=0.9), x_cart, flat)):
+    for metric, x, ref in (
+        (Kerr(mass=1e-9, spin=0.9), x_sph, flat_sph),
+        (Schwarzschild(mass=1e-9), x_sph, flat_sph),
+        (KerrSchild(mass=1e-9, spin=0.9), x_cart, flat),
+    ):
         scaled_allclose(fast(metric).g_dd(x), fast(ref).g_dd(x), 1e-8)
 
 
@@ -298,23 +324,34 @@ def test_kerr_schild_pulls_back_to_boyer_lindquist(spin, ingoing, rng):
     x_ks = metrics.kerr_schild_from_boyer_lindquist(x_bl, 1.0, spin, ingoing)
     jac = metrics.kerr_schild_from_boyer_lindquist_jacobian(x_bl, 1.0, spin, ingoing)
     # the closed-form Jacobian against autodiff of the chart map (exact up to rounding)
-    jac_auto = jax.jit(jax.vmap(jax.jacfwd(
-        lambda x: metrics.kerr_schild_from_boyer_lindquist(x, 1.0, spin, ingoing))))(x_bl)
+    jac_auto = jax.jit(
+        jax.vmap(
+            jax.jacfwd(lambda x: metrics.kerr_schild_from_boyer_lindquist(x, 1.0, spin, ingoing))
+        )
+    )(x_bl)
     scaled_allclose(jac, jac_auto, 1e-12)
     # g_BL = J^T g_KS J (a tensor pulled back through the chart map)
     pulled = jnp.swapaxes(jac, -1, -2) @ fast(ks).g_dd(x_ks) @ jac
     scaled_allclose(pulled, fast(kerr).g_dd(x_bl), 1e-10)
     # the null condition (any H, in fact) is chart independent: H_BL(x, p) = H_KS(x', J^-T p)
     p_bl = null_momenta(kerr, x_bl, rng)
-    x2, p_ks = fast(kerr).to_chart(x_bl, p_bl, chart="kerr_schild") if ingoing else \
-        fast(kerr).to_kerr_schild(x_bl, p_bl, ingoing=False)
+    x2, p_ks = (
+        fast(kerr).to_chart(x_bl, p_bl, chart="kerr_schild")
+        if ingoing
+        else fast(kerr).to_kerr_schild(x_bl, p_bl, ingoing=False)
+    )
     np.testing.assert_allclose(x2, x_ks, rtol=1e-15, atol=1e-13)
-    np.testing.assert_allclose(fast(ks).hamiltonian(x_ks, p_ks), fast(kerr).hamiltonian(x_bl, p_bl),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        fast(ks).hamiltonian(x_ks, p_ks), fast(kerr).hamiltonian(x_bl, p_bl), atol=1e-12
+    )
     p_generic = jnp.asarray(rng.normal(size=x_bl.shape))
     _, p_generic_ks = fast(kerr).to_kerr_schild(x_bl, p_generic, ingoing=ingoing)
-    scaled_allclose(fast(ks).hamiltonian(x_ks, p_generic_ks),
-                    fast(kerr).hamiltonian(x_bl, p_generic), 1e-12, axes=())
+    scaled_allclose(
+        fast(ks).hamiltonian(x_ks, p_generic_ks),
+        fast(kerr).hamiltonian(x_bl, p_generic),
+        1e-12,
+        axes=(),
+    )
     # and back: positions (phi mod 2 pi) and covectors round-trip
     x_back, p_back = fast(ks).to_chart(x_ks, p_ks, chart="boyer_lindquist")
     np.testing.assert_allclose(x_back[:, :3], x_bl[:, :3], atol=1e-11)
@@ -325,8 +362,9 @@ def test_kerr_schild_pulls_back_to_boyer_lindquist(spin, ingoing, rng):
     for key in ("E", "L_z", "Q"):
         scaled_allclose(c_ks[key], c_bl[key], 1e-10, axes=())
     # radial velocity (default jvp of the quartic root in KS) equals dr/dlambda in BL
-    scaled_allclose(fast(ks).radial_velocity(x_ks, p_ks),
-                    fast(kerr).radial_velocity(x_bl, p_bl), 1e-11, axes=())
+    scaled_allclose(
+        fast(ks).radial_velocity(x_ks, p_ks), fast(kerr).radial_velocity(x_bl, p_bl), 1e-11, axes=()
+    )
 
 
 def test_flat_and_schwarzschild_chart_maps(rng):
@@ -334,9 +372,12 @@ def test_flat_and_schwarzschild_chart_maps(rng):
     p_sph = jnp.asarray(rng.normal(size=x_sph.shape))
     flat_sph, flat = MinkowskiSpherical(), Minkowski()
     x_cart, p_cart = flat_sph.to_chart(x_sph, p_sph, "cartesian")
-    np.testing.assert_allclose(fast(flat).hamiltonian(x_cart, p_cart),
-                               fast(flat_sph).hamiltonian(x_sph, p_sph),
-                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        fast(flat).hamiltonian(x_cart, p_cart),
+        fast(flat_sph).hamiltonian(x_sph, p_sph),
+        rtol=1e-12,
+        atol=1e-12,
+    )
     x_back, p_back = flat.to_chart(x_cart, p_cart, "spherical")
     np.testing.assert_allclose(x_back[:, :3], x_sph[:, :3], atol=1e-12)
     scaled_allclose(p_back, p_sph, 1e-12)
@@ -359,6 +400,7 @@ def test_flat_and_schwarzschild_chart_maps(rng):
 def _rk4(metric, x_up, p_down, step, n_steps):
     """Classical RK4 on Hamilton's equations (a test oracle, fixed step; step and n_steps are
     traced, so one compile serves every call with the same metric class and batch shape)."""
+
     def rhs(state):
         return metric.hamiltonian_rhs(*state)
 
@@ -368,7 +410,8 @@ def _rk4(metric, x_up, p_down, step, n_steps):
         k3 = rhs(jax.tree_util.tree_map(lambda s, k: s + 0.5 * step * k, state, k2))
         k4 = rhs(jax.tree_util.tree_map(lambda s, k: s + step * k, state, k3))
         return jax.tree_util.tree_map(
-            lambda s, a, b, c, d: s + step / 6.0 * (a + 2 * b + 2 * c + d), state, k1, k2, k3, k4)
+            lambda s, a, b, c, d: s + step / 6.0 * (a + 2 * b + 2 * c + d), state, k1, k2, k3, k4
+        )
 
     return jax.lax.fori_loop(0, n_steps, body, (x_up, p_down))
 
@@ -474,10 +517,12 @@ def test_zamo_has_zero_angular_momentum(name, rng):
     np.testing.assert_allclose(fast(metric).axial_angular_momentum(x_up, u_down), 0.0, atol=1e-12)
     # and the ZAMO 4-velocity is the same vector field in both Kerr charts
     if isinstance(metric, KerrSchild):
-        x_bl = metrics.boyer_lindquist_from_kerr_schild(x_up, metric.mass, metric.spin,
-                                                        metric.ingoing)
-        jac = metrics.kerr_schild_from_boyer_lindquist_jacobian(x_bl, metric.mass, metric.spin,
-                                                                metric.ingoing)
+        x_bl = metrics.boyer_lindquist_from_kerr_schild(
+            x_up, metric.mass, metric.spin, metric.ingoing
+        )
+        jac = metrics.kerr_schild_from_boyer_lindquist_jacobian(
+            x_bl, metric.mass, metric.spin, metric.ingoing
+        )
         u_bl = metric.boyer_lindquist().zamo_tetrad(x_bl)[..., 0, :]
         scaled_allclose(u_up, metrics.push_vector(jac, u_bl), 1e-12)
 
@@ -492,8 +537,8 @@ def test_dngr_lapse_shift_against_metric_and_tetrad(spin, rng):
     r, theta = x_up[:, 1], x_up[:, 2]
     q = metrics.kerr_lapse_shift(r, theta, spin)
     g = np.asarray(fast(kerr).g_dd(x_up))
-    scaled_allclose(-q.alpha**2 + q.varpi**2 * q.omega**2, g[:, 0, 0], 1e-13, axes=())
-    scaled_allclose(-q.varpi**2 * q.omega, g[:, 0, 3], 1e-13, axes=())
+    scaled_allclose(-(q.alpha**2) + q.varpi**2 * q.omega**2, g[:, 0, 0], 1e-13, axes=())
+    scaled_allclose(-(q.varpi**2) * q.omega, g[:, 0, 3], 1e-13, axes=())
     scaled_allclose(q.varpi**2, g[:, 3, 3], 1e-13, axes=())
     scaled_allclose(q.rho**2 / q.delta, g[:, 1, 1], 1e-13, axes=())
     e = np.asarray(fast(kerr).zamo_tetrad(x_up))
@@ -508,8 +553,9 @@ def test_dngr_lapse_shift_against_metric_and_tetrad(spin, rng):
 # ------------------------------------------------------------------------ stop tests, NaN-free
 def test_terminal_and_escaped():
     kerr = Kerr(mass=1.0, spin=0.6)  # r_+ = 1.8
-    x = jnp.asarray([[0.0, 1.8 * (1 + 1e-4), 1.0, 0.0], [0.0, 1.8 * 1.01, 1.0, 0.0],
-                     [0.0, 1.5, 1.0, 0.0]])
+    x = jnp.asarray(
+        [[0.0, 1.8 * (1 + 1e-4), 1.0, 0.0], [0.0, 1.8 * 1.01, 1.0, 0.0], [0.0, 1.5, 1.0, 0.0]]
+    )
     np.testing.assert_array_equal(kerr.terminal(x), [True, False, True])
     ks = KerrSchild(mass=1.0, spin=0.6)
     inside = jnp.asarray([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 3.0]])
@@ -532,11 +578,23 @@ def test_singular_points_give_finite_values():
     x = jnp.asarray([[0.0, 5.0, 0.0, 0.0], [0.0, 5.0, np.pi, 1.0], [0.0, r_plus, 1.0, 0.0]])
     p = jnp.asarray([[-1.0, 0.3, 0.2, 0.0]] * 3)
     bl, ks_fast = fast(kerr), fast(KerrSchild(mass=1.0, spin=0.9))
-    outputs = [bl.g_dd(x), bl.g_uu(x), bl.dg_dd(x), *bl.hamiltonian_rhs(x, p),
-               bl.zamo_tetrad(x), bl.static_tetrad(x), *bl.conserved(x, p).values()]
+    outputs = [
+        bl.g_dd(x),
+        bl.g_uu(x),
+        bl.dg_dd(x),
+        *bl.hamiltonian_rhs(x, p),
+        bl.zamo_tetrad(x),
+        bl.static_tetrad(x),
+        *bl.conserved(x, p).values(),
+    ]
     ring = jnp.asarray([[0.0, 0.9, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.3, 0.0, 0.0]])
-    outputs += [ks_fast.g_dd(ring), ks_fast.g_uu(ring), ks_fast.dg_dd(ring),
-                *ks_fast.hamiltonian_rhs(ring, p), *ks_fast.conserved(ring, p).values()]
+    outputs += [
+        ks_fast.g_dd(ring),
+        ks_fast.g_uu(ring),
+        ks_fast.dg_dd(ring),
+        *ks_fast.hamiltonian_rhs(ring, p),
+        *ks_fast.conserved(ring, p).values(),
+    ]
     for out in outputs:
         assert np.all(np.isfinite(np.asarray(out)))
 
@@ -570,12 +628,18 @@ REFS_TABLE_4_1 = [
 @pytest.mark.parametrize("row", REFS_TABLE_4_1, ids=lambda row: f"a={row[0]}")
 def test_refs_table_radii_and_efficiency(row):
     a, r_plus, r_ph_pro, r_ph_retro, r_isco_pro, r_isco_retro, eta = row
-    got = [metrics.horizon_radius(a), metrics.photon_orbit_radius(a, prograde=True),
-           metrics.photon_orbit_radius(a, prograde=False), metrics.isco_radius(a, prograde=True),
-           metrics.isco_radius(a, prograde=False), metrics.radiative_efficiency(a)]
+    got = [
+        metrics.horizon_radius(a),
+        metrics.photon_orbit_radius(a, prograde=True),
+        metrics.photon_orbit_radius(a, prograde=False),
+        metrics.isco_radius(a, prograde=True),
+        metrics.isco_radius(a, prograde=False),
+        metrics.radiative_efficiency(a),
+    ]
     # the table has 6 decimals: rounding error <= 5e-7, so 1e-6
-    np.testing.assert_allclose(got, [r_plus, r_ph_pro, r_ph_retro, r_isco_pro, r_isco_retro, eta],
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        got, [r_plus, r_ph_pro, r_ph_retro, r_isco_pro, r_isco_retro, eta], atol=1e-6
+    )
     np.testing.assert_allclose(Kerr(mass=1.0, spin=a).horizon_radius(), r_plus, atol=1e-6)
     np.testing.assert_allclose(metrics.horizon_radius(a, mass=2.0), 2 * r_plus, atol=2e-6)
 
@@ -605,11 +669,19 @@ def test_circular_orbits_are_geodesics_of_the_metric(spin, prograde):
 
 
 # Bardeen 1973 critical curve at theta_o = 90 deg: alpha = -b_o(r) at r_ph,pro/retro
-REFS_TABLE_4_2_EDGE_ON = [(0.5, -4.09622, 6.13816), (0.9, -2.84439, 6.83224),
-                          (0.99, -2.25170, 6.98324), (0.999, -2.07813, 6.99824)]
+REFS_TABLE_4_2_EDGE_ON = [
+    (0.5, -4.09622, 6.13816),
+    (0.9, -2.84439, 6.83224),
+    (0.99, -2.25170, 6.98324),
+    (0.999, -2.07813, 6.99824),
+]
 # Bardeen 1973, face on: r_polar (b_o = 0) and the ring radius sqrt(q_o + a^2)
-REFS_TABLE_4_2_FACE_ON = [(0.5, 2.883218, 5.120531), (0.9, 2.559997, 4.916063),
-                          (0.99, 2.430983, 4.838284), (0.999, 2.415918, 4.829426)]
+REFS_TABLE_4_2_FACE_ON = [
+    (0.5, 2.883218, 5.120531),
+    (0.9, 2.559997, 4.916063),
+    (0.99, 2.430983, 4.838284),
+    (0.999, 2.415918, 4.829426),
+]
 
 
 @pytest.mark.parametrize("row", REFS_TABLE_4_2_EDGE_ON, ids=lambda row: f"a={row[0]}")
@@ -627,11 +699,15 @@ def test_spherical_photon_orbits_edge_on_critical_curve(row):
 @pytest.mark.parametrize("row", REFS_TABLE_4_2_FACE_ON, ids=lambda row: f"a={row[0]}")
 def test_spherical_photon_orbits_face_on_ring(row):
     a, r_polar_ref, radius_ref = row
-    r_lo, r_hi = float(metrics.photon_orbit_radius(a, True)), float(
-        metrics.photon_orbit_radius(a, False))
+    r_lo, r_hi = (
+        float(metrics.photon_orbit_radius(a, True)),
+        float(metrics.photon_orbit_radius(a, False)),
+    )
     r_polar = scipy.optimize.brentq(
-        lambda r: float(metrics.spherical_photon_orbit(r, a)[0]), r_lo + 1e-9, r_hi - 1e-9,
-        xtol=1e-13)
+        lambda r: float(metrics.spherical_photon_orbit(r, a)[0]),
+        r_lo + 1e-9,
+        r_hi - 1e-9,
+        xtol=1e-13,
+    )
     _, q = metrics.spherical_photon_orbit(r_polar, a)
-    np.testing.assert_allclose([r_polar, math.sqrt(q + a**2)], [r_polar_ref, radius_ref],
-                               atol=1e-6)
+    np.testing.assert_allclose([r_polar, math.sqrt(q + a**2)], [r_polar_ref, radius_ref], atol=1e-6)

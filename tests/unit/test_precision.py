@@ -35,18 +35,22 @@ def _probe(setup):
     env = {k: v for k, v in os.environ.items() if not k.startswith("JAX_")}
     env["JAX_PLATFORMS"] = "cpu"
     code = textwrap.dedent(PROBE).replace("SETUP", setup)
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, env=env)
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("setup, dtype, warns", [
-    ("pass", "float32", True),                                     # metrics alone
-    ("import metrics; metrics.enable_float64()", "float64", False),
-    ("import geodesic", "float64", False),                         # the engine turns it on
-
-], ids=["metrics-alone", "enable_float64", "import-geodesic"])
+@pytest.mark.parametrize(
+    "setup, dtype, warns",
+    [
+        ("pass", "float32", True),  # metrics alone
+        ("import metrics; metrics.enable_float64()", "float64", False),
+        ("import geodesic", "float64", False),  # the engine turns it on
+    ],
+    ids=["metrics-alone", "enable_float64", "import-geodesic"],
+)
 def test_metrics_precision_is_explicit(setup, dtype, warns):
     seen = _probe(setup)
     assert seen["dtypes"] == [dtype, dtype]
@@ -58,17 +62,21 @@ def test_metrics_precision_is_explicit(setup, dtype, warns):
         assert seen["warnings"] == [], seen
 
 
-@pytest.mark.parametrize("module, point", [
-    ("numpy", "numpy.array([0.0, 10.0, 1.2, 0.3])"),
-    ("torch", "torch.tensor([0.0, 10.0, 1.2, 0.3], dtype=torch.float64)"),
-
-], ids=["numpy", "torch"])
+@pytest.mark.parametrize(
+    "module, point",
+    [
+        ("numpy", "numpy.array([0.0, 10.0, 1.2, 0.3])"),
+        ("torch", "torch.tensor([0.0, 10.0, 1.2, 0.3], dtype=torch.float64)"),
+    ],
+    ids=["numpy", "torch"],
+)
 def test_numpy_and_torch_inputs_keep_their_dtype_and_never_warn(module, point):
     pytest.importorskip(module)
-    code = (f"import warnings, {module}, metrics\n"
-            "warnings.simplefilter('error', metrics.PrecisionWarning)\n"
-            f"g = metrics.Kerr(spin=0.5).g_dd({point})\n"
-            f"assert g.dtype == {module}.float64 and not metrics.float64_enabled()\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120)
+    code = (
+        f"import warnings, {module}, metrics\n"
+        "warnings.simplefilter('error', metrics.PrecisionWarning)\n"
+        f"g = metrics.Kerr(spin=0.5).g_dd({point})\n"
+        f"assert g.dtype == {module}.float64 and not metrics.float64_enabled()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr

@@ -34,8 +34,9 @@ def _private_imports(path: Path, root: Path = ROOT) -> list[str]:
             private = [p for p in parts[1:] if p.startswith("_")]
             private += [n for n in names if n.startswith("_")]
             if private:
-                found.append(f"{path.relative_to(root)}:{node.lineno}: {module} "
-                             f"({', '.join(private)})")
+                found.append(
+                    f"{path.relative_to(root)}:{node.lineno}: {module} ({', '.join(private)})"
+                )
     return found
 
 
@@ -51,9 +52,14 @@ def test_the_checker_sees_a_private_import(tmp_path):
     # internals and public names are not
     (tmp_path / "scenes").mkdir()
     module = tmp_path / "scenes" / "m.py"
-    module.write_text("from geodesic.rays._trace import trace\nfrom scenes._units import x\n"
-                      "from geodesic import Beams\nimport geodesic.rendering._base as b\n"
-                      "from metrics import _kerr\n")
+    module.write_text(
+        "from geodesic.rays._trace import trace\nfrom scenes._units import x\n"
+        "from geodesic import Beams\nimport geodesic.rendering._base as b\n"
+        "from metrics import _kerr\n"
+    )
     hits = _private_imports(module, root=tmp_path)
     assert [h.split(": ", 1)[1] for h in hits] == [
-        "geodesic.rays._trace (_trace)", "geodesic.rendering._base (_base)", "metrics (_kerr)"]
+        "geodesic.rays._trace (_trace)",
+        "geodesic.rendering._base (_base)",
+        "metrics (_kerr)",
+    ]

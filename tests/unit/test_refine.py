@@ -26,12 +26,27 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the
 from _equatorial import equatorial_beams  # noqa: E402
 
 STOPS = Stops(r_escape=1e3)
-LOOSE = TraceSettings(slots=8, integrator=IntegratorSettings(rtol=2e-8, atol=2e-10),
-                      deviation_error_weight=0.0)
+LOOSE = TraceSettings(
+    slots=8, integrator=IntegratorSettings(rtol=2e-8, atol=2e-10), deviation_error_weight=0.0
+)
 REFINED = dataclasses.replace(LOOSE, refine_footprint=0.05)
-FIELDS = ("status", "x_up", "p_down", "dx_up", "dp_down", "affine", "sky_theta", "sky_phi",
-          "beam_major", "beam_minor", "beam_angle", "magnification", "constraint",
-          "event_count", "event_affine")
+FIELDS = (
+    "status",
+    "x_up",
+    "p_down",
+    "dx_up",
+    "dp_down",
+    "affine",
+    "sky_theta",
+    "sky_phi",
+    "beam_major",
+    "beam_minor",
+    "beam_angle",
+    "magnification",
+    "constraint",
+    "event_count",
+    "event_affine",
+)
 
 
 @pytest.fixture(scope="module")
@@ -39,14 +54,20 @@ def traced():
     metric, beams = equatorial_beams(27.0, 29.0)
     loose = trace(metric, beams, STOPS, LOOSE)
     refined = trace(metric, beams, STOPS, REFINED)
-    ref = trace(metric, beams, STOPS, TraceSettings(
-        slots=8, integrator=IntegratorSettings(rtol=1e-12, atol=1e-14)))
+    ref = trace(
+        metric,
+        beams,
+        STOPS,
+        TraceSettings(slots=8, integrator=IntegratorSettings(rtol=1e-12, atol=1e-14)),
+    )
     return metric, beams, loose, refined, ref
 
 
 def wide_rows(hits):
-    return np.flatnonzero((np.asarray(hits.status) == int(Status.SKY))
-                          & (np.asarray(hits.beam_major) > REFINED.refine_footprint))
+    return np.flatnonzero(
+        (np.asarray(hits.status) == int(Status.SKY))
+        & (np.asarray(hits.beam_major) > REFINED.refine_footprint)
+    )
 
 
 def sky_error(hits, ref):
@@ -55,10 +76,15 @@ def sky_error(hits, ref):
     return np.hypot(dphi, np.asarray(hits.sky_theta) - np.asarray(ref.sky_theta))
 
 
-@pytest.mark.parametrize("changes", [dict(refine_footprint=0.0),
-                                     dict(refine_footprint=-1.0),
-                                     dict(refine_tolerance_factor=1.0),
-                                     dict(refine_tolerance_factor=0.0)])
+@pytest.mark.parametrize(
+    "changes",
+    [
+        dict(refine_footprint=0.0),
+        dict(refine_footprint=-1.0),
+        dict(refine_tolerance_factor=1.0),
+        dict(refine_tolerance_factor=0.0),
+    ],
+)
 def test_bad_refine_settings_raise(changes):
     with pytest.raises(ValueError, match="refine_"):
         TraceSettings(**changes)
@@ -70,20 +96,26 @@ def test_wide_beams_are_retraced_at_the_tighter_tolerance_and_the_others_kept(tr
     assert 10 < rows.size < 40 - 14  # some, not all, of the sky beams
     others = np.setdiff1d(np.arange(40), rows)
     factor = REFINED.refine_tolerance_factor
-    tight = dataclasses.replace(LOOSE.integrator, rtol=LOOSE.integrator.rtol * factor,
-                                atol=LOOSE.integrator.atol * factor)
-    subset = trace(metric, jax.tree_util.tree_map(lambda a: np.asarray(a)[rows], beams),
-                   STOPS, dataclasses.replace(LOOSE, integrator=tight))
+    tight = dataclasses.replace(
+        LOOSE.integrator, rtol=LOOSE.integrator.rtol * factor, atol=LOOSE.integrator.atol * factor
+    )
+    subset = trace(
+        metric,
+        jax.tree_util.tree_map(lambda a: np.asarray(a)[rows], beams),
+        STOPS,
+        dataclasses.replace(LOOSE, integrator=tight),
+    )
     for name in FIELDS:
         got = np.asarray(getattr(refined, name))
-        np.testing.assert_array_equal(got[rows], np.asarray(getattr(subset, name)),
-                                      err_msg=name)
-        np.testing.assert_array_equal(got[others], np.asarray(getattr(loose, name))[others],
-                                      err_msg=name)
+        np.testing.assert_array_equal(got[rows], np.asarray(getattr(subset, name)), err_msg=name)
+        np.testing.assert_array_equal(
+            got[others], np.asarray(getattr(loose, name))[others], err_msg=name
+        )
     for name in ("steps", "rejected"):  # both traces' work
         np.testing.assert_array_equal(
             np.asarray(getattr(refined, name))[rows],
-            np.asarray(getattr(loose, name))[rows] + np.asarray(getattr(subset, name)))
+            np.asarray(getattr(loose, name))[rows] + np.asarray(getattr(subset, name)),
+        )
 
 
 def test_refining_cuts_the_sky_error_of_the_wide_beams(traced):
@@ -106,8 +138,9 @@ def test_rays_have_no_footprint_and_are_not_refined(traced):
     b = trace(metric, beams, STOPS, dataclasses.replace(rays, refine_footprint=0.05))
     assert np.all(np.asarray(b.beam_major) == 0)
     for name in ("steps", "sky_phi"):
-        np.testing.assert_array_equal(np.asarray(getattr(a, name)),
-                                      np.asarray(getattr(b, name)), err_msg=name)
+        np.testing.assert_array_equal(
+            np.asarray(getattr(a, name)), np.asarray(getattr(b, name)), err_msg=name
+        )
 
 
 def test_the_differentiable_trace_refuses_a_second_pass(traced):

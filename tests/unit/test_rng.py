@@ -23,8 +23,12 @@ def test_range_and_uniformity():
 def test_counters_decorrelate():
     pixel = np.arange(100_000, dtype=np.uint32)
     base = np.asarray(_rng.uniform(0, pixel, 0, 0))
-    for other in (_rng.uniform(1, pixel, 0, 0), _rng.uniform(0, pixel, 1, 0),
-                  _rng.uniform(0, pixel, 0, 1), _rng.uniform(0, pixel + 1, 0, 0)):
+    for other in (
+        _rng.uniform(1, pixel, 0, 0),
+        _rng.uniform(0, pixel, 1, 0),
+        _rng.uniform(0, pixel, 0, 1),
+        _rng.uniform(0, pixel + 1, 0, 0),
+    ):
         r = np.corrcoef(base, np.asarray(other))[0, 1]
         # independent streams: |r| ~ N(0, 1/sqrt(n)) = 0.003; 0.02 is about 6 sigma
         assert abs(r) < 0.02

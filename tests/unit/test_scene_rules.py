@@ -24,6 +24,7 @@ from scenes.cli import main
 
 # --- test-only shapes with a known bounding sphere (independent of the real shapes) ----------
 
+
 @register("shape", "_t_rules_ball")
 @pytree_dataclass
 class _Ball(AbstractShape):
@@ -45,7 +46,7 @@ class _Ball(AbstractShape):
         raise NotImplementedError
 
     def area(self):
-        return 4 * math.pi * self.radius ** 2
+        return 4 * math.pi * self.radius**2
 
 
 @register("shape", "_t_rules_orb")
@@ -69,7 +70,7 @@ class _Orb(AbstractShape):
         raise NotImplementedError
 
     def area(self):
-        return 4 * math.pi * self.radius ** 2
+        return 4 * math.pi * self.radius**2
 
 
 @register("shape", "_t_rules_blob")
@@ -91,11 +92,16 @@ class _Blob(AbstractShape):
 
 # --- scenes ------------------------------------------------------------------------------
 
-PINHOLE = {"type": "pinhole", "position": [0.0, -20.0, 0.0], "look_at": [0.0, 0.0, 0.0],
-           "up": [0.0, 0.0, 1.0], "width": 8, "height": 4}
+PINHOLE = {
+    "type": "pinhole",
+    "position": [0.0, -20.0, 0.0],
+    "look_at": [0.0, 0.0, 0.0],
+    "up": [0.0, 0.0, 1.0],
+    "width": 8,
+    "height": 4,
+}
 KERR_CAMERA = {"type": "pinhole", "position": [20.0, "90 deg", "0 deg"], "width": 8, "height": 4}
-WORMHOLE_CAMERA = {"type": "pinhole", "position": [6.0, "90 deg", "0 deg"], "width": 8,
-                   "height": 4}
+WORMHOLE_CAMERA = {"type": "pinhole", "position": [6.0, "90 deg", "0 deg"], "width": 8, "height": 4}
 SPACETIMES = {
     "minkowski": ({"type": "minkowski"}, PINHOLE),
     "schwarzschild": ({"type": "schwarzschild"}, KERR_CAMERA),
@@ -116,8 +122,11 @@ SECTIONS = {
 
 def _tree(spacetime="kerr", camera=None, **sections):
     table, default_camera = SPACETIMES[spacetime]
-    tree = {"spacetime": dict(table), "camera": dict(default_camera, **(camera or {})),
-            "render": {"spp": 1}}
+    tree = {
+        "spacetime": dict(table),
+        "camera": dict(default_camera, **(camera or {})),
+        "render": {"spp": 1},
+    }
     tree.update(sections)
     return tree
 
@@ -157,8 +166,11 @@ REFUSED = {("disk", "minkowski"), ("disk", "dneg_wormhole"), ("disk", "ellis_wor
 def test_every_section_in_every_spacetime_is_used_or_refused(section, spacetime):
     tree = _tree(spacetime, **SECTIONS[section])
     refused = (section, spacetime) in REFUSED
-    if section == "shapes" and spacetime != "minkowski" and \
-            not _real_shapes_have_bounding_spheres():
+    if (
+        section == "shapes"
+        and spacetime != "minkowski"
+        and not _real_shapes_have_bounding_spheres()
+    ):
         refused = True  # a shape that cannot say where it is is refused, not dropped
     if not refused:
         assert _present(load(tree), section)
@@ -171,13 +183,28 @@ def test_every_section_in_every_spacetime_is_used_or_refused(section, spacetime)
 # --- the camera: one table for every spacetime (scenes/cameras/_camera.py) --------------------
 
 #: one camera table; only [spacetime] and the position change between the spacetimes
-SAME_CAMERA = {"type": "pinhole", "look_at": "center", "fov": "50 deg", "width": 8,
-               "height": 4, "frame": "static"}
-POSITIONS = {"minkowski": [0.0, 0.0, 20.0], "schwarzschild": [20.0, "90 deg", "0 deg"],
-             "kerr": [20.0, "90 deg", "0 deg"], "dneg_wormhole": [20.0, "90 deg", "0 deg"],
-             "ellis_wormhole": [20.0, "90 deg", "0 deg"]}
-CONCRETE = {"minkowski": "PinholeCamera", "schwarzschild": "KerrCamera", "kerr": "KerrCamera",
-            "dneg_wormhole": "WormholeCamera", "ellis_wormhole": "WormholeCamera"}
+SAME_CAMERA = {
+    "type": "pinhole",
+    "look_at": "center",
+    "fov": "50 deg",
+    "width": 8,
+    "height": 4,
+    "frame": "static",
+}
+POSITIONS = {
+    "minkowski": [0.0, 0.0, 20.0],
+    "schwarzschild": [20.0, "90 deg", "0 deg"],
+    "kerr": [20.0, "90 deg", "0 deg"],
+    "dneg_wormhole": [20.0, "90 deg", "0 deg"],
+    "ellis_wormhole": [20.0, "90 deg", "0 deg"],
+}
+CONCRETE = {
+    "minkowski": "PinholeCamera",
+    "schwarzschild": "KerrCamera",
+    "kerr": "KerrCamera",
+    "dneg_wormhole": "WormholeCamera",
+    "ellis_wormhole": "WormholeCamera",
+}
 
 
 @pytest.mark.parametrize("spacetime", list(SPACETIMES))
@@ -188,8 +215,11 @@ def test_the_same_camera_table_works_in_every_spacetime(spacetime, projection):
         del camera["fov"]
     scene = load(dict(_tree(spacetime), camera=camera))
     built = scene.camera
-    expected = CONCRETE[spacetime] if projection == "pinhole" or spacetime != "minkowski" \
+    expected = (
+        CONCRETE[spacetime]
+        if projection == "pinhole" or spacetime != "minkowski"
         else "FlatEquirectangularCamera"
+    )
     assert type(built).__name__ == expected
     assert (built.width, built.height) == (8, 4)
     if projection == "pinhole":
@@ -211,8 +241,10 @@ def test_the_same_camera_table_works_in_every_spacetime(spacetime, projection):
     assert again.source == scene.source and type(again.camera) is type(built)
     for field in dataclasses.fields(built):
         if field.name != "metric":
-            np.testing.assert_array_equal(np.asarray(getattr(again.camera, field.name)),
-                                          np.asarray(getattr(built, field.name)))
+            np.testing.assert_array_equal(
+                np.asarray(getattr(again.camera, field.name)),
+                np.asarray(getattr(built, field.name)),
+            )
 
 
 def test_the_camera_of_each_spacetime_loads():
@@ -245,43 +277,80 @@ def test_every_preset_still_loads():
         assert "position" in scene.source["camera"]
 
 
-@pytest.mark.parametrize("old,spacetime,new_type,position", [
-    ({"type": "kerr", "r": 74.1, "theta": "86.57 deg", "phi": "0 deg", "frame": "zamo",
-      "projection": "pinhole", "fov": "40 deg"}, "kerr", "pinhole",
-     '[74.1, "86.57 deg", "0 deg"] (r, theta, phi)'),
-    ({"type": "kerr", "r": 6.03, "projection": "equirectangular"}, "kerr", "equirectangular",
-     '[6.03, "90 deg", "0 deg"] (r, theta, phi)'),
-    ({"type": "wormhole", "l": -6.255, "theta": 1.2}, "dneg_wormhole", "pinhole",
-     '[-6.255, 1.2, "0 deg"] (l, theta, phi)'),
-])
+@pytest.mark.parametrize(
+    "old,spacetime,new_type,position",
+    [
+        (
+            {
+                "type": "kerr",
+                "r": 74.1,
+                "theta": "86.57 deg",
+                "phi": "0 deg",
+                "frame": "zamo",
+                "projection": "pinhole",
+                "fov": "40 deg",
+            },
+            "kerr",
+            "pinhole",
+            '[74.1, "86.57 deg", "0 deg"] (r, theta, phi)',
+        ),
+        (
+            {"type": "kerr", "r": 6.03, "projection": "equirectangular"},
+            "kerr",
+            "equirectangular",
+            '[6.03, "90 deg", "0 deg"] (r, theta, phi)',
+        ),
+        (
+            {"type": "wormhole", "l": -6.255, "theta": 1.2},
+            "dneg_wormhole",
+            "pinhole",
+            '[-6.255, 1.2, "0 deg"] (l, theta, phi)',
+        ),
+    ],
+)
 def test_old_camera_types_name_the_new_spelling(old, spacetime, new_type, position):
     error = _error(dict(_tree(spacetime), camera=old))
     assert error.key_path == "camera.type" and f'found "{old["type"]}"' in error.message
     assert f'camera type "{old["type"]}" is gone' in error.message
-    assert f'write type = "{new_type}" (its projection) and position = {position}' \
-        in error.message
+    assert f'write type = "{new_type}" (its projection) and position = {position}' in error.message
     # what the message says to write loads
-    fixed = {key: value for key, value in old.items()
-             if key not in ("r", "l", "theta", "phi", "projection")}
+    fixed = {
+        key: value
+        for key, value in old.items()
+        if key not in ("r", "l", "theta", "phi", "projection")
+    }
     fixed["type"] = new_type
-    fixed["position"] = [old.get("r", old.get("l")), old.get("theta", "90 deg"),
-                         old.get("phi", "0 deg")]
+    fixed["position"] = [
+        old.get("r", old.get("l")),
+        old.get("theta", "90 deg"),
+        old.get("phi", "0 deg"),
+    ]
     assert load(dict(_tree(spacetime), camera=fixed))
 
 
 def test_old_look_direction_and_spin_are_rewritten_in_the_message():
-    old = {"type": "kerr", "r": 20.0, "look_at": "direction", "look_direction": [0, 0, 1],
-           "spin": 0.9}
+    old = {
+        "type": "kerr",
+        "r": 20.0,
+        "look_at": "direction",
+        "look_direction": [0, 0, 1],
+        "spin": 0.9,
+    }
     error = _error(dict(_tree("kerr"), camera=old))
     assert "look_at = [0, 0, 1] (the direction)" in error.message
     assert "remove spin" in error.message
 
 
-@pytest.mark.parametrize("key,hint", [("r", "position = [r, theta, phi]"),
-                                      ("l", "position = [l, theta, phi]"),
-                                      ("projection", 'type = "pinhole" or "equirectangular"'),
-                                      ("look_direction", "look_at = [x, y, z]"),
-                                      ("spin", "takes the spin from [spacetime]")])
+@pytest.mark.parametrize(
+    "key,hint",
+    [
+        ("r", "position = [r, theta, phi]"),
+        ("l", "position = [l, theta, phi]"),
+        ("projection", 'type = "pinhole" or "equirectangular"'),
+        ("look_direction", "look_at = [x, y, z]"),
+        ("spin", "takes the spin from [spacetime]"),
+    ],
+)
 def test_old_keys_in_a_new_table_say_what_replaces_them(key, hint):
     error = _error(_tree("kerr", camera={key: 1.0}))
     assert error.key_path == f"camera.{key}" and hint in error.message
@@ -289,8 +358,10 @@ def test_old_keys_in_a_new_table_say_what_replaces_them(key, hint):
 
 def test_cli_exits_2_on_an_old_camera_type(tmp_path, capsys):
     scene = tmp_path / "old.toml"
-    scene.write_text('[spacetime]\ntype = "kerr"\nspin = 0.9\n\n[camera]\ntype = "kerr"\n'
-                     'r = 74.1\ntheta = "86.57 deg"\n')
+    scene.write_text(
+        '[spacetime]\ntype = "kerr"\nspin = 0.9\n\n[camera]\ntype = "kerr"\n'
+        'r = 74.1\ntheta = "86.57 deg"\n'
+    )
     assert main(["render", str(scene), "-o", str(tmp_path / "x.exr"), "-q"]) == 2
     err = capsys.readouterr().err
     assert "old.toml:6: camera.type:" in err
@@ -304,23 +375,26 @@ def test_thin_lens_in_curved_space_is_refused(spacetime):
     assert "thin_lens in curved spacetime is not supported yet; use pinhole" in error.message
 
 
-@pytest.mark.parametrize("spacetime,camera,key", [
-    ("minkowski", {"position": [0.0, "90 deg", 3.0]}, "camera.position[1]"),
-    ("kerr", {"position": ["20 deg", "90 deg", "0 deg"]}, "camera.position[0]"),
-    ("kerr", {"position": [20.0, "2 M", "0 deg"]}, "camera.position[1]"),
-    ("kerr", {"position": [20.0, "200 deg", "0 deg"]}, "camera.position[1]"),
-    ("kerr", {"position": [20.0, "90 degs", "0 deg"]}, "camera.position[1]"),
-    ("kerr", {"position": [20.0, "90 deg"]}, "camera.position"),
-    ("minkowski", {"frame": "circular-orbit"}, "camera.frame"),
-    ("ellis_wormhole", {"frame": "circular-orbit"}, "camera.frame"),
-    ("minkowski", {"speed": 0.5}, "camera.speed"),
-    ("minkowski", {"direction": [1.0, 0.0, 0.0]}, "camera.direction"),
-    ("minkowski", {"look_at": [0.0, -20.0, 0.0]}, "camera.look_at"),
-    ("minkowski", {"up": [0.0, 1.0, 0.0]}, "camera.up"),
-    ("kerr", {"look_at": [0.0, 0.0, 0.0]}, "camera.look_at"),
-    ("kerr", {"look_at": "centre"}, "camera.look_at"),
-    ("kerr", {"type": "equirectangular", "fov": "90 deg"}, "camera.fov"),
-])
+@pytest.mark.parametrize(
+    "spacetime,camera,key",
+    [
+        ("minkowski", {"position": [0.0, "90 deg", 3.0]}, "camera.position[1]"),
+        ("kerr", {"position": ["20 deg", "90 deg", "0 deg"]}, "camera.position[0]"),
+        ("kerr", {"position": [20.0, "2 M", "0 deg"]}, "camera.position[1]"),
+        ("kerr", {"position": [20.0, "200 deg", "0 deg"]}, "camera.position[1]"),
+        ("kerr", {"position": [20.0, "90 degs", "0 deg"]}, "camera.position[1]"),
+        ("kerr", {"position": [20.0, "90 deg"]}, "camera.position"),
+        ("minkowski", {"frame": "circular-orbit"}, "camera.frame"),
+        ("ellis_wormhole", {"frame": "circular-orbit"}, "camera.frame"),
+        ("minkowski", {"speed": 0.5}, "camera.speed"),
+        ("minkowski", {"direction": [1.0, 0.0, 0.0]}, "camera.direction"),
+        ("minkowski", {"look_at": [0.0, -20.0, 0.0]}, "camera.look_at"),
+        ("minkowski", {"up": [0.0, 1.0, 0.0]}, "camera.up"),
+        ("kerr", {"look_at": [0.0, 0.0, 0.0]}, "camera.look_at"),
+        ("kerr", {"look_at": "centre"}, "camera.look_at"),
+        ("kerr", {"type": "equirectangular", "fov": "90 deg"}, "camera.fov"),
+    ],
+)
 def test_camera_keys_that_do_not_fit_the_spacetime_are_refused(spacetime, camera, key):
     assert _error(_tree(spacetime, camera=camera)).key_path == key
 
@@ -329,8 +403,7 @@ def test_wormhole_cameras_move_in_the_static_frame_and_zamo_is_the_same_observer
     moving = load(_tree("dneg_wormhole", camera={"speed": 0.5, "direction": [-1, 0, 0]}))
     assert moving.camera.speed == 0.5
     np.testing.assert_array_equal(moving.camera.direction, [-1.0, 0.0, 0.0])
-    assert load(_tree("ellis_wormhole", camera={"frame": "zamo", "speed": 0.3})).camera.speed \
-        == 0.3
+    assert load(_tree("ellis_wormhole", camera={"frame": "zamo", "speed": 0.3})).camera.speed == 0.3
 
 
 def test_look_at_a_direction_on_the_camera_legs():
@@ -341,6 +414,7 @@ def test_look_at_a_direction_on_the_camera_legs():
 
 # --- rule 2: where the black-hole camera may be ----------------------------------------------
 
+
 def _at(r, theta="90 deg"):
     return {"position": [r, theta, "0 deg"]}
 
@@ -348,8 +422,9 @@ def _at(r, theta="90 deg"):
 def test_camera_inside_the_horizon_gives_r_plus():
     error = _error(_tree("kerr", camera=_at(1.2)))
     assert error.key_path == "camera.position"
-    assert "r > r_+ = 1.43589 M" in error.message and 'found [1.2, "90 deg", "0 deg"]' \
-        in error.message
+    assert (
+        "r > r_+ = 1.43589 M" in error.message and 'found [1.2, "90 deg", "0 deg"]' in error.message
+    )
     assert "inside the horizon" in error.message and "place it at r > 1.43589 M" in error.message
     assert _error(_tree("schwarzschild", camera=_at(2.0))).key_path == "camera.position"
     assert load(_tree("kerr", camera=_at(1.5))).camera.r == 1.5  # zamo between r_+ and r_E
@@ -388,10 +463,13 @@ def test_camera_spin_is_no_camera_key():
     assert error.key_path == "camera.spin" and "remove camera.spin" in error.message
 
 
-@pytest.mark.parametrize("camera,key", [
-    ({"frame": "static", "speed": 0.3}, "speed"),
-    ({"frame": "circular-orbit", "direction": [1.0, 0.0, 0.0]}, "direction"),
-])
+@pytest.mark.parametrize(
+    "camera,key",
+    [
+        ({"frame": "static", "speed": 0.3}, "speed"),
+        ({"frame": "circular-orbit", "direction": [1.0, 0.0, 0.0]}, "direction"),
+    ],
+)
 def test_camera_keys_that_the_camera_ignores_are_refused(camera, key):
     error = _error(_tree("kerr", camera=camera))
     assert error.key_path == f"camera.{key}" and "would be ignored" in error.message
@@ -404,6 +482,7 @@ def test_camera_keys_that_the_camera_ignores_are_refused(camera, key):
 
 # --- rule 3: shapes in curved space --------------------------------------------------------
 
+
 def _ball(center, radius=1.0, **more):
     return {"type": "_t_rules_ball", "center": center, "radius": radius, **more}
 
@@ -415,10 +494,15 @@ def test_shape_outside_two_m_loads():
 
 
 @pytest.mark.parametrize("spacetime", BLACK_HOLES)
-@pytest.mark.parametrize("center,radius,reach", [([0.0, 2.5, 0.0], 1.0, "1.5"),  # straddles
-                                                 ([0.0, 0.0, 0.5], 0.5, "0"),  # inside
-                                                 ([0.0, 0.0, 0.0], 1.5, "1.5"),  # shell, small
-                                                 ([3.0, 0.0, 0.0], 1.0, "2")])  # touches
+@pytest.mark.parametrize(
+    "center,radius,reach",
+    [
+        ([0.0, 2.5, 0.0], 1.0, "1.5"),  # straddles
+        ([0.0, 0.0, 0.5], 0.5, "0"),  # inside
+        ([0.0, 0.0, 0.0], 1.5, "1.5"),  # shell, small
+        ([3.0, 0.0, 0.0], 1.0, "2"),
+    ],
+)  # touches
 def test_shape_reaching_two_m_names_its_index_and_reach(spacetime, center, radius, reach):
     shapes = [_ball([0.0, 12.0, 0.0]), _ball(center, radius)]
     error = _error(_tree(spacetime, shapes=shapes))
@@ -435,8 +519,7 @@ def test_shell_around_the_hole_with_its_surface_outside_two_m_loads():
     error = _error(_tree("kerr", shapes=[{"type": "_t_rules_orb", "radius": 8.0}]))
     assert error.key_path == "shapes[0]" and "reaches r = 0 M" in error.message
     if _real_shapes_have_bounding_spheres():
-        shell = {"type": "sphere", "center": [0.0, 0.0, 0.0], "radius": 8.0,
-                 "flip_normals": True}
+        shell = {"type": "sphere", "center": [0.0, 0.0, 0.0], "radius": 8.0, "flip_normals": True}
         assert load(_tree("schwarzschild", shapes=[shell])).objects
 
 
@@ -473,6 +556,7 @@ def test_shapes_in_curved_space_need_the_jax_backend():
 
 # --- rule 4: disks -------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("spacetime", ("minkowski",) + WORMHOLES)
 def test_disk_without_a_black_hole_is_refused(spacetime):
     error = _error(_tree(spacetime, **SECTIONS["disk"]))
@@ -481,13 +565,20 @@ def test_disk_without_a_black_hole_is_refused(spacetime):
 
 # --- rule 5: [render] keys the spacetime's renderer never reads ------------------------------
 
-@pytest.mark.parametrize("spacetime,key,value", [
-    ("minkowski", "beams", False), ("minkowski", "escape_radius", 50.0),
-    ("minkowski", "beam_radius_pixels", 1.0), ("minkowski", "max_crossings", 1),
-    ("minkowski", "wormhole_fast_path", False), ("kerr", "wormhole_fast_path", False),
-    ("ellis_wormhole", "bounce_channels", True),
-    ("dneg_wormhole", "max_crossings", 1),
-])
+
+@pytest.mark.parametrize(
+    "spacetime,key,value",
+    [
+        ("minkowski", "beams", False),
+        ("minkowski", "escape_radius", 50.0),
+        ("minkowski", "beam_radius_pixels", 1.0),
+        ("minkowski", "max_crossings", 1),
+        ("minkowski", "wormhole_fast_path", False),
+        ("kerr", "wormhole_fast_path", False),
+        ("ellis_wormhole", "bounce_channels", True),
+        ("dneg_wormhole", "max_crossings", 1),
+    ],
+)
 def test_render_keys_the_renderer_ignores_are_refused(spacetime, key, value):
     tree = _tree(spacetime)
     tree["render"][key] = value
@@ -495,12 +586,20 @@ def test_render_keys_the_renderer_ignores_are_refused(spacetime, key, value):
     assert error.key_path == f"render.{key}" and f"remove render.{key}" in error.message
 
 
-@pytest.mark.parametrize("spacetime,key,value", [
-    ("minkowski", "bounce_channels", True), ("minkowski", "backend", "torch"),
-    ("kerr", "bounce_channels", True), ("kerr", "max_depth", 2),
-    ("kerr", "max_crossings", 1), ("kerr", "beams", False), ("kerr", "escape_radius", 50.0),
-    ("dneg_wormhole", "wormhole_fast_path", False), ("ellis_wormhole", "beams", False),
-])
+@pytest.mark.parametrize(
+    "spacetime,key,value",
+    [
+        ("minkowski", "bounce_channels", True),
+        ("minkowski", "backend", "torch"),
+        ("kerr", "bounce_channels", True),
+        ("kerr", "max_depth", 2),
+        ("kerr", "max_crossings", 1),
+        ("kerr", "beams", False),
+        ("kerr", "escape_radius", 50.0),
+        ("dneg_wormhole", "wormhole_fast_path", False),
+        ("ellis_wormhole", "beams", False),
+    ],
+)
 def test_render_keys_the_renderer_reads_load(spacetime, key, value):
     tree = _tree(spacetime)
     tree["render"][key] = value

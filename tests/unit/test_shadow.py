@@ -16,8 +16,13 @@ RAYS = TraceSettings(beams=False)
 
 def _rays(x, p):
     n = x.shape[0]
-    return Beams(x_up=jnp.asarray(x), p_down=jnp.asarray(p), dx_up=jnp.zeros((n, 2, 4)),
-                 dp_down=jnp.zeros((n, 2, 4)), pixel_radius=jnp.zeros(n))
+    return Beams(
+        x_up=jnp.asarray(x),
+        p_down=jnp.asarray(p),
+        dx_up=jnp.zeros((n, 2, 4)),
+        dp_down=jnp.zeros((n, 2, 4)),
+        pixel_radius=jnp.zeros(n),
+    )
 
 
 def _multisect(captured, lo, hi, lo_value, tol, points=3):
@@ -42,8 +47,7 @@ def test_synge_shadow_static_camera():
     # Synge: sin psi = (3 sqrt 3 / r) sqrt(1 - 2 / r), psi > 90 deg inside r = 3
     expected = np.degrees(np.arcsin(3 * np.sqrt(3) / r_c * np.sqrt(1 - 2 / r_c)))
     # validation/data/synge_shadow.csv (a DNGR reimplementation, 1e-6 deg)
-    np.testing.assert_allclose(expected[:4], [66.716268, 44.786210, 27.694561, 9.632732],
-                               atol=1e-6)
+    np.testing.assert_allclose(expected[:4], [66.716268, 44.786210, 27.694561, 9.632732], atol=1e-6)
     stops = Stops(r_escape=1e4)
 
     def captured(psi_deg):
@@ -87,11 +91,21 @@ def _bardeen_alpha_extremes(a, theta_o):
 
 
 def test_bardeen_critical_curve_kerr():
-    cases = [(0.5, np.pi / 2), (0.9, np.pi / 2), (0.999, np.pi / 2), (0.5, np.pi / 3),
-             (0.9, np.pi / 3), (0.999, np.pi / 3)]
-    published = {(0.5, 90): (-4.09622, 6.13816), (0.9, 90): (-2.84439, 6.83224),
-                 (0.999, 90): (-2.07813, 6.99824), (0.999, 60): (-2.38179, 6.72828),
-                 (0.5, 60): (-4.23100, 6.00377)}
+    cases = [
+        (0.5, np.pi / 2),
+        (0.9, np.pi / 2),
+        (0.999, np.pi / 2),
+        (0.5, np.pi / 3),
+        (0.9, np.pi / 3),
+        (0.999, np.pi / 3),
+    ]
+    published = {
+        (0.5, 90): (-4.09622, 6.13816),
+        (0.9, 90): (-2.84439, 6.83224),
+        (0.999, 90): (-2.07813, 6.99824),
+        (0.999, 60): (-2.38179, 6.72828),
+        (0.5, 60): (-4.23100, 6.00377),
+    }
     expected = []
     for a, th in cases:
         lo, hi = _bardeen_alpha_extremes(a, th)
@@ -131,7 +145,8 @@ def test_bardeen_critical_curve_kerr():
     hi = expected + np.where(np.arange(12) % 2 == 0, 0.05, -0.05)
     # lo is outside the curve (sky), hi inside (horizon), for both extremes
     assert not np.any(captured_for(lo, spins)) and np.all(captured_for(hi, spins))
-    alpha = _multisect(lambda xs: captured_for(xs, spins), lo, hi, np.zeros(12, bool),
-                       tol=2e-5, points=1)
+    alpha = _multisect(
+        lambda xs: captured_for(xs, spins), lo, hi, np.zeros(12, bool), tol=2e-5, points=1
+    )
     # 1e-4 M (the brief's tolerance; bisection resolution 1e-5)
     np.testing.assert_allclose(alpha, expected, rtol=0, atol=1e-4)

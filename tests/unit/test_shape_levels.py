@@ -38,15 +38,22 @@ from scenes.shapes._affine import as_matrix, min_singular_value
 
 # rotation + non-uniform scale + translation: a cuboid with half-sizes 0.5, 1.5, 0.8 along
 # the columns of its linear part
-GENERIC = build_transform([{"translate": [0.1, 0.2, -0.3]},
-                           {"rotate": {"axis": [1, 2, 3], "angle": 0.6}},
-                           {"scale": [0.5, 1.5, 0.8]}])
+GENERIC = build_transform(
+    [
+        {"translate": [0.1, 0.2, -0.3]},
+        {"rotate": {"axis": [1, 2, 3], "angle": 0.6}},
+        {"scale": [0.5, 1.5, 0.8]},
+    ]
+)
 # the same with a shear between the rotation and the scale: a box with oblique faces
-SHEARED = build_transform([{"translate": [-0.2, 0.1, 0.4]},
-                           {"rotate": {"axis": [-1, 0.5, 2], "angle": 1.1}},
-                           {"matrix": [[1, 0.6, 0, 0], [0, 1, -0.4, 0], [0, 0, 1, 0],
-                                       [0, 0, 0, 1]]},
-                           {"scale": [0.7, 0.4, 1.2]}])
+SHEARED = build_transform(
+    [
+        {"translate": [-0.2, 0.1, 0.4]},
+        {"rotate": {"axis": [-1, 0.5, 2], "angle": 1.1}},
+        {"matrix": [[1, 0.6, 0, 0], [0, 1, -0.4, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},
+        {"scale": [0.7, 0.4, 1.2]},
+    ]
+)
 SHAPES = {
     "sphere": Sphere(center=(0.3, -0.2, 0.5), radius=0.7),
     "rectangle": Rectangle(to_world=GENERIC),
@@ -61,8 +68,13 @@ CLOSED = ("sphere", "box", "sheared_box")
 # sphere's and the rectangle's are exact (1), the in-plane singular values of GENERIC are 0.5
 # and 1.5 (disk: 1/3), a cuboid's corner gives 1/sqrt(3), the sheared box's sharpest edge
 # less; 0.9 of each for the sample spacing
-MIN_RATIO = {"sphere": 0.9, "rectangle": 0.9, "box": 0.9 / math.sqrt(3.0),
-             "sheared_box": 0.2, "disk": 0.9 / 3.0}
+MIN_RATIO = {
+    "sphere": 0.9,
+    "rectangle": 0.9,
+    "box": 0.9 / math.sqrt(3.0),
+    "sheared_box": 0.2,
+    "disk": 0.9 / 3.0,
+}
 
 N = 512  # rays and query points per set
 SAMPLES = 40000  # surface samples for the reference distance: spacing ~0.5% of the size
@@ -75,8 +87,14 @@ def unit(v):
 
 def _interface(shape, x):
     at = shape.surface_at(x)
-    return dict(level=shape.level(x), where=shape.level_where(x),
-                bound=shape.distance_bound(x), t=at.t, normal=at.normal, uv=at.uv)
+    return dict(
+        level=shape.level(x),
+        where=shape.level_where(x),
+        bound=shape.distance_bound(x),
+        t=at.t,
+        normal=at.normal,
+        uv=at.uv,
+    )
 
 
 @jax.jit
@@ -92,9 +110,11 @@ def _probe(shape, inputs):
     samples, normals, _ = shape.sample_area(inputs["u"])
     n = inputs["jitter"].shape[0]
     targets = samples[:n] + size * inputs["jitter"]
-    origins = jnp.where(inputs["inside"][:, None],
-                        jnp.broadcast_to(center, targets.shape) + size * inputs["offset"],
-                        targets + size * inputs["offset"])
+    origins = jnp.where(
+        inputs["inside"][:, None],
+        jnp.broadcast_to(center, targets.shape) + size * inputs["offset"],
+        targets + size * inputs["offset"],
+    )
     directions = targets - origins
     directions = directions / jnp.linalg.norm(directions, axis=-1, keepdims=True)
     # random points in the cube of side 3 R about the centre, then the special points
@@ -106,11 +126,15 @@ def _probe(shape, inputs):
         s = dataclasses.replace(shape, flip_normals=flip)
         hit = s.intersect(origins, directions, 0.0)
         t = jnp.where(jnp.isfinite(hit.t), hit.t, 0.0)
-        sets = dict(at_hit=origins + t[:, None] * directions,
-                    before=origins + (t - STEP * size)[:, None] * directions,
-                    after=origins + (t + STEP * size)[:, None] * directions,
-                    origins=origins, points=points, near=near,
-                    above=samples[:N] + inputs["height"][:, None] * normals[:N])
+        sets = dict(
+            at_hit=origins + t[:, None] * directions,
+            before=origins + (t - STEP * size)[:, None] * directions,
+            after=origins + (t + STEP * size)[:, None] * directions,
+            origins=origins,
+            points=points,
+            near=near,
+            above=samples[:N] + inputs["height"][:, None] * normals[:N],
+        )
         # evaluated as a (2, K / 2) batch: a batch of two axes is the general case
         x = jnp.concatenate(list(sets.values()))
         x = jnp.reshape(x, (2, x.shape[0] // 2, 3))
@@ -121,15 +145,18 @@ def _probe(shape, inputs):
             values = _interface(s, x)
         values = {k: jnp.reshape(v, (-1,) + v.shape[2:]) for k, v in values.items()}
         ends = np.cumsum([len(p) for p in sets.values()])
-        results = {name: {k: v[end - len(p): end] for k, v in values.items()}
-                   for (name, p), end in zip(sets.items(), ends)}
+        results = {
+            name: {k: v[end - len(p) : end] for k, v in values.items()}
+            for (name, p), end in zip(sets.items(), ends)
+        }
         results["hit"] = dict(t=hit.t, normal=hit.normal, uv=hit.uv)
         if not flip:  # single points, mapped
             results["vmapped_level"] = jax.vmap(s.level)(sets["points"])
         by_flip.append(results)
     # ["flip"][f]: the results with flip_normals = f
-    return dict(center=center, radius=radius, samples=samples, points=points, near=near,
-                flip=tuple(by_flip))
+    return dict(
+        center=center, radius=radius, samples=samples, points=points, near=near, flip=tuple(by_flip)
+    )
 
 
 def special_points(name, shape):
@@ -138,19 +165,32 @@ def special_points(name, shape):
     if name == "rectangle":
         # object points: inside, 1e-12 past an edge (counts: the 1e-9 tolerance), 1e-6 past
         # (does not), outside; then points in the plane 1.5 to 3 radii out (outside the square)
-        p = [[0.3, -0.9, 0], [1 - 1e-12, 0, 0], [1 + 1e-12, 0.5, 0], [1 + 1e-6, 0, 0],
-             [0, -1.01, 0], [2, 2, 0]]
+        p = [
+            [0.3, -0.9, 0],
+            [1 - 1e-12, 0, 0],
+            [1 + 1e-12, 0.5, 0],
+            [1 + 1e-6, 0, 0],
+            [0, -1.01, 0],
+            [2, 2, 0],
+        ]
     elif name == "disk":  # radius 1, hole 0.4: the same about both rims
         r = np.array([0.7, 1 + 1e-12, 1 + 1e-6, 0.4 - 1e-12, 0.4 - 1e-6, 0.0])
         p = np.stack([r * np.cos(1.0), r * np.sin(1.0), 0 * r], axis=-1)
     elif name == "sphere":
-        return np.asarray(shape.center) + np.array([[0, 0, 0], [0.7, 0, 0], [0, 2.0, 0],
-                                                    [0, 0, -0.35]])
+        return np.asarray(shape.center) + np.array(
+            [[0, 0, 0], [0.7, 0, 0], [0, 2.0, 0], [0, 0, -0.35]]
+        )
     elif name == "box":  # along the cuboid's axes: inside, on two faces, outside a face
         axes = m / np.linalg.norm(m, axis=0)
-        return t + np.array([0 * axes[:, 0], 0.2 * axes[:, 0],
-                             0.5 * axes[:, 0] + 0.3 * axes[:, 1], 0.75 * axes[:, 0],
-                             1.5 * axes[:, 1] + 0.1 * axes[:, 2]])
+        return t + np.array(
+            [
+                0 * axes[:, 0],
+                0.2 * axes[:, 0],
+                0.5 * axes[:, 0] + 0.3 * axes[:, 1],
+                0.75 * axes[:, 0],
+                1.5 * axes[:, 1] + 0.1 * axes[:, 2],
+            ]
+        )
     else:
         return np.zeros((0, 3))
     rng = np.random.default_rng(8)
@@ -196,6 +236,7 @@ def hits_of(out):
 
 # ------------------------------------------------------------------------------------ hits
 
+
 @pytest.mark.parametrize("name", list(SHAPES))
 def test_hits_are_zeros_of_level_with_intersects_normal_and_uv(name):
     out = probe(name)
@@ -211,8 +252,9 @@ def test_hits_are_zeros_of_level_with_intersects_normal_and_uv(name):
     np.testing.assert_allclose(at["bound"][ok], 0.0, rtol=0, atol=1e-9 * r)
     # flip_normals turns the normal over and changes nothing else
     plain, flipped = out["flip"]
-    np.testing.assert_allclose(flipped["hit"]["normal"][ok], -plain["hit"]["normal"][ok],
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        flipped["hit"]["normal"][ok], -plain["hit"]["normal"][ok], rtol=0, atol=1e-15
+    )
     for key in ("level", "uv"):
         np.testing.assert_array_equal(flipped["at_hit"][key], plain["at_hit"][key])
 
@@ -234,6 +276,7 @@ def test_level_changes_sign_across_a_hit(name):
 
 # ------------------------------------------------------------------------------ conventions
 
+
 @pytest.mark.parametrize("name", ["rectangle", "disk"])
 def test_open_shapes_level_is_signed_world_distance_along_the_unflipped_normal(name):
     out = probe(name)
@@ -254,16 +297,19 @@ def test_plane_level_is_signed_world_distance_along_the_unflipped_normal():
     h = (out["points"] - plane.point) @ n
     np.testing.assert_allclose(plain["level"], h, rtol=0, atol=1e-14)
     np.testing.assert_array_equal(flipped["level"], plain["level"])
-    np.testing.assert_allclose(plain["normal"], np.broadcast_to(n, plain["normal"].shape),
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        plain["normal"], np.broadcast_to(n, plain["normal"].shape), rtol=0, atol=1e-15
+    )
     np.testing.assert_allclose(flipped["normal"], -plain["normal"], rtol=0, atol=1e-15)
     # no samples on an infinite plane: the distance is the closed form
     np.testing.assert_allclose(plain["bound"], np.abs(h), rtol=0, atol=1e-14)
 
 
 def test_level_where_marks_the_extent_of_bounded_open_shapes():
-    for name, expected in [("rectangle", [True, True, True, False, False, False]),
-                           ("disk", [True, True, False, True, False, False])]:
+    for name, expected in [
+        ("rectangle", [True, True, True, False, False, False]),
+        ("disk", [True, True, False, True, False, False]),
+    ]:
         out = probe(name)
         where = out["flip"][False]["points"]["where"][out["special"]]
         np.testing.assert_array_equal(where[:6], expected)
@@ -275,17 +321,20 @@ def test_level_where_marks_the_extent_of_bounded_open_shapes():
 def test_closed_shapes_level_sign_and_scale():
     out = probe("sphere")
     points = out["flip"][False]["points"]
-    np.testing.assert_allclose(points["level"][out["special"]], [-0.7, 0.0, 1.3, -0.35],
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        points["level"][out["special"]], [-0.7, 0.0, 1.3, -0.35], rtol=0, atol=1e-15
+    )
     assert np.all(np.isfinite(points["normal"]))  # the centre too
     out = probe("box")
     points = out["flip"][False]["points"]
     # inside: minus the distance to the nearest face (0.5 at the centre); outside: the face
     # distance; the distance bound is exact at all these points
-    np.testing.assert_allclose(points["level"][out["special"]], [-0.5, -0.3, 0.0, 0.25, 0.0],
-                               rtol=0, atol=1e-14)
-    np.testing.assert_allclose(points["bound"][out["special"]], [0.5, 0.3, 0.0, 0.25, 0.0],
-                               rtol=0, atol=1e-14)
+    np.testing.assert_allclose(
+        points["level"][out["special"]], [-0.5, -0.3, 0.0, 0.25, 0.0], rtol=0, atol=1e-14
+    )
+    np.testing.assert_allclose(
+        points["bound"][out["special"]], [0.5, 0.3, 0.0, 0.25, 0.0], rtol=0, atol=1e-14
+    )
 
 
 @pytest.mark.parametrize("name", list(SHAPES))
@@ -295,17 +344,24 @@ def test_batched_shapes_and_dtypes(name):
     for batch in [(), (7,), (2, 3), (1, 2, 3)]:
         x = jax.ShapeDtypeStruct(batch + (3,), jnp.float64)
         got = jax.eval_shape(_interface, SHAPES[name], x)
-        for key, tail, dtype in [("level", (), jnp.float64), ("bound", (), jnp.float64),
-                                 ("where", (), jnp.bool_), ("t", (), jnp.float64),
-                                 ("normal", (3,), jnp.float64), ("uv", (2,), jnp.float64)]:
+        for key, tail, dtype in [
+            ("level", (), jnp.float64),
+            ("bound", (), jnp.float64),
+            ("where", (), jnp.bool_),
+            ("t", (), jnp.float64),
+            ("normal", (3,), jnp.float64),
+            ("uv", (2,), jnp.float64),
+        ]:
             assert got[key].shape == batch + tail and got[key].dtype == dtype
     # single points (under vmap) give the same values as the batch
     results = probe(name)["flip"][False]
-    np.testing.assert_allclose(results["vmapped_level"], results["points"]["level"], rtol=0,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        results["vmapped_level"], results["points"]["level"], rtol=0, atol=1e-15
+    )
 
 
 # -------------------------------------------------------------------------- distance bound
+
 
 def test_min_singular_value_closed_form():
     sigma = jax.jit(lambda m: min_singular_value(as_matrix(m)))
@@ -335,12 +391,12 @@ def test_distance_bound_never_exceeds_the_distance(name):
     assert np.all(bound[far] >= MIN_RATIO[name] * sampled[far])
     if name in ("rectangle", "disk"):  # in the plane, off the shape: level 0, distance not
         in_plane = np.arange(len(x))[out["special"]][6:]
-        np.testing.assert_allclose(results["points"]["level"][in_plane], 0.0, rtol=0,
-                                   atol=1e-14)
+        np.testing.assert_allclose(results["points"]["level"][in_plane], 0.0, rtol=0, atol=1e-14)
         assert np.all(bound[in_plane] >= MIN_RATIO[name] * sampled[in_plane])
 
 
 # ------------------------------------------------------------------------- bounding sphere
+
 
 @pytest.mark.parametrize("name", BOUNDED)
 def test_bounding_sphere_contains_the_shape_and_is_not_loose(name):
@@ -367,6 +423,7 @@ def test_plane_bounding_sphere_is_unbounded():
 
 # -------------------------------------------------------------------------------- defaults
 
+
 class _Minimal(AbstractShape):
     """A plugin shape that implements only the abstract methods."""
 
@@ -380,10 +437,19 @@ class _Minimal(AbstractShape):
         return 1.0
 
 
-@pytest.mark.parametrize("method, args", [
-    ("bounding_sphere", ()), ("level", (jnp.zeros(3),)), ("level_where", (jnp.zeros(3),)),
-    ("distance_bound", (jnp.zeros(3),)), ("surface_at", (jnp.zeros(3),))])
+@pytest.mark.parametrize(
+    "method, args",
+    [
+        ("bounding_sphere", ()),
+        ("level", (jnp.zeros(3),)),
+        ("level_where", (jnp.zeros(3),)),
+        ("distance_bound", (jnp.zeros(3),)),
+        ("surface_at", (jnp.zeros(3),)),
+    ],
+)
 def test_defaults_refuse_with_type_error(method, args):
-    with pytest.raises(TypeError, match="shape _Minimal has no level function: it cannot be "
-                                        "placed in a curved spacetime"):
+    with pytest.raises(
+        TypeError,
+        match="shape _Minimal has no level function: it cannot be placed in a curved spacetime",
+    ):
         getattr(_Minimal(), method)(*args)

@@ -22,15 +22,27 @@ from scenes.shapes import Box, Disk, Plane, Rectangle, Sphere
 
 DEG = math.pi / 180.0
 
-LIGHT = build_transform([{"translate": [0, 0.99, 0.01]},
-                         {"rotate": {"axis": [1, 0, 0], "angle": 90 * DEG}},
-                         {"scale": [0.23, 0.19, 0.19]}])
-GENERIC = build_transform([{"translate": [0.1, 0.2, -0.3]},
-                           {"rotate": {"axis": [1, 2, 3], "angle": 0.6}},
-                           {"scale": [0.5, 1.5, 0.8]}])
-LARGE_BOX = build_transform([{"translate": [-0.33, -0.4, -0.28]},
-                             {"rotate": {"axis": [0, 1, 0], "angle": 18.25 * DEG}},
-                             {"scale": [0.3, 0.61, 0.3]}])
+LIGHT = build_transform(
+    [
+        {"translate": [0, 0.99, 0.01]},
+        {"rotate": {"axis": [1, 0, 0], "angle": 90 * DEG}},
+        {"scale": [0.23, 0.19, 0.19]},
+    ]
+)
+GENERIC = build_transform(
+    [
+        {"translate": [0.1, 0.2, -0.3]},
+        {"rotate": {"axis": [1, 2, 3], "angle": 0.6}},
+        {"scale": [0.5, 1.5, 0.8]},
+    ]
+)
+LARGE_BOX = build_transform(
+    [
+        {"translate": [-0.33, -0.4, -0.28]},
+        {"rotate": {"axis": [0, 1, 0], "angle": 18.25 * DEG}},
+        {"scale": [0.3, 0.61, 0.3]},
+    ]
+)
 
 # one instance per shape with a non-trivial placement, and a viewpoint on the front side of it
 SHAPES = {
@@ -48,14 +60,16 @@ for _name in ("rectangle", "disk"):
 
 
 # jit once per shape class and batch shape: eager dispatch of every primitive is far slower
-_intersect = jax.jit(lambda shape, origin, direction, t_min: shape.intersect(origin, direction,
-                                                                             t_min))
+_intersect = jax.jit(
+    lambda shape, origin, direction, t_min: shape.intersect(origin, direction, t_min)
+)
 _sample_area = jax.jit(lambda shape, u: shape.sample_area(u))
 
 
 def hit(shape, origin, direction, t_min=0.0):
-    h = _intersect(shape, jnp.asarray(origin, float), jnp.asarray(direction, float),
-                   jnp.asarray(t_min, float))
+    h = _intersect(
+        shape, jnp.asarray(origin, float), jnp.asarray(direction, float), jnp.asarray(t_min, float)
+    )
     return np.asarray(h.t), np.asarray(h.normal), np.asarray(h.uv)
 
 
@@ -74,6 +88,7 @@ def random_directions(rng, n):
 
 # ---------------------------------------------------------------- closed-form intersections
 
+
 def test_sphere_hits_closed_form():
     s = Sphere(center=(1.0, 2.0, 3.0), radius=2.0)
     origins = [[1, 2, -5], [1, 2, 3], [1, 2, 3], [1, 3, 3], [4, 2, -5], [1, 2, -5]]
@@ -81,8 +96,9 @@ def test_sphere_hits_closed_form():
     t, n, uv = hit(s, origins, dirs)
     # outside: 8 - 2; from the centre: r; off-centre inside: sqrt(r^2 - 1); miss; behind
     np.testing.assert_allclose(t, [6, 2, 2, math.sqrt(3), np.inf, np.inf], rtol=1e-14)
-    np.testing.assert_allclose(n[:4], [[0, 0, -1], [0, 0, 1], [-1, 0, 0],
-                                       [0, 0.5, math.sqrt(3) / 2]], atol=1e-14)
+    np.testing.assert_allclose(
+        n[:4], [[0, 0, -1], [0, 0, 1], [-1, 0, 0], [0, 0.5, math.sqrt(3) / 2]], atol=1e-14
+    )
     # uv = (phi / 2 pi, theta / pi): -x is phi = pi, theta = pi/2; -z is theta = pi
     np.testing.assert_allclose(uv[2], [0.5, 0.5], atol=1e-14)
     np.testing.assert_allclose(uv[0, 1], 1.0, atol=1e-14)
@@ -90,8 +106,9 @@ def test_sphere_hits_closed_form():
     t, n, _ = hit(s, [1, 2, -5], [0, 0, 1], t_min=7.0)
     np.testing.assert_allclose(t, 10.0, rtol=1e-14)
     np.testing.assert_allclose(n, [0, 0, 1], atol=1e-14)
-    t, n, _ = hit(Sphere(center=(1.0, 2.0, 3.0), radius=2.0, flip_normals=True),
-                  [1, 2, -5], [0, 0, 1])
+    t, n, _ = hit(
+        Sphere(center=(1.0, 2.0, 3.0), radius=2.0, flip_normals=True), [1, 2, -5], [0, 0, 1]
+    )
     np.testing.assert_allclose(n, [0, 0, 1], atol=1e-14)
 
 
@@ -113,15 +130,22 @@ def test_sphere_small_and_far_is_precise():
 def test_rectangle_hits_closed_form():
     # mitsuba's cornell light: the plane y = 0.99, |x| <= 0.23, |z - 0.01| <= 0.19, normal -y
     r = Rectangle(to_world=LIGHT)
-    origins = [[0.1, 0, 0.1], [0.1, 2, 0.1], [0.3, 0, 0.1], [0, 0.99, 0], [0, 0.5, 0],
-               [0.1, 0, 0.1]]
+    origins = [
+        [0.1, 0, 0.1],
+        [0.1, 2, 0.1],
+        [0.3, 0, 0.1],
+        [0, 0.99, 0],
+        [0, 0.5, 0],
+        [0.1, 0, 0.1],
+    ]
     dirs = [[0, 1, 0], [0, -1, 0], [0, 1, 0], [1, 0, 0], [0, 0, 1], [0, -1, 0]]
     t, n, uv = hit(r, origins, dirs)
     # from below, from above (two-sided), outside in x, in-plane parallel, parallel, behind
     np.testing.assert_allclose(t, [0.99, 1.01, np.inf, np.inf, np.inf, np.inf], rtol=1e-14)
     np.testing.assert_allclose(n[:2], [[0, -1, 0], [0, -1, 0]], atol=1e-14)
-    np.testing.assert_allclose(uv[0], [(0.1 / 0.23 + 1) / 2, ((0.1 - 0.01) / 0.19 + 1) / 2],
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        uv[0], [(0.1 / 0.23 + 1) / 2, ((0.1 - 0.01) / 0.19 + 1) / 2], atol=1e-14
+    )
     assert hit(r, [0.1, 0, 0.1], [0, 1, 0], t_min=0.995)[0] == np.inf
     assert np.isfinite(hit(r, [0.1, 0, 0.1], [0, 1, 0], t_min=0.985)[0])
     flipped = Rectangle(to_world=LIGHT, flip_normals=True)
@@ -135,8 +159,7 @@ def test_box_hits_closed_form():
     dirs = [[1, 0, 0], [0, 1, 0], unit([0, 3, 0.5]), [1, 0, 0], [1, 0, 0], [1, 0, 0]]
     t, n, uv = hit(b, origins, dirs)
     # outside; inside (exit face); inside towards an edge; misses (one parallel); behind
-    np.testing.assert_allclose(t, [4, 3, math.hypot(3, 0.5), np.inf, np.inf, np.inf],
-                               rtol=1e-14)
+    np.testing.assert_allclose(t, [4, 3, math.hypot(3, 0.5), np.inf, np.inf, np.inf], rtol=1e-14)
     np.testing.assert_allclose(n[:2], [[-1, 0, 0], [0, 1, 0]], atol=1e-14)
     np.testing.assert_allclose(uv[0], [0.5, 0.5], atol=1e-14)  # centre of the -x face
     t, n, _ = hit(b, [-5, 0, 0], [1, 0, 0], t_min=5.0)  # past the entry: the exit at x = 3
@@ -152,8 +175,11 @@ def test_box_hits_closed_form():
     np.testing.assert_allclose(n, unit([-1, 1, 0]), atol=1e-14)
     # a shear x_w = x_o + y_o maps the face x_o = 1 to the plane x - y = 1: the normal is the
     # inverse transpose (1, -1, 0)/sqrt 2, not A e_x = (1, 0, 0)
-    sheared = Box(to_world=build_transform([{"matrix": [[1, 1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0],
-                                                        [0, 0, 0, 1]]}]))
+    sheared = Box(
+        to_world=build_transform(
+            [{"matrix": [[1, 1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}]
+        )
+    )
     t, n, _ = hit(sheared, [5, 0, 0], [-1, 0, 0])
     np.testing.assert_allclose(t, 4.0, rtol=1e-14)
     np.testing.assert_allclose(n, unit([1, -1, 0]), atol=1e-14)
@@ -161,8 +187,7 @@ def test_box_hits_closed_form():
 
 def test_disk_hits_closed_form():
     # annulus 0.5 <= r <= 1 scaled by 2 in the plane z = 1: world radii 1 .. 2
-    d = Disk(inner_radius=0.5, to_world=build_transform([{"translate": [0, 0, 1]},
-                                                          {"scale": 2}]))
+    d = Disk(inner_radius=0.5, to_world=build_transform([{"translate": [0, 0, 1]}, {"scale": 2}]))
     origins = [[1.5, 0, -1], [0, 1.5, 3], [0.5, 0, -1], [2.1, 0, -1], [0, 0, 1]]
     dirs = [[0, 0, 1], [0, 0, -1], [0, 0, 1], [0, 0, 1], [1, 0, 0]]
     t, n, uv = hit(d, origins, dirs)
@@ -191,11 +216,16 @@ def test_plane_hits_closed_form():
 
 # ---------------------------------------------------------------- every shape
 
+
 def test_registry_names():
     assert _registry.lookup("shape", "box") is Box
     assert _registry.lookup("shape", "cube") is Box
-    for name, cls in [("sphere", Sphere), ("rectangle", Rectangle), ("disk", Disk),
-                      ("plane", Plane)]:
+    for name, cls in [
+        ("sphere", Sphere),
+        ("rectangle", Rectangle),
+        ("disk", Disk),
+        ("plane", Plane),
+    ]:
         assert _registry.lookup("shape", name) is cls
         fields = {f.name: f for f in _registry.parameters(cls)}
         assert fields["flip_normals"].metadata["static"] is True
@@ -273,6 +303,7 @@ def test_t_min_is_respected(name):
 
 # ---------------------------------------------------------------- areas
 
+
 def test_areas_closed_form():
     rot = [{"rotate": {"axis": [1, 1, 0], "angle": 0.9}}]
     sx, sy, sz = 0.5, 1.5, 0.8
@@ -281,13 +312,16 @@ def test_areas_closed_form():
     # rotation and translation do not change area; rounding of the rotation: 1e-14
     assert float(Rectangle(to_world=scaled).area()) == pytest.approx(4 * sx * sy, rel=1e-14)
     assert float(Box(to_world=scaled).area()) == pytest.approx(
-        8 * (sx * sy + sy * sz + sz * sx), rel=1e-14)
+        8 * (sx * sy + sy * sz + sz * sx), rel=1e-14
+    )
     # an annulus under a uniform scale s: pi (1 - r_i^2) s^2; non-uniform: ellipse pi sx sy
     uniform = build_transform([*rot, {"scale": 1.7}])
     assert float(Disk(inner_radius=0.4, to_world=uniform).area()) == pytest.approx(
-        math.pi * (1 - 0.16) * 1.7**2, rel=1e-14)
+        math.pi * (1 - 0.16) * 1.7**2, rel=1e-14
+    )
     assert float(Disk(inner_radius=0.4, to_world=scaled).area()) == pytest.approx(
-        math.pi * (1 - 0.16) * sx * sy, rel=1e-14)
+        math.pi * (1 - 0.16) * sx * sy, rel=1e-14
+    )
     # a shear keeps the face x-y area (base x height) and so the rectangle's area
     shear = build_transform([{"matrix": [[1, 1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}])
     assert float(Rectangle(to_world=shear).area()) == pytest.approx(4.0, rel=1e-15)
@@ -296,6 +330,7 @@ def test_areas_closed_form():
 
 # ---------------------------------------------------------------- area sampling
 
+
 def _on_surface_residual(name, shape, position):
     """Distance-like residual of points from the surface, by closed forms (numpy)."""
     if name == "sphere":
@@ -303,7 +338,8 @@ def _on_surface_residual(name, shape, position):
     if name == "plane":
         return np.abs((position - np.array(shape.point)) @ unit(shape.normal))
     p = (position - np.asarray(shape.to_world)[:3, 3]) @ np.linalg.inv(
-        np.asarray(shape.to_world)[:3, :3]).T
+        np.asarray(shape.to_world)[:3, :3]
+    ).T
     if name == "rectangle":
         return np.abs(p[:, 2]) + np.maximum(np.abs(p[:, :2]).max(-1) - 1, 0)
     if name == "disk":
@@ -370,8 +406,13 @@ def test_rectangle_sampling_uniform():
 
 def test_box_sampling_by_face_area():
     sx, sy, sz = 0.3, 0.61, 0.45
-    m = build_transform([{"translate": [1, 2, 3]}, {"rotate": {"axis": [0, 1, 1], "angle": 0.4}},
-                         {"scale": [sx, sy, sz]}])
+    m = build_transform(
+        [
+            {"translate": [1, 2, 3]},
+            {"rotate": {"axis": [0, 1, 1], "angle": 0.4}},
+            {"scale": [sx, sy, sz]},
+        ]
+    )
     b = Box(to_world=m)
     n = 60000
     position = sample(b, np.random.default_rng(6).uniform(size=(n, 2)))[0]
@@ -408,6 +449,7 @@ def test_disk_sampling_uniform_on_annulus():
 
 
 # ---------------------------------------------------------------- solid angles
+
 
 def _solid_angles(shape, viewpoint, planar, n=200000, seed=8):
     """(estimate, std error) of the solid angle of ``shape`` from ``viewpoint`` two ways:
@@ -450,22 +492,28 @@ def test_solid_angles_closed_forms():
     s = Sphere(center=(0.3, -0.2, 0.5), radius=0.7)
     view = np.array(s.center) + [1.0, 2.0, -0.5]
     big_d = np.linalg.norm([1.0, 2.0, -0.5])
-    _assert_agree(_solid_angles(s, view, planar=False),
-                  2 * math.pi * (1 - math.sqrt(1 - 0.49 / big_d**2)))
+    _assert_agree(
+        _solid_angles(s, view, planar=False), 2 * math.pi * (1 - math.sqrt(1 - 0.49 / big_d**2))
+    )
+
     # rectangle 2a x 2b seen from distance h on its axis: 4 asin(ab / sqrt((a^2+h^2)(b^2+h^2)))
     def rect_omega(a, b, h):
         return 4 * math.asin(a * b / math.sqrt((a * a + h * h) * (b * b + h * h)))
 
-    _assert_agree(_solid_angles(Rectangle(to_world=LIGHT), (0, 0.49, 0.01), planar=True),
-                  rect_omega(0.23, 0.19, 0.5))
+    _assert_agree(
+        _solid_angles(Rectangle(to_world=LIGHT), (0, 0.49, 0.01), planar=True),
+        rect_omega(0.23, 0.19, 0.5),
+    )
     # a box seen on the axis of its +z face sees only that face
     b = Box(to_world=build_transform([{"scale": [0.3, 0.6, 0.2]}]))
     _assert_agree(_solid_angles(b, (0, 0, 0.7), planar=False), rect_omega(0.3, 0.6, 0.5))
     # annulus R_i .. R on its axis at height h: 2 pi (h / sqrt(h^2 + R_i^2) - h / sqrt(h^2 + R^2))
     d = Disk(inner_radius=0.4, to_world=build_transform([{"scale": 1.5}]))
     h, r_in, r_out = 0.8, 0.6, 1.5
-    _assert_agree(_solid_angles(d, (0, 0, h), planar=True),
-                  2 * math.pi * (h / math.hypot(h, r_in) - h / math.hypot(h, r_out)))
+    _assert_agree(
+        _solid_angles(d, (0, 0, h), planar=True),
+        2 * math.pi * (h / math.hypot(h, r_in) - h / math.hypot(h, r_out)),
+    )
 
 
 def test_plane_subtends_a_hemisphere():

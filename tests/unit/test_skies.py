@@ -17,13 +17,16 @@ from scenes.skies import ConstantSky, ImageSky, equirectangular_uv
 WIDTH, HEIGHT = 4, 2
 # texel (row j, column i) = (100 j + i, 10 + i, 1 + j): every texel distinct, each channel
 # telling a different thing, all exactly representable in float32
-TEXELS = np.array([[[100.0 * j + i, 10.0 + i, 1.0 + j] for i in range(WIDTH)]
-                   for j in range(HEIGHT)], dtype=np.float32)
+TEXELS = np.array(
+    [[[100.0 * j + i, 10.0 + i, 1.0 + j] for i in range(WIDTH)] for j in range(HEIGHT)],
+    dtype=np.float32,
+)
 
 
 def _direction(theta, phi):
-    return np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
-                     np.cos(theta)], axis=-1)
+    return np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
 
 
 @pytest.fixture
@@ -52,18 +55,27 @@ def test_image_sky_returns_each_texel_at_its_centre(exr_sky):
 
 
 def test_image_sky_axis_convention(exr_sky):
-    uv = np.stack(equirectangular_uv(jnp.array(
-        [[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0], [0, 0, -1.0]])), -1)
+    uv = np.stack(
+        equirectangular_uv(
+            jnp.array(
+                [[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0], [0, 0, -1.0]]
+            )
+        ),
+        -1,
+    )
     # +x: u = 0 (left edge), +y: u = 1/4, -x: 1/2, -y: 3/4; the equator v = 1/2; +z top, -z bottom
-    np.testing.assert_allclose(uv, [[0, 0.5], [0.25, 0.5], [0.5, 0.5], [0.75, 0.5], [0, 0],
-                                    [0, 1]], atol=1e-15)
+    np.testing.assert_allclose(
+        uv, [[0, 0.5], [0.25, 0.5], [0.5, 0.5], [0.75, 0.5], [0, 0], [0, 1]], atol=1e-15
+    )
     # +z is the top row: just off the pole above column i's centre, exactly top-row texel i
     # (clamped in v); -z likewise the bottom row
     phi = (np.arange(WIDTH) + 0.5) * 2 * math.pi / WIDTH
-    np.testing.assert_allclose(exr_sky.incoming(_direction(np.full(WIDTH, 1e-9), phi)),
-                               TEXELS[0], atol=1e-9)
-    np.testing.assert_allclose(exr_sky.incoming(_direction(np.full(WIDTH, math.pi - 1e-9), phi)),
-                               TEXELS[-1], atol=1e-9)
+    np.testing.assert_allclose(
+        exr_sky.incoming(_direction(np.full(WIDTH, 1e-9), phi)), TEXELS[0], atol=1e-9
+    )
+    np.testing.assert_allclose(
+        exr_sky.incoming(_direction(np.full(WIDTH, math.pi - 1e-9), phi)), TEXELS[-1], atol=1e-9
+    )
     # +y (u = 1/4) at the row-0 centre's latitude lies on the boundary of columns 0 and 1
     plus_y = exr_sky.incoming(_direction(math.pi / 4, math.pi / 2))
     np.testing.assert_allclose(plus_y, 0.5 * (TEXELS[0, 0] + TEXELS[0, 1]), atol=1e-12)
@@ -77,8 +89,9 @@ def test_image_sky_bilinear_halfway_and_general_weights(exr_sky):
     fx, fy = 0.3, 0.8
     theta = (0.5 + fy) * math.pi / HEIGHT
     phi = (1.5 + fx) * 2 * math.pi / WIDTH
-    expected = ((1 - fy) * ((1 - fx) * TEXELS[0, 1] + fx * TEXELS[0, 2])
-                + fy * ((1 - fx) * TEXELS[1, 1] + fx * TEXELS[1, 2]))
+    expected = (1 - fy) * ((1 - fx) * TEXELS[0, 1] + fx * TEXELS[0, 2]) + fy * (
+        (1 - fx) * TEXELS[1, 1] + fx * TEXELS[1, 2]
+    )
     np.testing.assert_allclose(exr_sky.incoming(_direction(theta, phi)), expected, atol=1e-11)
 
 
@@ -101,8 +114,9 @@ def test_image_sky_from_an_8_bit_png_is_srgb_decoded(tmp_path):
     Image.fromarray(encoded).save(tmp_path / "sky.png")
     sky = ImageSky(path=str(tmp_path / "sky.png"), scale=2.0)
     j, i = np.meshgrid(np.arange(HEIGHT), np.arange(WIDTH), indexing="ij")
-    radiance = sky.incoming(_direction((j + 0.5) * math.pi / HEIGHT,
-                                       (i + 0.5) * 2 * math.pi / WIDTH))
+    radiance = sky.incoming(
+        _direction((j + 0.5) * math.pi / HEIGHT, (i + 0.5) * 2 * math.pi / WIDTH)
+    )
     c = encoded / 255.0  # IEC 61966-2-1 decoding, written out; times the scale 2
     linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
     np.testing.assert_allclose(radiance, 2.0 * linear, rtol=1e-6)  # float32 texels: 1e-6
@@ -114,8 +128,9 @@ def test_image_sky_is_jittable_and_finite_for_bad_directions(exr_sky):
     assert bool(jnp.all(jnp.isfinite(radiance)))
     # zero and NaN directions fall back to +z; a non-unit direction counts by its direction
     np.testing.assert_allclose(radiance[0], 0.5 * (TEXELS[0, 0] + TEXELS[0, 3]), atol=1e-12)
-    np.testing.assert_allclose(radiance[2], 0.25 * (TEXELS[0, 0] + TEXELS[0, 3] + TEXELS[1, 0]
-                                                    + TEXELS[1, 3]), atol=1e-12)
+    np.testing.assert_allclose(
+        radiance[2], 0.25 * (TEXELS[0, 0] + TEXELS[0, 3] + TEXELS[1, 0] + TEXELS[1, 3]), atol=1e-12
+    )
     assert jax.vmap(exr_sky.incoming)(jnp.ones((7, 3))).shape == (7, 3)
 
 

@@ -14,9 +14,11 @@ from scenes._errors import SceneError
 from scenes._spectrum import blackbody_luminance, planck
 from scenes.cli import main
 
-_BOX = {"camera": {"type": "pinhole", "width": 4, "height": 4},
-        "render": {"color": "spectral"},
-        "sky": {"type": "constant", "radiance": [0.1, 0.2, 0.3]}}
+_BOX = {
+    "camera": {"type": "pinhole", "width": 4, "height": 4},
+    "render": {"color": "spectral"},
+    "sky": {"type": "constant", "radiance": [0.1, 0.2, 0.3]},
+}
 
 
 def _scene(bsdf, emitter=None, **extra):
@@ -48,28 +50,35 @@ def test_every_bsdf_type_at_wavelengths_equals_its_grey_rgb(name):
     u = jnp.asarray(rng.uniform(size=(5, 3)))
     f_rgb, f_spec = np.asarray(bsdf_rgb.eval(wo, wi)), np.asarray(bsdf_spec.eval(wo, wi))
     assert f_spec.shape == (5, 4)
-    np.testing.assert_allclose(f_spec, np.repeat(f_rgb[:, :1], 4, axis=1), rtol=1e-14,
-                               atol=1e-300)
+    np.testing.assert_allclose(f_spec, np.repeat(f_rgb[:, :1], 4, axis=1), rtol=1e-14, atol=1e-300)
     s_rgb, s_spec = bsdf_rgb.sample(wo, u), bsdf_spec.sample(wo, u)
     assert s_spec.weight.shape == (5, 4)
     np.testing.assert_array_equal(np.asarray(s_spec.wi), np.asarray(s_rgb.wi))
-    np.testing.assert_allclose(np.asarray(s_spec.weight),
-                               np.repeat(np.asarray(s_rgb.weight)[:, :1], 4, axis=1),
-                               rtol=1e-14, atol=1e-300)
+    np.testing.assert_allclose(
+        np.asarray(s_spec.weight),
+        np.repeat(np.asarray(s_rgb.weight)[:, :1], 4, axis=1),
+        rtol=1e-14,
+        atol=1e-300,
+    )
 
 
 def test_coloured_reflectance_and_emitters_resolve_to_their_spectra():
-    scene = scenes.load(_scene({"type": "lambertian", "reflectance": [0.2, 0.5, 0.9]},
-                               {"type": "area", "radiance": {"type": "blackbody",
-                                                             "temperature": 3000,
-                                                             "scale": 2.0}}))
+    scene = scenes.load(
+        _scene(
+            {"type": "lambertian", "reflectance": [0.2, 0.5, 0.9]},
+            {"type": "area", "radiance": {"type": "blackbody", "temperature": 3000, "scale": 2.0}},
+        )
+    )
     lam = _wavelengths()
     objects, sky = scene.spectral.resolve(scene.objects, scene.sky, lam)
     rho = np.asarray(objects[0].bsdf.reflectance)
     assert rho.shape == (5, 4) and np.all((rho > 0) & (rho < 1))
     # a bluish reflectance: higher at the blue end than at the red end
-    blue = np.asarray(scenes._spectrum.sigmoid_polynomial(
-        scenes._spectrum.reflectance_coefficients((0.2, 0.5, 0.9)), jnp.asarray([450.0, 650.0])))
+    blue = np.asarray(
+        scenes._spectrum.sigmoid_polynomial(
+            scenes._spectrum.reflectance_coefficients((0.2, 0.5, 0.9)), jnp.asarray([450.0, 650.0])
+        )
+    )
     assert blue[0] > 0.8 and blue[1] < 0.3
     # the blackbody table is Planck's law, luminance 2 (not the upsampled RGB of its colour)
     emitted = np.asarray(objects[0].emitter.emitted(jnp.ones(5)))
@@ -94,8 +103,7 @@ def test_spectral_refuses_textures_at_their_key():
     checker = {"type": "checkerboard", "color0": [0.8, 0.8, 0.8], "color1": [0.1, 0.1, 0.1]}
     error = _error(_scene({"type": "lambertian", "reflectance": checker}))
     assert error.key_path == "shapes[0].bsdf.reflectance" and "texture" in str(error)
-    named = {**_scene("matte"), "bsdfs": {"matte": {"type": "lambertian",
-                                                    "reflectance": checker}}}
+    named = {**_scene("matte"), "bsdfs": {"matte": {"type": "lambertian", "reflectance": checker}}}
     assert _error(named).key_path == "bsdfs.matte.reflectance"
 
 
@@ -106,8 +114,10 @@ def test_spectral_refuses_skies_it_cannot_upsample():
 
 
 def test_spectral_refuses_white_balanced_blackbodies():
-    emitter = {"type": "area", "radiance": {"type": "blackbody", "temperature": 3000,
-                                            "white_balance": True}}
+    emitter = {
+        "type": "area",
+        "radiance": {"type": "blackbody", "temperature": 3000, "white_balance": True},
+    }
     error = _error(_scene({"type": "lambertian"}, emitter))
     assert error.key_path == "shapes[0].emitter.radiance" and "white" in str(error)
 

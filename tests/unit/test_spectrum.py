@@ -30,16 +30,22 @@ from scenes._spectrum import (
 )
 
 # mitsuba.cornell_box()'s reflectances, a saturated magenta and a near-white
-_REFLECTANCES = [(0.885809, 0.698859, 0.666422), (0.105421, 0.37798, 0.076425),
-                 (0.570068, 0.0430135, 0.0443706), (0.9, 0.05, 0.95), (0.97, 0.96, 0.98)]
+_REFLECTANCES = [
+    (0.885809, 0.698859, 0.666422),
+    (0.105421, 0.37798, 0.076425),
+    (0.570068, 0.0430135, 0.0443706),
+    (0.9, 0.05, 0.95),
+    (0.97, 0.96, 0.98),
+]
 
 
 def _cdf_numeric(lam):
     """F(lambda) by integrating wavelength_pdf on a fine grid (independent of its table)."""
     grid = np.linspace(LAMBDA_MIN, LAMBDA_MAX, 470 * 64 + 1)
     mid = 0.5 * (grid[1:] + grid[:-1])
-    cdf = np.concatenate([[0.0], np.cumsum(np.asarray(wavelength_pdf(jnp.asarray(mid)))
-                                           * np.diff(grid))])
+    cdf = np.concatenate(
+        [[0.0], np.cumsum(np.asarray(wavelength_pdf(jnp.asarray(mid))) * np.diff(grid))]
+    )
     return np.interp(lam, grid, cdf)
 
 
@@ -160,5 +166,5 @@ def test_planck_law_values():
     # the Stefan-Boltzmann radiance sigma T^4 / pi from the integral over wavelength
     grid = np.geomspace(10.0, 1e6, 200001)
     total = np.trapezoid(np.asarray(planck(jnp.asarray(grid), 5800.0)), grid)
-    assert total == pytest.approx(5.670374419e-8 * 5800.0 ** 4 / math.pi, rel=1e-6)
+    assert total == pytest.approx(5.670374419e-8 * 5800.0**4 / math.pi, rel=1e-6)
     assert float(planck(-5.0, 5800.0)) == 0.0 and float(planck(500.0, 0.0)) == 0.0

@@ -78,8 +78,9 @@ def test_einstein_rings_and_edge_ellis(ellis_table):
     # the closed form and on the table; the wormhole_rings.csv values (ODE-checked) to 1e-5 deg
     edge = float(ellis_table.psi_edge)
     for lo, hi, ref_deg in ((edge + 1e-9, 0.5, 11.96089), (1e-6, edge - 1e-9, 4.58923)):
-        exact = scipy.optimize.brentq(lambda p: ellis_closed_form(10.0, p) - math.pi, lo, hi,
-                                      xtol=1e-14)
+        exact = scipy.optimize.brentq(
+            lambda p: ellis_closed_form(10.0, p) - math.pi, lo, hi, xtol=1e-14
+        )
         tab = scipy.optimize.brentq(lambda p: chi(ellis_table, p) - math.pi, lo, hi, xtol=1e-14)
         assert abs(tab - exact) < 1e-9
         assert abs(math.degrees(exact) - ref_deg) < 1e-5
@@ -113,8 +114,9 @@ def test_thin_shell_and_cylinder_closed_forms():
     r_c = math.hypot(1.0, 5.0 - 0.7)
     psi = np.arcsin(b / r_c)
     total = trace_plane(cyl, 5.0, psi).delta_chi + trace_plane(cyl, 5.0, math.pi - psi).delta_chi
-    np.testing.assert_allclose(total, 2 * b * ellipk(b * b) + 1.4 * b / np.sqrt(1 - b * b),
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        total, 2 * b * ellipk(b * b) + 1.4 * b / np.sqrt(1 - b * b), rtol=0, atol=1e-9
+    )
 
 
 def test_dneg_weak_field_deflection():
@@ -153,8 +155,11 @@ def _sky_3d(metric, l_c, n):
     e_r = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1)
     e_t = np.stack([np.cos(th) * np.cos(ph), np.cos(th) * np.sin(ph), -np.sin(th)], -1)
     e_p = np.stack([-np.sin(ph), np.cos(ph), np.zeros_like(ph)], -1)
-    d = (np.sign(l) * -p_l)[:, None] * e_r + (-p_th / r)[:, None] * e_t \
+    d = (
+        (np.sign(l) * -p_l)[:, None] * e_r
+        + (-p_th / r)[:, None] * e_t
         + (-p_ph / (r * np.sin(th)))[:, None] * e_p
+    )
     return np.sign(l), d / np.linalg.norm(d, axis=-1, keepdims=True), np.asarray(res.status)
 
 
@@ -185,12 +190,13 @@ def test_fast_path_matches_3d_integration(film_table):
     cos_err = np.sum(np.asarray(fast.direction) * d3[:k], -1)
     angle_err = np.arccos(np.clip(cos_err, -1, 1))
     assert float(np.max(angle_err)) < 1e-7
-    jac = np.stack([(d3[k:2 * k] - d3[2 * k:3 * k]), (d3[3 * k:4 * k] - d3[4 * k:])], -1) / (2 * eps)
+    jac = np.stack([(d3[k : 2 * k] - d3[2 * k : 3 * k]), (d3[3 * k : 4 * k] - d3[4 * k :])], -1) / (
+        2 * eps
+    )
     sv = np.linalg.svd(jac, compute_uv=False)  # (k, 2): major, minor
     np.testing.assert_allclose(np.asarray(fast.major), sv[:, 0], rtol=1e-4)
     np.testing.assert_allclose(np.asarray(fast.minor), sv[:, 1], rtol=1e-4)
-    np.testing.assert_allclose(np.asarray(fast.magnification), 1 / (sv[:, 0] * sv[:, 1]),
-                               rtol=2e-4)
+    np.testing.assert_allclose(np.asarray(fast.magnification), 1 / (sv[:, 0] * sv[:, 1]), rtol=2e-4)
     # the fast theta/phi are the polar angles of the direction
     d = np.asarray(fast.direction)
     np.testing.assert_allclose(np.asarray(fast.theta), np.arccos(d[:, 2]), atol=1e-12)

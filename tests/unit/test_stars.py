@@ -94,7 +94,7 @@ def test_flux_conservation_and_magnification(lens):
     index = build_star_index(theta, phi, flux)
     # each star alone, so each one's total is checked against its own magnification
     for k in range(len(theta)):
-        single = build_star_index(theta[k:k + 1], phi[k:k + 1], flux[k:k + 1])
+        single = build_star_index(theta[k : k + 1], phi[k : k + 1], flux[k : k + 1])
         total = np.einsum("jc,j->c", np.asarray(star_beam_radiance(single, *beams)), solid_angle)
         mu = magnification(np.linalg.solve(lens, g[k]))
         # 1 %: the pixel-grid sum of the sigma = 0.6 px Gaussian ripples by < 0.7 %
@@ -155,9 +155,15 @@ def test_search_matches_all_pairs_everywhere():
 
 def test_background_and_bad_footprints():
     sky = StarSky(count=50, seed=0, background=(0.1, 0.2, 0.3))
-    rgb = np.asarray(sky.incoming_beam(np.array([np.nan, 1.0, 1.0]), np.array([0.0, np.inf, 1.0]),
-                                       np.array([0.1, 0.1, 0.0]), np.array([0.1, 0.1, 0.0]),
-                                       np.zeros(3)))
+    rgb = np.asarray(
+        sky.incoming_beam(
+            np.array([np.nan, 1.0, 1.0]),
+            np.array([0.0, np.inf, 1.0]),
+            np.array([0.1, 0.1, 0.0]),
+            np.array([0.1, 0.1, 0.0]),
+            np.zeros(3),
+        )
+    )
     assert np.all(np.isfinite(rgb))
     np.testing.assert_allclose(rgb[:2], [[0.1, 0.2, 0.3]] * 2)
     np.testing.assert_allclose(sky.incoming(jnp.ones((2, 3))), [[0.1, 0.2, 0.3]] * 2)
@@ -194,8 +200,11 @@ def test_catalog_sirius_in_a_beam():
     k = int(np.nonzero(stars["hr"] == 2491)[0][0])
     theta, phi = math.pi / 2 - stars["dec"][k], stars["ra"][k]
     radius = 1e-4  # no other V <= 2 star within 1e-4 rad of Sirius
-    rgb = np.asarray(sky.incoming_beam(np.array([theta]), np.array([phi]), np.array([radius]),
-                                       np.array([radius]), np.zeros(1)))[0]
+    rgb = np.asarray(
+        sky.incoming_beam(
+            np.array([theta]), np.array([phi]), np.array([radius]), np.array([radius]), np.zeros(1)
+        )
+    )[0]
     # the star at the centre: weight 1, so luminance = 10^(0.4 x 1.46) / filter integral
     z = 2 * math.pi * 0.09 * (1 - math.exp(-0.5 / 0.09)) * radius**2
     luminance = 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]

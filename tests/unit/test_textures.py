@@ -43,8 +43,9 @@ def _brute_force(texture, uv, d0, d1, n=801):
     a = np.linspace(-1.0, 1.0, n)
     a, b = np.meshgrid(a, a, indexing="ij")
     weight = np.exp(-(a**2 + b**2) / (2 * 0.3**2)) * (a**2 + b**2 <= 1.0)
-    points = (np.asarray(uv)[None, None] + a[..., None] * np.asarray(d0)
-              + b[..., None] * np.asarray(d1)).reshape(-1, 2)
+    points = (
+        np.asarray(uv)[None, None] + a[..., None] * np.asarray(d0) + b[..., None] * np.asarray(d1)
+    ).reshape(-1, 2)
     values = np.asarray(texture.lookup(jnp.asarray(points), _zeros(len(points))))
     return (values * weight.reshape(-1, 1)).sum(axis=0) / weight.sum()
 
@@ -60,12 +61,17 @@ def _image(height, width):
 
 # --- bitmap: point lookups ---------------------------------------------------------------------
 
+
 def test_bitmap_point_lookup_at_texel_centres_and_between():
     texture = Bitmap.from_array(_image(4, 8))
     # centre of texel (column 3, row 2): uv = ((3 + 1/2) / 8, (2 + 1/2) / 4)
-    uv = jnp.asarray([[3.5 / 8, 2.5 / 4],
-                      [4.0 / 8, 2.5 / 4],        # halfway between columns 3 and 4
-                      [3.75 / 8, 1.75 / 4]])     # 1/4 of the way to column 4, 3/4 to row 1
+    uv = jnp.asarray(
+        [
+            [3.5 / 8, 2.5 / 4],
+            [4.0 / 8, 2.5 / 4],  # halfway between columns 3 and 4
+            [3.75 / 8, 1.75 / 4],
+        ]
+    )  # 1/4 of the way to column 4, 3/4 to row 1
     got = np.asarray(texture.lookup(uv, _zeros(3)))
     np.testing.assert_allclose(got[0], [3.0, 2.0, 1.0], atol=1e-12)
     np.testing.assert_allclose(got[1], [3.5, 2.0, 1.0], atol=1e-12)
@@ -74,13 +80,17 @@ def test_bitmap_point_lookup_at_texel_centres_and_between():
 
 def test_bitmap_wraps_in_u_and_clamps_in_v():
     texture = Bitmap.from_array(_image(4, 8))
-    uv = jnp.asarray([[0.0, 0.5 / 4],            # the seam: columns 7 and 0 averaged
-                      [1.0 + 3.5 / 8, 0.5 / 4],  # u + 1 is u
-                      [-1.0 + 3.5 / 8, 0.5 / 4],
-                      [3.5 / 8, 0.0],            # above row 0's centre: row 0
-                      [3.5 / 8, -0.7],
-                      [3.5 / 8, 1.0],            # below the last row's centre: row 3
-                      [3.5 / 8, 2.3]])
+    uv = jnp.asarray(
+        [
+            [0.0, 0.5 / 4],  # the seam: columns 7 and 0 averaged
+            [1.0 + 3.5 / 8, 0.5 / 4],  # u + 1 is u
+            [-1.0 + 3.5 / 8, 0.5 / 4],
+            [3.5 / 8, 0.0],  # above row 0's centre: row 0
+            [3.5 / 8, -0.7],
+            [3.5 / 8, 1.0],  # below the last row's centre: row 3
+            [3.5 / 8, 2.3],
+        ]
+    )
     got = np.asarray(texture.lookup(uv, _zeros(7)))
     np.testing.assert_allclose(got[0], [3.5, 0.0, 1.0], atol=1e-12)  # (7 + 0) / 2 in red
     np.testing.assert_allclose(got[1:3], [[3.0, 0.0, 1.0]] * 2, atol=1e-12)
@@ -90,9 +100,12 @@ def test_bitmap_wraps_in_u_and_clamps_in_v():
 
 def test_bitmap_scale_and_non_finite_input():
     texture = Bitmap.from_array(_image(4, 8), scale=0.5)
-    got = np.asarray(texture.lookup(jnp.asarray([[3.5 / 8, 2.5 / 4], [np.nan, 0.3]]),
-                                    jnp.asarray([[[0.0, 0.0], [0.0, 0.0]],
-                                                 [[np.inf, 0.0], [0.0, 0.0]]])))
+    got = np.asarray(
+        texture.lookup(
+            jnp.asarray([[3.5 / 8, 2.5 / 4], [np.nan, 0.3]]),
+            jnp.asarray([[[0.0, 0.0], [0.0, 0.0]], [[np.inf, 0.0], [0.0, 0.0]]]),
+        )
+    )
     np.testing.assert_allclose(got[0], [1.5, 1.0, 0.5], atol=1e-12)
     assert np.all(np.isfinite(got))
     assert texture.value_range() == (0.0, 3.5)
@@ -107,6 +120,7 @@ def test_bitmap_lookup_keeps_batch_shape_and_jits():
 
 # --- bitmap: filtered lookups -------------------------------------------------------------------
 
+
 def test_bitmap_tiny_footprint_is_the_point_lookup():
     texture = Bitmap.from_array(np.random.default_rng(3).random((16, 16, 3)))
     uv = jnp.asarray([[0.31, 0.42], [0.97, 0.05]])
@@ -115,10 +129,13 @@ def test_bitmap_tiny_footprint_is_the_point_lookup():
     np.testing.assert_allclose(tiny, point, atol=1e-9)
 
 
-@pytest.mark.parametrize("uv, d0, d1", [
-    ((0.3, 0.4), (0.06, 0.03), (-0.015, 0.03)),   # conjugate, not orthogonal, semi-axes
-    ((0.02, 0.5), (0.05, 0.0), (0.0, 0.02)),      # across the seam at u = 0
-])
+@pytest.mark.parametrize(
+    "uv, d0, d1",
+    [
+        ((0.3, 0.4), (0.06, 0.03), (-0.015, 0.03)),  # conjugate, not orthogonal, semi-axes
+        ((0.02, 0.5), (0.05, 0.0), (0.0, 0.02)),  # across the seam at u = 0
+    ],
+)
 def test_bitmap_ewa_is_the_gaussian_mean_over_the_ellipse(uv, d0, d1):
     """Footprints below one texel across (level 0 only): the quadrature against the filter
     written out on an 801^2 grid."""
@@ -131,8 +148,10 @@ def test_bitmap_ewa_in_the_mip_pyramid_is_close_to_the_gaussian_mean():
     """Footprints of many texels (coarser levels, 2x2 box mips): within 0.03 of the exact
     filter on white noise (the box-filtered levels are not Gaussians)."""
     texture = Bitmap.from_array(np.random.default_rng(2).random((64, 64, 3)))
-    for uv, d0, d1 in [((0.3, 0.4), (0.2, 0.1), (-0.05, 0.1)), ((0.7, 0.3), (0.1, 0.0),
-                                                                 (0.0, 0.05))]:
+    for uv, d0, d1 in [
+        ((0.3, 0.4), (0.2, 0.1), (-0.05, 0.1)),
+        ((0.7, 0.3), (0.1, 0.0), (0.0, 0.05)),
+    ]:
         got = np.asarray(texture.lookup(jnp.asarray([uv]), _footprint(1, d0, d1)))[0]
         np.testing.assert_allclose(got, _brute_force(texture, uv, d0, d1, n=401), atol=0.03)
 
@@ -144,8 +163,7 @@ def test_bitmap_footprint_around_u_gives_the_row_mean():
     texture = Bitmap.from_array(np.repeat(row, 16, axis=0))
     uv = jnp.asarray([[0.1, 0.5], [0.77, 0.02]])
     got = texture.lookup(uv, _footprint(2, (4.0, 0.0), (0.0, 0.01)))
-    np.testing.assert_allclose(got, np.repeat(row.mean(axis=(0, 1))[None], 2, axis=0),
-                               atol=1e-4)
+    np.testing.assert_allclose(got, np.repeat(row.mean(axis=(0, 1))[None], 2, axis=0), atol=1e-4)
 
 
 def test_bitmap_filter_follows_the_ellipse_orientation():
@@ -163,6 +181,7 @@ def test_bitmap_filter_follows_the_ellipse_orientation():
 
 # --- bitmap orientation on the sphere -----------------------------------------------------------
 
+
 def test_bitmap_on_the_sphere_top_row_north_left_edge_plus_x():
     """Each texel of a synthetic 8 x 16 map is the colour the sphere shows at its direction:
     theta = (j + 1/2) pi / 8 from +z (row j, top row = north), phi = (i + 1/2) 2 pi / 16
@@ -178,19 +197,21 @@ def test_bitmap_on_the_sphere_top_row_north_left_edge_plus_x():
     got = np.asarray(texture.lookup(hit.uv, _zeros(len(d))))
     np.testing.assert_allclose(got[:, 0], cols.ravel(), atol=1e-6)  # column i
     np.testing.assert_allclose(got[:, 1], rows.ravel(), atol=1e-6)  # row j
-    np.testing.assert_allclose(np.asarray(sphere.surface_at(jnp.asarray(d)).uv), hit.uv,
-                               atol=1e-12)
+    np.testing.assert_allclose(np.asarray(sphere.surface_at(jnp.asarray(d)).uv), hit.uv, atol=1e-12)
     # by name: near +z the top row, near -z the bottom one; +y a quarter across
-    names = np.asarray(texture.lookup(sphere.surface_at(jnp.asarray(
-        [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])).uv, _zeros(3)))
+    names = np.asarray(
+        texture.lookup(
+            sphere.surface_at(jnp.asarray([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])).uv,
+            _zeros(3),
+        )
+    )
     assert names[0, 1] == 0.0 and names[1, 1] == height - 1
     assert names[2, 0] == pytest.approx(width / 4 - 0.5)
 
 
 # --- checkerboard -------------------------------------------------------------------------------
 
-WHITE_BLACK = Checkerboard.from_params(color0=(1.0, 1.0, 1.0), color1=(0.0, 0.0, 0.0),
-                                       frequency=8)
+WHITE_BLACK = Checkerboard.from_params(color0=(1.0, 1.0, 1.0), color1=(0.0, 0.0, 0.0), frequency=8)
 
 
 def test_checkerboard_point_values_by_hand():
@@ -204,8 +225,12 @@ def test_checkerboard_point_values_by_hand():
 
 def test_checkerboard_wraps_in_u_and_clamps_in_v():
     c = Checkerboard.from_params(color0=(1.0, 1.0, 1.0), color1=(0.0, 0.0, 0.0), frequency=3)
-    pairs = [((1.03, 0.5), (0.03, 0.5)), ((-0.01, 0.5), (0.99, 0.5)),  # odd f: wrap is not
-             ((0.5, -0.2), (0.5, 0.01)), ((0.5, 1.3), (0.5, 0.99))]    # the infinite pattern
+    pairs = [
+        ((1.03, 0.5), (0.03, 0.5)),
+        ((-0.01, 0.5), (0.99, 0.5)),  # odd f: wrap is not
+        ((0.5, -0.2), (0.5, 0.01)),
+        ((0.5, 1.3), (0.5, 0.99)),
+    ]  # the infinite pattern
     a = jnp.asarray([p[0] for p in pairs])
     b = jnp.asarray([p[1] for p in pairs])
     np.testing.assert_array_equal(c.lookup(a, _zeros(4)), c.lookup(b, _zeros(4)))
@@ -218,8 +243,11 @@ def test_checkerboard_large_footprint_gives_the_mean_colour():
     the clamped edge rows would weigh in)."""
     c = Checkerboard.from_params(color0=(0.9, 0.5, 0.1), color1=(0.1, 0.2, 0.3), frequency=32)
     uv = jnp.asarray([[0.1, 0.45], [0.5, 0.5], [0.93, 0.61]])
-    for d0, d1 in [((0.3, 0.0), (0.0, 0.3)), ((0.25, 0.15), (-0.15, 0.25)), ((2.0, 0.0),
-                                                                             (0.0, 0.3))]:
+    for d0, d1 in [
+        ((0.3, 0.0), (0.0, 0.3)),
+        ((0.25, 0.15), (-0.15, 0.25)),
+        ((2.0, 0.0), (0.0, 0.3)),
+    ]:
         got = np.asarray(c.lookup(uv, _footprint(3, d0, d1)))
         np.testing.assert_allclose(got, [[0.5, 0.35, 0.2]] * 3, atol=1e-3)
 
@@ -234,9 +262,14 @@ def test_checkerboard_narrow_footprint_along_the_squares_keeps_them():
     np.testing.assert_allclose(across_u[:, 0], [0.5, 0.5], atol=2e-3)
 
 
-@pytest.mark.parametrize("uv, d0, d1", [((0.3, 0.4), (0.06, 0.03), (-0.015, 0.03)),
-                                        ((0.51, 0.77), (0.2, 0.0), (0.0, 0.01)),
-                                        ((0.1, 0.1), (0.02, 0.02), (-0.02, 0.02))])
+@pytest.mark.parametrize(
+    "uv, d0, d1",
+    [
+        ((0.3, 0.4), (0.06, 0.03), (-0.015, 0.03)),
+        ((0.51, 0.77), (0.2, 0.0), (0.0, 0.01)),
+        ((0.1, 0.1), (0.02, 0.02), (-0.02, 0.02)),
+    ],
+)
 def test_checkerboard_filter_is_the_gaussian_mean_over_the_ellipse(uv, d0, d1):
     got = np.asarray(WHITE_BLACK.lookup(jnp.asarray([uv]), _footprint(1, d0, d1)))[0]
     np.testing.assert_allclose(got, _brute_force(WHITE_BLACK, uv, d0, d1), atol=4e-3)
@@ -252,20 +285,32 @@ def _per_row_cases():
     rows = SOFT.lookup(UV, _zeros(len(UV)))
     return [
         (Lambertian(reflectance=SOFT), lambda c: Lambertian(reflectance=c)),
-        (Phong(diffuse_reflectance=SOFT, specular_reflectance=(0.05, 0.05, 0.05),
-               exponent=20.0),
-         lambda c: Phong(diffuse_reflectance=c, specular_reflectance=(0.05, 0.05, 0.05),
-                         exponent=20.0)),
-        (BlinnPhong(diffuse_reflectance=SOFT, specular_reflectance=(0.05, 0.05, 0.05),
-                    exponent=30.0),
-         lambda c: BlinnPhong(diffuse_reflectance=c, specular_reflectance=(0.05, 0.05, 0.05),
-                              exponent=30.0)),
-        (Microfacet(roughness=0.3, specular_reflectance=(0.04, 0.04, 0.04),
-                    diffuse_reflectance=SOFT),
-         lambda c: Microfacet(roughness=0.3, specular_reflectance=(0.04, 0.04, 0.04),
-                              diffuse_reflectance=c)),
-        (Dichromatic(body_reflectance=SOFT, roughness=0.2, ior=1.5),
-         lambda c: Dichromatic(body_reflectance=c, roughness=0.2, ior=1.5)),
+        (
+            Phong(diffuse_reflectance=SOFT, specular_reflectance=(0.05, 0.05, 0.05), exponent=20.0),
+            lambda c: Phong(
+                diffuse_reflectance=c, specular_reflectance=(0.05, 0.05, 0.05), exponent=20.0
+            ),
+        ),
+        (
+            BlinnPhong(
+                diffuse_reflectance=SOFT, specular_reflectance=(0.05, 0.05, 0.05), exponent=30.0
+            ),
+            lambda c: BlinnPhong(
+                diffuse_reflectance=c, specular_reflectance=(0.05, 0.05, 0.05), exponent=30.0
+            ),
+        ),
+        (
+            Microfacet(
+                roughness=0.3, specular_reflectance=(0.04, 0.04, 0.04), diffuse_reflectance=SOFT
+            ),
+            lambda c: Microfacet(
+                roughness=0.3, specular_reflectance=(0.04, 0.04, 0.04), diffuse_reflectance=c
+            ),
+        ),
+        (
+            Dichromatic(body_reflectance=SOFT, roughness=0.2, ior=1.5),
+            lambda c: Dichromatic(body_reflectance=c, roughness=0.2, ior=1.5),
+        ),
     ], rows
 
 
@@ -303,17 +348,29 @@ def test_at_surface_gives_per_row_bsdfs_that_conserve_energy():
     cases, rows = _per_row_cases()
     n, m = len(UV), 1024
     k = int(math.sqrt(m))
-    grid = (np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="ij"), -1).reshape(-1, 2)
-            + 0.5) / k
+    grid = (
+        np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="ij"), -1).reshape(-1, 2) + 0.5
+    ) / k
     u = np.concatenate([grid, np.random.default_rng(8).random((m, 1))], axis=-1)
     u = jnp.asarray(np.tile(u, (n, 1)))
     uv = jnp.repeat(UV, m, axis=0)
     # wo per hit at 25 to 55 deg from the normal (the specular lobes' documented energy
     # bounds hold there: kd + ks <= 1 is not enough for them at grazing angles)
     theta_o = np.radians(np.linspace(25.0, 55.0, n))
-    wo = jnp.repeat(jnp.asarray(np.stack([np.sin(theta_o) * np.cos(1.0 + theta_o),
-                                          np.sin(theta_o) * np.sin(1.0 + theta_o),
-                                          np.cos(theta_o)], -1)), m, axis=0)
+    wo = jnp.repeat(
+        jnp.asarray(
+            np.stack(
+                [
+                    np.sin(theta_o) * np.cos(1.0 + theta_o),
+                    np.sin(theta_o) * np.sin(1.0 + theta_o),
+                    np.cos(theta_o),
+                ],
+                -1,
+            )
+        ),
+        m,
+        axis=0,
+    )
     wi = _directions(n * m, 6)
     for textured, plain in cases:
         name = type(textured).__name__
@@ -326,8 +383,7 @@ def test_at_surface_gives_per_row_bsdfs_that_conserve_energy():
             want = _evaluate(plain(rows[i]), wo, wi, u)
             block = slice(i * m, (i + 1) * m)
             for a, b in zip(got, want):
-                np.testing.assert_allclose(a[block], b[block], rtol=1e-12, atol=1e-15,
-                                           err_msg=name)
+                np.testing.assert_allclose(a[block], b[block], rtol=1e-12, atol=1e-15, err_msg=name)
         albedo = np.asarray(got[3]).reshape(n, m, 3).mean(axis=1)
         assert np.all(albedo <= 1.0 + 1e-3) and np.all(albedo >= 0.0), (name, albedo)
         if isinstance(textured, Lambertian):
@@ -348,6 +404,7 @@ def test_at_surface_inside_jit_with_footprints():
 
 
 # --- the loader ---------------------------------------------------------------------------------
+
 
 def _write_png(path, image):
     from PIL import Image
@@ -388,7 +445,10 @@ def test_loader_reads_a_bitmap_relative_to_the_scene_file(tmp_path):
     assert isinstance(texture, Bitmap) and texture.shape == (2, 4)
     assert texture.file == str((tmp_path / "textures" / "map.png").resolve())
     assert scene.source["bsdfs"]["planet"]["reflectance"] == {
-        "type": "bitmap", "file": texture.file, "scale": 0.5}
+        "type": "bitmap",
+        "file": texture.file,
+        "scale": 0.5,
+    }
     # sRGB decoded: 128 -> 0.2158605 (IEC 61966-2-1), times the scale
     texel = texture.lookup(jnp.asarray([[0.125, 0.25]]), _zeros(1))[0]
     np.testing.assert_allclose(texel, [0.5, 0.5 * 0.21586050011389926, 0.0], rtol=1e-6)
@@ -407,35 +467,67 @@ def test_loader_reads_a_checkerboard_with_defaults_and_overrides(tmp_path):
     assert isinstance(texture, Checkerboard) and texture.frequency == 16.0
     np.testing.assert_array_equal(texture.color1, [0.2, 0.2, 0.2])
     assert scene.source["bsdfs"]["planet"]["reflectance"] == {
-        "type": "checkerboard", "color0": [0.9, 0.9, 0.9], "color1": [0.2, 0.2, 0.2],
-        "frequency": 16}
-    inline = scenes.load(_scene_file(tmp_path, "[0.1, 0.2, 0.3]"), [
-        'shapes[0].bsdf={type = "dichromatic", body_reflectance = {type = "checkerboard"}}'])
+        "type": "checkerboard",
+        "color0": [0.9, 0.9, 0.9],
+        "color1": [0.2, 0.2, 0.2],
+        "frequency": 16,
+    }
+    inline = scenes.load(
+        _scene_file(tmp_path, "[0.1, 0.2, 0.3]"),
+        ['shapes[0].bsdf={type = "dichromatic", body_reflectance = {type = "checkerboard"}}'],
+    )
     assert isinstance(inline.objects[0].bsdf.body_reflectance, Checkerboard)
 
 
-@pytest.mark.parametrize("reflectance, key_path, words", [
-    ('{ type = "bitmap", file = "missing.png" }', "bsdfs.planet.reflectance.file",
-     ["no such file"]),
-    ('{ type = "bitmap" }', "bsdfs.planet.reflectance.file", ['missing required key "file"']),
-    ('{ type = "bitmap", file = "map.png", scael = 1 }', "bsdfs.planet.reflectance.scael",
-     ['did you mean "scale"']),
-    ('{ type = "bitmap", file = "map.png", scale = 2.0 }', "bsdfs.planet.reflectance.scale",
-     ["above the maximum"]),
-    ('{ type = "bitmap", file = "map.png", scale = -1 }', "bsdfs.planet.reflectance.scale",
-     [">= 0"]),
-    ('{ type = "bitmap", file = "not_an_image.png" }', "bsdfs.planet.reflectance",
-     ["invalid \"bitmap\" texture", "not a readable"]),
-    ('{ type = "checker" }', "bsdfs.planet.reflectance.type", ['did you mean "checkerboard"']),
-    ('{ file = "map.png" }', "bsdfs.planet.reflectance.type", ['missing required key "type"']),
-    ('{ type = "checkerboard", color0 = [1.5, 0, 0] }',
-     "bsdfs.planet.reflectance.color0[0]", ["above the maximum", "between 0 and 1"]),
-    ('{ type = "checkerboard", frequency = 0 }', "bsdfs.planet.reflectance",
-     ["frequency must be > 0"]),
-    ('{ type = "checkerboard", colour0 = 0.5 }', "bsdfs.planet.reflectance.colour0",
-     ['did you mean "color0"']),
-    ('"white"', "bsdfs.planet.reflectance", ["texture table", "a string"]),
-])
+@pytest.mark.parametrize(
+    "reflectance, key_path, words",
+    [
+        (
+            '{ type = "bitmap", file = "missing.png" }',
+            "bsdfs.planet.reflectance.file",
+            ["no such file"],
+        ),
+        ('{ type = "bitmap" }', "bsdfs.planet.reflectance.file", ['missing required key "file"']),
+        (
+            '{ type = "bitmap", file = "map.png", scael = 1 }',
+            "bsdfs.planet.reflectance.scael",
+            ['did you mean "scale"'],
+        ),
+        (
+            '{ type = "bitmap", file = "map.png", scale = 2.0 }',
+            "bsdfs.planet.reflectance.scale",
+            ["above the maximum"],
+        ),
+        (
+            '{ type = "bitmap", file = "map.png", scale = -1 }',
+            "bsdfs.planet.reflectance.scale",
+            [">= 0"],
+        ),
+        (
+            '{ type = "bitmap", file = "not_an_image.png" }',
+            "bsdfs.planet.reflectance",
+            ["invalid \"bitmap\" texture", "not a readable"],
+        ),
+        ('{ type = "checker" }', "bsdfs.planet.reflectance.type", ['did you mean "checkerboard"']),
+        ('{ file = "map.png" }', "bsdfs.planet.reflectance.type", ['missing required key "type"']),
+        (
+            '{ type = "checkerboard", color0 = [1.5, 0, 0] }',
+            "bsdfs.planet.reflectance.color0[0]",
+            ["above the maximum", "between 0 and 1"],
+        ),
+        (
+            '{ type = "checkerboard", frequency = 0 }',
+            "bsdfs.planet.reflectance",
+            ["frequency must be > 0"],
+        ),
+        (
+            '{ type = "checkerboard", colour0 = 0.5 }',
+            "bsdfs.planet.reflectance.colour0",
+            ['did you mean "color0"'],
+        ),
+        ('"white"', "bsdfs.planet.reflectance", ["texture table", "a string"]),
+    ],
+)
 def test_loader_texture_errors_name_the_key_path(tmp_path, reflectance, key_path, words):
     _write_png(tmp_path / "map.png", np.full((2, 2, 3), 255, dtype=np.uint8))
     (tmp_path / "not_an_image.png").write_text("hello")
@@ -456,24 +548,32 @@ def test_every_texture_type_is_documented_in_the_describe_text():
 
 # --- the ocean-planet map -----------------------------------------------------------------------
 
+
 def test_ocean_planet_png_is_small_equirectangular_and_north_is_ice():
     assert OCEAN_PNG.is_file() and OCEAN_PNG.stat().st_size <= 60_000
     texture = Bitmap.from_params(str(OCEAN_PNG))
     assert texture.shape == (256, 512)
     low, high = texture.value_range()
     assert 0.0 <= low and high <= 1.0
-    rgb = np.asarray(texture.lookup(jnp.asarray([[u, v] for u in np.linspace(0, 1, 16,
-                                                                             endpoint=False)
-                                                 for v in (0.005, 0.995)]), _zeros(32)))
+    rgb = np.asarray(
+        texture.lookup(
+            jnp.asarray(
+                [[u, v] for u in np.linspace(0, 1, 16, endpoint=False) for v in (0.005, 0.995)]
+            ),
+            _zeros(32),
+        )
+    )
     assert np.all(rgb.min(axis=-1) > 0.5)  # polar caps: white at both poles
-    whole = np.asarray(texture.lookup(jnp.asarray([[0.5, 0.5]]),
-                                      _footprint(1, (3.0, 0.0), (0.0, 0.02))))[0]
+    whole = np.asarray(
+        texture.lookup(jnp.asarray([[0.5, 0.5]]), _footprint(1, (3.0, 0.0), (0.0, 0.02)))
+    )[0]
     assert whole[2] > whole[0]  # the equator is mostly ocean: blue
 
 
 def test_ocean_texture_generator_is_deterministic(tmp_path):
-    spec = importlib.util.spec_from_file_location("make_ocean_texture",
-                                                  ROOT / "scripts" / "make_ocean_texture.py")
+    spec = importlib.util.spec_from_file_location(
+        "make_ocean_texture", ROOT / "scripts" / "make_ocean_texture.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     out = tmp_path / "ocean.png"

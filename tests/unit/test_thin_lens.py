@@ -25,10 +25,16 @@ WIDTH, HEIGHT = 64, 48
 
 
 def _lens(aperture=0.2, focus=4.0):
-    return ThinLensCamera(position=jnp.asarray([0.5, -1.0, 6.0]),
-                          look_at=jnp.asarray([0.0, 0.5, 0.0]), up=jnp.asarray([0.0, 1.0, 0.0]),
-                          fov=FOV, width=WIDTH, height=HEIGHT, aperture=aperture,
-                          focus_distance=focus)
+    return ThinLensCamera(
+        position=jnp.asarray([0.5, -1.0, 6.0]),
+        look_at=jnp.asarray([0.0, 0.5, 0.0]),
+        up=jnp.asarray([0.0, 1.0, 0.0]),
+        fov=FOV,
+        width=WIDTH,
+        height=HEIGHT,
+        aperture=aperture,
+        focus_distance=focus,
+    )
 
 
 def _forward(camera):
@@ -63,9 +69,14 @@ def test_concentric_map_fills_the_unit_disc_uniformly():
 
 
 def test_aperture_zero_is_the_pinhole_bit_for_bit():
-    pinhole = PinholeCamera(position=jnp.asarray([0.5, -1.0, 6.0]),
-                            look_at=jnp.asarray([0.0, 0.5, 0.0]), up=jnp.asarray([0.0, 1.0, 0.0]),
-                            fov=FOV, width=WIDTH, height=HEIGHT)
+    pinhole = PinholeCamera(
+        position=jnp.asarray([0.5, -1.0, 6.0]),
+        look_at=jnp.asarray([0.0, 0.5, 0.0]),
+        up=jnp.asarray([0.0, 1.0, 0.0]),
+        fov=FOV,
+        width=WIDTH,
+        height=HEIGHT,
+    )
     lens = _lens(aperture=0.0)
     xy = jnp.asarray(np.random.default_rng(0).random((500, 2)) * [WIDTH, HEIGHT])
     u = jnp.asarray(_lens_samples(500))
@@ -91,8 +102,9 @@ def test_the_plane_in_focus_is_sharp():
         assert np.max(np.abs(hits - hits[0])) < 1e-12
         # ... at the point the pinhole ray through the same film position reaches there
         o, d = (np.asarray(v) for v in camera.pinhole().generate_rays(xy[:1]))
-        np.testing.assert_allclose(hits[0], _at_depth(o, d, position, forward, 4.0)[0],
-                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            hits[0], _at_depth(o, d, position, forward, 4.0)[0], rtol=0, atol=1e-12
+        )
 
 
 @pytest.mark.parametrize("depth", [2.0, 3.0, 7.0, 25.0])
@@ -103,22 +115,34 @@ def test_a_point_off_the_plane_in_focus_blurs_to_the_thin_lens_circle(depth):
     point = position + depth * forward  # on the axis: its sharp image is the film centre
     # lens samples on the rim of the disc (the square's edge under the concentric map)
     s = np.linspace(0.0, 1.0, 41)[:-1]
-    rim = np.concatenate([np.stack([s, np.zeros_like(s)], -1), np.stack([s, np.ones_like(s)], -1),
-                          np.stack([np.zeros_like(s), s], -1), np.stack([np.ones_like(s), s], -1)])
+    rim = np.concatenate(
+        [
+            np.stack([s, np.zeros_like(s)], -1),
+            np.stack([s, np.ones_like(s)], -1),
+            np.stack([np.zeros_like(s), s], -1),
+            np.stack([np.ones_like(s), s], -1),
+        ]
+    )
     rim = np.minimum(rim, 1.0 - 1e-16)
     # for each lens sample the map film position -> crossing of the plane at ``depth`` is
     # affine; solve it for the film position whose ray through that lens sample meets the point
     films = []
     base = np.array([[20.0, 20.0], [21.0, 20.0], [20.0, 21.0]])
     for u in rim:
-        origin, direction = (np.asarray(v) for v in camera.generate_lens_rays(
-            jnp.asarray(base), jnp.broadcast_to(jnp.asarray(u), (3, 2))))
+        origin, direction = (
+            np.asarray(v)
+            for v in camera.generate_lens_rays(
+                jnp.asarray(base), jnp.broadcast_to(jnp.asarray(u), (3, 2))
+            )
+        )
         q = _at_depth(origin, direction, position, forward, depth)
         jacobian = np.stack([q[1] - q[0], q[2] - q[0]], axis=-1)  # (3, 2)
         step, *_ = np.linalg.lstsq(jacobian, point - q[0], rcond=None)
         film = base[0] + step
-        check_o, check_d = (np.asarray(v)[0] for v in camera.generate_lens_rays(
-            jnp.asarray(film[None]), jnp.asarray(u[None])))
+        check_o, check_d = (
+            np.asarray(v)[0]
+            for v in camera.generate_lens_rays(jnp.asarray(film[None]), jnp.asarray(u[None]))
+        )
         miss = np.linalg.norm(np.cross(point - check_o, check_d))
         assert miss < 1e-10 * depth
         films.append(film)
@@ -131,37 +155,49 @@ def test_a_point_off_the_plane_in_focus_blurs_to_the_thin_lens_circle(depth):
 
 
 def _cornell(camera_changes, size=8):
-    return scenes.load("cornell_box", overrides=[f"camera.width={size}",
-                                                 f"camera.height={size}", "render.spp=4",
-                                                 *camera_changes])
+    return scenes.load(
+        "cornell_box",
+        overrides=[
+            f"camera.width={size}",
+            f"camera.height={size}",
+            "render.spp=4",
+            *camera_changes,
+        ],
+    )
 
 
 def test_thin_lens_render_with_aperture_zero_equals_the_pinhole_render():
     pinhole = geodesic.render(_cornell([]))
-    lens = _cornell(['camera.type="thin_lens"', "camera.aperture=0.0",
-                     "camera.focus_distance=3.9"])
+    lens = _cornell(['camera.type="thin_lens"', "camera.aperture=0.0", "camera.focus_distance=3.9"])
     assert type(lens.camera) is ThinLensCamera
     zero = geodesic.render(lens)
     for name, channel in pinhole.channels.items():
         np.testing.assert_array_equal(zero.channels[name], channel, err_msg=name)
-    wide = geodesic.render(_cornell(['camera.type="thin_lens"', "camera.aperture=0.3",
-                                     "camera.focus_distance=1.0"]))
+    wide = geodesic.render(
+        _cornell(['camera.type="thin_lens"', "camera.aperture=0.3", "camera.focus_distance=1.0"])
+    )
     assert np.all(np.isfinite(wide.rgb)) and not np.array_equal(wide.rgb, pinhole.rgb)
     assert LENS_DIMENSION > 2 + 8 * 1000  # far above the dimensions of any path
 
 
 def test_full_sky_camera_looks_forward_at_the_centre_and_covers_the_sphere():
-    camera = FlatEquirectangularCamera(position=jnp.asarray([1.0, 2.0, 3.0]),
-                                       look_at=jnp.asarray([1.0, 2.0, 0.0]),
-                                       up=jnp.asarray([0.0, 1.0, 0.0]), width=64, height=32)
+    camera = FlatEquirectangularCamera(
+        position=jnp.asarray([1.0, 2.0, 3.0]),
+        look_at=jnp.asarray([1.0, 2.0, 0.0]),
+        up=jnp.asarray([0.0, 1.0, 0.0]),
+        width=64,
+        height=32,
+    )
     xy = jnp.asarray([[32.0, 16.0], [32.0, 0.0], [48.0, 16.0], [0.0, 16.0], [16.0, 16.0]])
     origin, direction = (np.asarray(v) for v in camera.generate_rays(xy))
     np.testing.assert_array_equal(origin, np.tile([1.0, 2.0, 3.0], (5, 1)))
     # centre forward (-z), top row up (+y), three quarters across right (forward x up = +x),
     # the left edge behind (+z), a quarter across left (-x)
-    np.testing.assert_allclose(direction, [[0, 0, -1], [0, 1, 0], [1, 0, 0], [0, 0, 1],
-                                           [-1, 0, 0]], atol=1e-15)
+    np.testing.assert_allclose(
+        direction, [[0, 0, -1], [0, 1, 0], [1, 0, 0], [0, 0, 1], [-1, 0, 0]], atol=1e-15
+    )
     ys, xs = np.mgrid[0:32, 0:64]
     centres = jnp.asarray(np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], -1))
-    assert float(jnp.sum(camera.pixel_solid_angle(centres))) == pytest.approx(4 * math.pi,
-                                                                              rel=1e-12)
+    assert float(jnp.sum(camera.pixel_solid_angle(centres))) == pytest.approx(
+        4 * math.pi, rel=1e-12
+    )

@@ -12,26 +12,52 @@ DEG = math.pi / 180.0
 # mitsuba 3's mi.cornell_box() to_world matrices, as printed by mitsuba itself (float32).
 CORNELL = {
     "light": (
-        [{"translate": [0, 0.99, 0.01]}, {"rotate": {"axis": [1, 0, 0], "angle": 90 * DEG}},
-         {"scale": [0.23, 0.19, 0.19]}],
-        [[0.23, 0, 0, 0], [0, -8.30516e-09, -0.19, 0.99], [0, 0.19, -8.30516e-09, 0.01],
-         [0, 0, 0, 1]]),
+        [
+            {"translate": [0, 0.99, 0.01]},
+            {"rotate": {"axis": [1, 0, 0], "angle": 90 * DEG}},
+            {"scale": [0.23, 0.19, 0.19]},
+        ],
+        [
+            [0.23, 0, 0, 0],
+            [0, -8.30516e-09, -0.19, 0.99],
+            [0, 0.19, -8.30516e-09, 0.01],
+            [0, 0, 0, 1],
+        ],
+    ),
     "floor": (
         [{"translate": [0, -1, 0]}, {"rotate": {"axis": [1, 0, 0], "angle": -90 * DEG}}],
-        [[1, 0, 0, 0], [0, -4.37114e-08, 1, -1], [0, -1, -4.37114e-08, 0], [0, 0, 0, 1]]),
+        [[1, 0, 0, 0], [0, -4.37114e-08, 1, -1], [0, -1, -4.37114e-08, 0], [0, 0, 0, 1]],
+    ),
     "green-wall": (
         [{"translate": [1, 0, 0]}, {"rotate": {"axis": [0, 1, 0], "angle": -90 * DEG}}],
-        [[-4.37114e-08, 0, -1, 1], [0, 1, 0, 0], [1, 0, -4.37114e-08, 0], [0, 0, 0, 1]]),
+        [[-4.37114e-08, 0, -1, 1], [0, 1, 0, 0], [1, 0, -4.37114e-08, 0], [0, 0, 0, 1]],
+    ),
     "large-box": (
-        [{"translate": [-0.33, -0.4, -0.28]}, {"rotate": {"axis": [0, 1, 0], "angle": 18.25 * DEG}},
-         {"scale": [0.3, 0.61, 0.3]}],
-        [[0.28491, 0, 0.0939491, -0.33], [0, 0.61, 0, -0.4], [-0.0939491, 0, 0.28491, -0.28],
-         [0, 0, 0, 1]]),
+        [
+            {"translate": [-0.33, -0.4, -0.28]},
+            {"rotate": {"axis": [0, 1, 0], "angle": 18.25 * DEG}},
+            {"scale": [0.3, 0.61, 0.3]},
+        ],
+        [
+            [0.28491, 0, 0.0939491, -0.33],
+            [0, 0.61, 0, -0.4],
+            [-0.0939491, 0, 0.28491, -0.28],
+            [0, 0, 0, 1],
+        ],
+    ),
     "small-box": (
-        [{"translate": [0.335, -0.7, 0.38]}, {"rotate": {"axis": [0, 1, 0], "angle": -17 * DEG}},
-         {"scale": 0.3}],
-        [[0.286891, 0, -0.0877115, 0.335], [0, 0.3, 0, -0.7], [0.0877115, 0, 0.286891, 0.38],
-         [0, 0, 0, 1]]),
+        [
+            {"translate": [0.335, -0.7, 0.38]},
+            {"rotate": {"axis": [0, 1, 0], "angle": -17 * DEG}},
+            {"scale": 0.3},
+        ],
+        [
+            [0.286891, 0, -0.0877115, 0.335],
+            [0, 0.3, 0, -0.7],
+            [0.0877115, 0, 0.286891, 0.38],
+            [0, 0, 0, 1],
+        ],
+    ),
 }
 
 
@@ -75,30 +101,32 @@ def test_matrix_and_look_at():
     m = build_transform([{"look_at": {"origin": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0]}}])
     expected = [[-1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, 5], [0, 0, 0, 1]]
     np.testing.assert_allclose(m, expected, atol=1e-15)
-    m = build_transform([{"look_at": {"origin": [1, 2, 3], "target": [4, -2, 3],
-                                      "up": [0, 0, 1]}}])
+    m = build_transform([{"look_at": {"origin": [1, 2, 3], "target": [4, -2, 3], "up": [0, 0, 1]}}])
     np.testing.assert_allclose(m[:3, 2], [0.6, -0.8, 0], atol=1e-15)  # (3, -4, 0) / 5
     np.testing.assert_allclose(m[:3, :3].T @ m[:3, :3], np.eye(3), atol=1e-15)
     assert abs(np.linalg.det(m[:3, :3]) - 1.0) < 1e-15
 
 
-@pytest.mark.parametrize("ops, fragment", [
-    ({"translate": [1, 2, 3]}, "expected a list of operations"),
-    ([{"translate": [1, 2]}], "operation 0 ('translate'): expected the offset"),
-    ([{"scale": 2}, {"shear": 1}], "operation 1: unknown key 'shear'"),
-    ([{"translate": [0, 0, 0], "scale": 2}], "exactly one of the keys"),
-    ([{"rotate": {"axis": [0, 1, 0], "angle": "90 deg"}}], "number in radians"),
-    ([{"rotate": {"axis": [0, 1, 0]}}], "missing 'angle'"),
-    ([{"rotate": {"axis": [0, 0, 0], "angle": 1.0}}], "axis must be non-zero"),
-    ([{"scale": [1, 0, 1]}], "non-zero"),
-    ([{"scale": True}], "scale factors"),
-    ([{"matrix": [[1, 0, 0, 0]] * 3}], "4x4 matrix"),
-    ([{"matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]}], "last row"),
-    ([{"matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]]}], "singular"),
-    ([{"look_at": {"origin": [0, 0, 0], "target": [0, 1, 0], "up": [0, 2, 0]}}], "parallel"),
-    ([{"look_at": {"origin": [1, 1, 1], "target": [1, 1, 1], "up": [0, 1, 0]}}], "coincide"),
-    ([{"translate": [float("nan"), 0, 0]}], "finite"),
-])
+@pytest.mark.parametrize(
+    "ops, fragment",
+    [
+        ({"translate": [1, 2, 3]}, "expected a list of operations"),
+        ([{"translate": [1, 2]}], "operation 0 ('translate'): expected the offset"),
+        ([{"scale": 2}, {"shear": 1}], "operation 1: unknown key 'shear'"),
+        ([{"translate": [0, 0, 0], "scale": 2}], "exactly one of the keys"),
+        ([{"rotate": {"axis": [0, 1, 0], "angle": "90 deg"}}], "number in radians"),
+        ([{"rotate": {"axis": [0, 1, 0]}}], "missing 'angle'"),
+        ([{"rotate": {"axis": [0, 0, 0], "angle": 1.0}}], "axis must be non-zero"),
+        ([{"scale": [1, 0, 1]}], "non-zero"),
+        ([{"scale": True}], "scale factors"),
+        ([{"matrix": [[1, 0, 0, 0]] * 3}], "4x4 matrix"),
+        ([{"matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]}], "last row"),
+        ([{"matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]]}], "singular"),
+        ([{"look_at": {"origin": [0, 0, 0], "target": [0, 1, 0], "up": [0, 2, 0]}}], "parallel"),
+        ([{"look_at": {"origin": [1, 1, 1], "target": [1, 1, 1], "up": [0, 1, 0]}}], "coincide"),
+        ([{"translate": [float("nan"), 0, 0]}], "finite"),
+    ],
+)
 def test_malformed_operations_raise_clear_errors(ops, fragment):
     with pytest.raises(ValueError) as info:
         build_transform(ops)

@@ -14,18 +14,21 @@ from scenes._units import UnitError, parse_quantity, unit_dimension
 REL = 1e-15  # a few float64 ulp: one multiplication by an exactly defined factor
 
 
-@pytest.mark.parametrize("text, radians", [
-    ("40 deg", 40 * math.pi / 180),
-    ("0.5 rad", 0.5),
-    ("30 arcmin", 30 / 60 * math.pi / 180),
-    ("10 arcsec", 10 / 3600 * math.pi / 180),
-    ("150 uas", 150e-6 / 3600 * math.pi / 180),
-    ("150 \u00b5as", 150e-6 / 3600 * math.pi / 180),
-    ("2.5 mas", 2.5e-3 / 3600 * math.pi / 180),
-    ("-90deg", -math.pi / 2),
-    ("1e2 degrees", 100 * math.pi / 180),
-    ("45\u00b0", math.pi / 4),
-])
+@pytest.mark.parametrize(
+    "text, radians",
+    [
+        ("40 deg", 40 * math.pi / 180),
+        ("0.5 rad", 0.5),
+        ("30 arcmin", 30 / 60 * math.pi / 180),
+        ("10 arcsec", 10 / 3600 * math.pi / 180),
+        ("150 uas", 150e-6 / 3600 * math.pi / 180),
+        ("150 \u00b5as", 150e-6 / 3600 * math.pi / 180),
+        ("2.5 mas", 2.5e-3 / 3600 * math.pi / 180),
+        ("-90deg", -math.pi / 2),
+        ("1e2 degrees", 100 * math.pi / 180),
+        ("45\u00b0", math.pi / 4),
+    ],
+)
 def test_angle_strings_convert_to_radians(text, radians):
     assert parse_quantity(text, "angle") == pytest.approx(radians, rel=REL)
 
@@ -34,12 +37,14 @@ def test_plain_numbers_use_the_default_unit():
     assert parse_quantity(90, "angle", default_unit="deg") == pytest.approx(math.pi / 2, rel=REL)
     assert parse_quantity(0.25, "angle") == 0.25  # canonical unit (rad) when none is given
     assert parse_quantity("12", "angle", default_unit="deg") == pytest.approx(
-        12 * math.pi / 180, rel=REL)
+        12 * math.pi / 180, rel=REL
+    )
 
 
 def test_tables_and_temperatures():
     assert parse_quantity({"value": 150, "unit": "uas"}, "angle") == pytest.approx(
-        150e-6 / 3600 * math.pi / 180, rel=REL)
+        150e-6 / 3600 * math.pi / 180, rel=REL
+    )
     assert parse_quantity("4500 K", "temperature") == 4500.0
     assert parse_quantity(6500, "temperature") == 6500.0
     assert parse_quantity("6 M", "length") == 6.0
@@ -63,9 +68,18 @@ def test_wrong_dimension_names_both():
         parse_quantity({"value": 3, "unit": "deg"}, "temperature")
 
 
-@pytest.mark.parametrize("bad", [True, "deg", "forty deg", [40, "deg"], {"value": 1},
-                                 {"value": "1", "unit": "deg"},
-                                 {"value": 1, "unit": "deg", "x": 0}])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        True,
+        "deg",
+        "forty deg",
+        [40, "deg"],
+        {"value": 1},
+        {"value": "1", "unit": "deg"},
+        {"value": 1, "unit": "deg", "x": 0},
+    ],
+)
 def test_malformed_quantities_are_unit_errors(bad):
     with pytest.raises(UnitError):
         parse_quantity(bad, "angle")
@@ -80,11 +94,33 @@ def test_one_temperature_rule_set():
 
     from scenes._color import parse_temperature
 
-    for value in (4500, "4500 K", "4500K", "4.5e3 kelvin", "4500 k", "4500 Kelvin",
-                  np.int64(4500), np.float32(4500.0), {"value": 4500, "unit": "K"}):
+    for value in (
+        4500,
+        "4500 K",
+        "4500K",
+        "4.5e3 kelvin",
+        "4500 k",
+        "4500 Kelvin",
+        np.int64(4500),
+        np.float32(4500.0),
+        {"value": 4500, "unit": "K"},
+    ):
         assert parse_quantity(value, "temperature") == parse_temperature(value) == 4500.0
-    for bad in (0, 0.0, "0 K", -10, "-10 K", {"value": -1, "unit": "K"}, float("inf"), "nan K",
-                "4500 C", "4500 deg", "hot", True, [4500]):
+    for bad in (
+        0,
+        0.0,
+        "0 K",
+        -10,
+        "-10 K",
+        {"value": -1, "unit": "K"},
+        float("inf"),
+        "nan K",
+        "4500 C",
+        "4500 deg",
+        "hot",
+        True,
+        [4500],
+    ):
         with pytest.raises(UnitError):
             parse_quantity(bad, "temperature")
         with pytest.raises(ValueError, match=r"^disk\.temperature: expected a positive number"):

@@ -25,8 +25,20 @@ from geodesic.runtime import _compile_clock, _parallel, _workers
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/ holds the helper
 from _equatorial import equatorial_beams  # noqa: E402
 
-FIELDS = ("status", "x_up", "p_down", "affine", "sky_theta", "sky_phi", "steps", "rejected",
-          "constraint", "event_count", "event_affine", "event_x_up")
+FIELDS = (
+    "status",
+    "x_up",
+    "p_down",
+    "affine",
+    "sky_theta",
+    "sky_phi",
+    "steps",
+    "rejected",
+    "constraint",
+    "event_count",
+    "event_affine",
+    "event_x_up",
+)
 ONE = TraceSettings(slots=8, beams=False)
 PROCESSES = TraceSettings(slots=8, beams=False, threads=2, parallel="processes")
 STOPS = Stops(r_escape=1e3)
@@ -34,8 +46,9 @@ STOPS = Stops(r_escape=1e3)
 
 def assert_same(hits, ref):
     for name in FIELDS:
-        np.testing.assert_array_equal(np.asarray(getattr(hits, name)),
-                                      np.asarray(getattr(ref, name)), err_msg=name)
+        np.testing.assert_array_equal(
+            np.asarray(getattr(hits, name)), np.asarray(getattr(ref, name)), err_msg=name
+        )
 
 
 @pytest.fixture(scope="module")
@@ -70,8 +83,12 @@ def test_small_traces_start_no_workers(rays, monkeypatch):
     metric, beams, one = rays
     monkeypatch.setattr(_workers, "shared_pool", lambda: pytest.fail("pool started"))
     few = jax.tree_util.tree_map(lambda a: np.asarray(a)[:12] if np.ndim(a) else a, beams)
-    hits = trace(metric, few, STOPS, TraceSettings(slots=8, beams=False, threads=2,
-                                                   parallel="processes", min_rays=64))
+    hits = trace(
+        metric,
+        few,
+        STOPS,
+        TraceSettings(slots=8, beams=False, threads=2, parallel="processes", min_rays=64),
+    )
     np.testing.assert_array_equal(np.asarray(hits.x_up), np.asarray(one.x_up)[:12])
 
 
@@ -79,14 +96,16 @@ def test_processes_give_bitwise_the_results_of_threads_and_reuse_their_workers(r
     metric, beams, one = rays
     threads = trace(metric, beams, STOPS, TraceSettings(slots=8, beams=False, threads=2))
     seen = []
-    first = trace(metric, beams, STOPS, PROCESSES,
-                  progress=lambda done, total: seen.append((done, total)))
+    first = trace(
+        metric, beams, STOPS, PROCESSES, progress=lambda done, total: seen.append((done, total))
+    )
     pids = _workers.worker_pids()
     assert len(pids) >= 2 and os.getpid() not in pids
     # worker k runs on the k-th CPU this process may use
     cpus = sorted(os.sched_getaffinity(0))
-    assert [os.sched_getaffinity(pid) for pid in pids[:2]] == \
-        [{cpus[k % len(cpus)]} for k in range(2)]
+    assert [os.sched_getaffinity(pid) for pid in pids[:2]] == [
+        {cpus[k % len(cpus)]} for k in range(2)
+    ]
     assert_same(first, one)
     assert_same(first, threads)
     assert seen and seen[-1] == (40, 40)
@@ -133,6 +152,7 @@ def test_a_busy_pool_sends_a_second_caller_to_threads(rays):
     # while another caller holds the workers (here: this test), a trace runs in threads
     # (no waiting, no interleaved messages) and gives the same results, without warning
     import warnings
+
     metric, beams, one = rays
     pool = _workers.shared_pool()
     assert pool.lock.acquire(blocking=False)
@@ -167,8 +187,10 @@ def test_dead_workers_and_interrupts_leave_right_results_and_no_orphans(rays, mo
     assert_same(hits, one)
     # 2. worker 1 dies in the middle of its job (worker 0 is replaced first)
     import geodesic.rays._trace as trace_module
-    monkeypatch.setattr(trace_module, "trace_part",
-                        functools.partial(trace_part_or_die, pool.workers[1].pid))
+
+    monkeypatch.setattr(
+        trace_module, "trace_part", functools.partial(trace_part_or_die, pool.workers[1].pid)
+    )
     with pytest.warns(RuntimeWarning, match="traced a part here"):
         hits = trace(metric, beams, STOPS, PROCESSES)
     assert_same(hits, one)
@@ -194,6 +216,7 @@ def test_dead_workers_and_interrupts_leave_right_results_and_no_orphans(rays, mo
         assert worker.process.poll() is not None, "orphan worker"
     # 4. the next call starts fresh workers and gives the right results, without warning
     import warnings
+
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         hits = trace(metric, beams, STOPS, PROCESSES)
@@ -207,6 +230,7 @@ def raise_in_worker(*args):
 
 def test_an_exception_in_a_worker_is_raised_here_with_its_traceback(rays, monkeypatch):
     import geodesic.rays._trace as trace_module
+
     metric, beams, one = rays
     monkeypatch.setattr(trace_module, "trace_part", raise_in_worker)
     with pytest.raises(_workers.WorkerError, match="boom in the worker") as info:
@@ -224,5 +248,6 @@ def test_processes_give_bitwise_the_beams_of_one_thread():
     one = trace(metric, beams, STOPS, TraceSettings(slots=8))
     hits = trace(metric, beams, STOPS, TraceSettings(slots=8, threads=2, parallel="processes"))
     for name in FIELDS + ("beam_major", "beam_minor", "beam_angle", "magnification"):
-        np.testing.assert_array_equal(np.asarray(getattr(hits, name)),
-                                      np.asarray(getattr(one, name)), err_msg=name)
+        np.testing.assert_array_equal(
+            np.asarray(getattr(hits, name)), np.asarray(getattr(one, name)), err_msg=name
+        )

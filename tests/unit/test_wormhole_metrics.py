@@ -101,8 +101,15 @@ def test_validation_errors():
 
 def _random_states(n, seed):
     rng = np.random.default_rng(seed)
-    x = np.stack([rng.normal(size=n), rng.uniform(-4, 4, n), rng.uniform(0.3, 2.8, n),
-                  rng.uniform(-3, 3, n)], axis=-1)
+    x = np.stack(
+        [
+            rng.normal(size=n),
+            rng.uniform(-4, 4, n),
+            rng.uniform(0.3, 2.8, n),
+            rng.uniform(-3, 3, n),
+        ],
+        axis=-1,
+    )
     p = rng.normal(size=(n, 4))
     return jnp.asarray(x), jnp.asarray(p)
 
