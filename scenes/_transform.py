@@ -15,10 +15,13 @@ Operations:
 | key | value | matrix |
 |---|---|---|
 | ``translate`` | ``[x, y, z]`` | identity with the last column ``(x, y, z, 1)`` |
-| ``rotate`` | ``{axis = [x, y, z], angle = a}`` (radians; the loader converts "90 deg") | Rodrigues rotation by the right-hand rule about the normalised axis, as mitsuba's ``Transform4f.rotate`` |
+| ``rotate`` | ``{axis = [x, y, z], angle = a}`` (radians; "90 deg" converted) | Rodrigues, right-handed |
 | ``scale`` | ``[sx, sy, sz]`` or ``s`` (non-zero) | ``diag(sx, sy, sz, 1)`` |
 | ``matrix`` | ``[[4 floats] x 4]``, row-major, last row ``[0, 0, 0, 1]`` | itself |
-| ``look_at`` | ``{origin = [..], target = [..], up = [..]}`` | mitsuba's ``Transform4f.look_at``: object +z looks from origin at target, +y towards up, +x = up x z ("left") |
+| ``look_at`` | ``{origin = [..], target = [..], up = [..]}`` | +z from origin to target, +y up, +x = up x z |
+
+``rotate`` is mitsuba's ``Transform4f.rotate`` (about the normalised axis), ``look_at`` its
+``Transform4f.look_at`` (+x = up x z is the image's left).
 
 The shapes need an invertible affine map, so a zero scale, a singular or projective matrix, and
 non-finite numbers are errors (``ValueError`` naming the element, the key and what was expected).

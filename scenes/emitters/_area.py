@@ -18,7 +18,7 @@ class AreaEmitter(AbstractEmitter):
 
     | parameter | kind | default | meaning |
     |---|---|---|---|
-    | ``radiance`` | radiance | (1, 1, 1) | emitted radiance, linear Rec.709: an rgb, one grey number, or a blackbody table |
+    | ``radiance`` | radiance | (1, 1, 1) | emitted, linear Rec.709: an rgb, a grey number or a blackbody table |
     | ``two_sided`` | bool (static) | false | emit from the back side too |
 
     ```toml
