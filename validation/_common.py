@@ -237,6 +237,31 @@ def finish(name, title, rows, *, quick, out, timer, notes=(), draw=None, data=No
     return result
 
 
+class CheckRun:
+    """One run of a check: its ``name``, ``title``, ``quick`` and ``out``, timed from
+    construction (make it where the check's timing starts). ``finish(rows, ...)`` is
+    :func:`finish` with those filled in, so a check's ``run`` ends with
+    ``return check.finish(rows, draw=draw, data=...)``."""
+
+    def __init__(self, name, title, *, quick, out):
+        self.name, self.title, self.quick, self.out = name, title, quick, out
+        self.timer = Timer()
+
+    def finish(self, rows, *, notes=(), draw=None, data=None):
+        """:func:`finish` of ``rows`` for this run; returns the summary."""
+        return finish(
+            self.name,
+            self.title,
+            rows,
+            quick=self.quick,
+            out=self.out,
+            timer=self.timer,
+            notes=notes,
+            draw=draw,
+            data=data,
+        )
+
+
 def multisect(predicate, lo, hi, tol, points=3):
     """Shrink brackets [lo, hi] (arrays, either order) on whose ends the boolean
     ``predicate(values, which)`` differs, testing ``points`` interior points per bracket in one

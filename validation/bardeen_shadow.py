@@ -116,7 +116,7 @@ def _captured(alpha, beta, spin, theta_o):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     table = _common.reference_table(NAME)
     if quick:
         table = [t for t in table if (t["spin"], t["theta_o_deg"]) == (0.9, 90.0)]
@@ -188,16 +188,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend(fontsize=7)
         return fig
 
-    return _common.finish(
-        NAME,
-        TITLE,
-        rows,
-        quick=quick,
-        out=out,
-        timer=timer,
-        draw=draw,
-        data={"expected": expected, "found": found},
-    )
+    return check.finish(rows, draw=draw, data={"expected": expected, "found": found})
 
 
 if __name__ == "__main__":

@@ -71,7 +71,7 @@ def traced_deflection(b):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     table = _common.reference_table(NAME)
     if quick:
         table = [t for t in table if t["periastron"] in (3.05, 4.0, 100.0)]
@@ -114,15 +114,8 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend()
         return fig
 
-    return _common.finish(
-        NAME,
-        TITLE,
-        rows,
-        quick=quick,
-        out=out,
-        timer=timer,
-        draw=draw,
-        data={"periastron": periastron, "exact": exact, "ours": ours},
+    return check.finish(
+        rows, draw=draw, data={"periastron": periastron, "exact": exact, "ours": ours}
     )
 
 

@@ -21,7 +21,7 @@ TITLE = "DNGR Fig. 12 camera speeds (a = 0.999, r_c = 2.60) and Fig. 4's orbit s
 def run(quick=False, out=_common.DEFAULT_OUT):
     from scenes.cameras import KerrCamera, relative_speed
 
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     geo = float(KerrCamera(r=2.6, spin=0.999, frame="circular-orbit").velocity()[0])
     static = float(KerrCamera(r=2.6, spin=0.999, frame="static").velocity()[0])
     orbit_603 = float(KerrCamera(r=6.03, spin=0.999, frame="circular-orbit").velocity()[0])
@@ -70,7 +70,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
             why="half a unit of the sixth digit",
         ),
     ]
-    return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer)
+    return check.finish(rows)
 
 
 if __name__ == "__main__":

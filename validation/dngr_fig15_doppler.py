@@ -77,7 +77,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     import metrics
     import scenes
 
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     # the disk spans about +-15 deg; the extremes of g lie near the inner edge (+-3 deg)
     width, height, fov = (64, 16, 12.0) if quick else (240, 60, 12.0)
     scene = scenes.load(scene_dict(width, height, fov))
@@ -164,17 +164,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.set_title("a = 0.6 disk, r_c = 74.1 M (DNGR Fig. 15 geometry)", fontsize=9)
         return fig
 
-    return _common.finish(
-        NAME,
-        TITLE,
-        rows,
-        quick=quick,
-        out=out,
-        timer=timer,
-        draw=draw,
-        notes=notes,
-        data={"g_max": g_max, "g_min": g_min},
-    )
+    return check.finish(rows, draw=draw, notes=notes, data={"g_max": g_max, "g_min": g_min})
 
 
 if __name__ == "__main__":

@@ -184,7 +184,7 @@ def caustic(chi):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     n_chi = 24 if quick else 96
     # half a step off the poles, plus the equatorial directions chi = 0 and 180 deg and the
     # vertical ones as pairs AXIS_OFFSET either side of the axis (module docstring)
@@ -351,15 +351,8 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax2.set_title("primary caustic (DNGR Fig. 5 inset)", fontsize=9)
         return fig
 
-    return _common.finish(
-        NAME,
-        TITLE,
-        rows,
-        quick=quick,
-        out=out,
-        timer=timer,
-        draw=draw,
-        data={"chi": chi, "psi_deg": psi_deg, "theta_deg": theta, "dphi_deg": dphi},
+    return check.finish(
+        rows, draw=draw, data={"chi": chi, "psi_deg": psi_deg, "theta_deg": theta, "dphi_deg": dphi}
     )
 
 

@@ -47,7 +47,7 @@ def traced(b):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     table = _common.reference_table(NAME)
     if quick:
         table = [t for t in table if t["b"] in (1.01, 2.0, 10.0, 0.5, 0.99)]
@@ -88,9 +88,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend()
         return fig
 
-    return _common.finish(
-        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, data={"b": b, "ours": ours}
-    )
+    return check.finish(rows, draw=draw, data={"b": b, "ours": ours})
 
 
 if __name__ == "__main__":

@@ -96,12 +96,12 @@ def our_renders(width, height, spp, seeds):
 def run(quick=False, out=_common.DEFAULT_OUT):
     from scipy import stats
 
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     width, height, spp, k = (16, 16, 16, 6) if quick else (64, 64, 16, 8)
     theirs = mitsuba_renders(width, height, spp, range(100, 100 + k))
     if isinstance(theirs, str):
         rows = [_common.skip_row("Cornell box vs mitsuba 3", theirs)]
-        return _common.finish(NAME, TITLE, rows, quick=quick, out=out, timer=timer)
+        return check.finish(rows)
     ours = our_renders(width, height, spp, range(k))
     rows = []
     mean_o, mean_m = ours.mean(axis=(0, 1, 2)), theirs.mean(axis=(0, 1, 2))
@@ -168,9 +168,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         axes[2].set_title("max |t| per pixel")
         return _common.image_panels(fig, axes, im)
 
-    return _common.finish(
-        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, notes=notes
-    )
+    return check.finish(rows, draw=draw, notes=notes)
 
 
 if __name__ == "__main__":

@@ -120,7 +120,7 @@ def compare(spp, seed=0, *, with_rgb=False):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     spp = QUICK_SPP if quick else SPP
     result = compare(spp, with_rgb=True)
     rows = []
@@ -184,9 +184,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
             ax.set_title(f"max |z|: {title}")
         return _common.image_panels(fig, axes, im)
 
-    return _common.finish(
-        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, notes=notes
-    )
+    return check.finish(rows, draw=draw, notes=notes)
 
 
 if __name__ == "__main__":

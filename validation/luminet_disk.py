@@ -356,7 +356,7 @@ def render_rows(quick):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     thetas = [80.0] if quick else [80.0, 60.0]
     alphas = np.radians([0, 90, 180] if quick else [0, 45, 90, 135, 180, 225, 300])
     b_primary = [7.0, 15.0] if quick else [6.0, 8.0, 12.0, 20.0, 30.0]
@@ -424,16 +424,8 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.set_title(f"isoradials r = 7, 10, 20, 30 M (theta0 = {thetas[0]:g} deg)", fontsize=9)
         return fig
 
-    return _common.finish(
-        NAME,
-        TITLE,
-        rows,
-        quick=quick,
-        out=out,
-        timer=timer,
-        draw=draw,
-        notes=[note],
-        data={"points": points, "rendered": rendered},
+    return check.finish(
+        rows, draw=draw, notes=[note], data={"points": points, "rendered": rendered}
     )
 
 

@@ -360,7 +360,7 @@ def ring_rows(quick):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     table = _common.reference_table(NAME)
     if quick:
         table = [t for t in table if (t["spin"], t["fraction"]) in ((0.0, 0.5), (0.9, 0.5))]
@@ -411,16 +411,8 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend(fontsize=7)
         return fig
 
-    return _common.finish(
-        NAME,
-        TITLE,
-        rows,
-        quick=quick,
-        out=out,
-        timer=timer,
-        draw=draw,
-        notes=ring_notes,
-        data={"gamma": gammas, "render": ring_data},
+    return check.finish(
+        rows, draw=draw, notes=ring_notes, data={"gamma": gammas, "render": ring_data}
     )
 
 

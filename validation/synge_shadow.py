@@ -31,7 +31,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
     import metrics
     from geodesic import Status, Stops, TraceSettings, observer_beams, trace
 
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     table = _common.reference_table(NAME)
     table = [t for t in table if t["r_c"] in (6.03, 10.0)] if quick else table
     r_c = np.array([t["r_c"] for t in table])
@@ -86,16 +86,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.legend()
         return fig
 
-    return _common.finish(
-        NAME,
-        TITLE,
-        rows,
-        quick=quick,
-        out=out,
-        timer=timer,
-        draw=draw,
-        data={"r_c": r_c, "psi_deg": psi},
-    )
+    return check.finish(rows, draw=draw, data={"r_c": r_c, "psi_deg": psi})
 
 
 if __name__ == "__main__":

@@ -77,7 +77,7 @@ def measure(t):
 
 
 def run(quick=False, out=_common.DEFAULT_OUT):
-    timer = _common.Timer()
+    check = _common.CheckRun(NAME, TITLE, quick=quick, out=out)
     table = _common.reference_table(NAME)
     if quick:
         table = [t for t in table if t["l_minus_a"] == 10.0 and t["half_length"] in (0, 0.005)]
@@ -139,9 +139,7 @@ def run(quick=False, out=_common.DEFAULT_OUT):
         ax.set_title("edge (squares), E-ring (circles), far-ring (triangles); + table", fontsize=8)
         return fig
 
-    return _common.finish(
-        NAME, TITLE, rows, quick=quick, out=out, timer=timer, draw=draw, data={"measured": measured}
-    )
+    return check.finish(rows, draw=draw, data={"measured": measured})
 
 
 if __name__ == "__main__":
