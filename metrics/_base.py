@@ -26,7 +26,7 @@ import abc
 from typing import ClassVar
 
 from . import _autodiff
-from ._array import SIN_FLOOR, away_from_zero, mat_vec, namespace, quadratic_form
+from ._array import SIN_FLOOR, away_from_zero, mat_vec, matrix, namespace, quadratic_form
 from ._tetrad import gram_schmidt_tetrad
 
 #: charts whose x1 is a radius and (x2, x3) the polar angles (theta, phi)
@@ -181,3 +181,37 @@ def carter_q(xp, theta, p_theta, energy, l_z, a):
     sin_theta = away_from_zero(xp, xp.sin(theta), SIN_FLOOR)
     cos2 = xp.cos(theta) ** 2
     return p_theta**2 + cos2 * (l_z**2 / sin_theta**2 - a**2 * energy**2)
+
+
+# --------------------------------------------------------- ultrastatic spherical metrics
+# ds^2 = -dt^2 + dx1^2 + r^2 (dtheta^2 + sin^2 theta dphi^2) in a chart (t, x1, theta, phi) whose
+# x1 is the proper radial distance and r = r(x1) the areal radius (both in the metric's length
+# unit): flat space in spherical coordinates (x1 = r) and the wormholes (x1 = l, r = r(l)).
+def ultrastatic_spherical_g_dd(xp, r, sin_theta):
+    """g_{mu nu} = diag(-1, 1, r^2, r^2 sin^2 theta), shape (*b, 4, 4), from the areal radius
+    ``r`` and ``sin_theta`` (both (*b,))."""
+    zero, one = xp.zeros_like(r), xp.ones_like(r)
+    return matrix(
+        xp,
+        [
+            [-one, zero, zero, zero],
+            [zero, one, zero, zero],
+            [zero, zero, r**2, zero],
+            [zero, zero, zero, (r * sin_theta) ** 2],
+        ],
+    )
+
+
+def ultrastatic_spherical_g_uu(xp, r, sin_theta):
+    """g^{mu nu} = diag(-1, 1, 1 / r^2, 1 / (r^2 sin^2 theta)), shape (*b, 4, 4); the caller
+    keeps ``r`` and ``sin_theta`` away from zero (``away_from_zero``) where they can vanish."""
+    zero, one = xp.zeros_like(r), xp.ones_like(r)
+    return matrix(
+        xp,
+        [
+            [-one, zero, zero, zero],
+            [zero, one, zero, zero],
+            [zero, zero, 1.0 / r**2, zero],
+            [zero, zero, zero, 1.0 / (r * sin_theta) ** 2],
+        ],
+    )

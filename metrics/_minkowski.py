@@ -10,7 +10,12 @@ from __future__ import annotations
 from typing import ClassVar
 
 from ._array import SIN_FLOOR, away_from_zero, matrix, namespace, vector
-from ._base import AbstractMetric, carter_q
+from ._base import (
+    AbstractMetric,
+    carter_q,
+    ultrastatic_spherical_g_dd,
+    ultrastatic_spherical_g_uu,
+)
 from ._charts import (
     carry_covector,
     cartesian_from_spherical,
@@ -83,7 +88,8 @@ class Minkowski(AbstractMetric):
 @pytree_dataclass
 class MinkowskiSpherical(AbstractMetric):
     """Flat spacetime, chart "spherical": x_up = (t, r, theta, phi),
-    g = diag(-1, 1, r^2, r^2 sin^2 theta). Singular at r = 0 and on the axis (coordinates only).
+    g = diag(-1, 1, r^2, r^2 sin^2 theta) (``_base.ultrastatic_spherical_g_dd`` with proper
+    radial distance = areal radius = r). Singular at r = 0 and on the axis (coordinates only).
 
     Conserved: E = -p_t, L_z = p_phi, Q = p_theta^2 + cot^2(theta) L_z^2.
     """
@@ -93,32 +99,14 @@ class MinkowskiSpherical(AbstractMetric):
     def g_dd(self, x_up):
         xp = namespace(x_up)
         r, theta = x_up[..., 1], x_up[..., 2]
-        zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(
-            xp,
-            [
-                [-one, zero, zero, zero],
-                [zero, one, zero, zero],
-                [zero, zero, r**2, zero],
-                [zero, zero, zero, (r * xp.sin(theta)) ** 2],
-            ],
-        )
+        return ultrastatic_spherical_g_dd(xp, r, xp.sin(theta))
 
     def g_uu(self, x_up):
         xp = namespace(x_up)
         r, theta = x_up[..., 1], x_up[..., 2]
         r = away_from_zero(xp, r, SIN_FLOOR)
         sin_theta = away_from_zero(xp, sincos(theta)[0], SIN_FLOOR)
-        zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(
-            xp,
-            [
-                [-one, zero, zero, zero],
-                [zero, one, zero, zero],
-                [zero, zero, 1.0 / r**2, zero],
-                [zero, zero, zero, 1.0 / (r * sin_theta) ** 2],
-            ],
-        )
+        return ultrastatic_spherical_g_uu(xp, r, sin_theta)
 
     def hamiltonian_rhs(self, x_up, p_down):
         """Closed form of Hamilton's equations for

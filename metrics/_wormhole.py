@@ -36,8 +36,8 @@ import abc
 import math
 from typing import ClassVar
 
-from ._array import SIN_FLOOR, away_from_zero, matrix, namespace, vector
-from ._base import AbstractMetric
+from ._array import SIN_FLOOR, away_from_zero, namespace, vector
+from ._base import AbstractMetric, ultrastatic_spherical_g_dd, ultrastatic_spherical_g_uu
 from ._parameters import metric_param
 from ._pytree import pytree_dataclass
 from ._sincos import sincos
@@ -87,32 +87,14 @@ class AbstractSphericalWormhole(AbstractMetric):
     def g_dd(self, x_up):
         xp = namespace(x_up)
         r, _ = self.radius_and_slope(x_up[..., 1])
-        theta = x_up[..., 2]
-        zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(
-            xp,
-            [
-                [-one, zero, zero, zero],
-                [zero, one, zero, zero],
-                [zero, zero, r**2, zero],
-                [zero, zero, zero, (r * xp.sin(theta)) ** 2],
-            ],
-        )
+        return ultrastatic_spherical_g_dd(xp, r, xp.sin(x_up[..., 2]))
 
     def g_uu(self, x_up):
         xp = namespace(x_up)
         r, _ = self.radius_and_slope(x_up[..., 1])
         sin_theta = away_from_zero(xp, sincos(x_up[..., 2])[0], SIN_FLOOR)
-        zero, one = xp.zeros_like(r), xp.ones_like(r)
-        return matrix(
-            xp,
-            [
-                [-one, zero, zero, zero],
-                [zero, one, zero, zero],
-                [zero, zero, 1.0 / r**2, zero],
-                [zero, zero, zero, 1.0 / (r * sin_theta) ** 2],
-            ],
-        )
+        # r(l) >= rho > 0, so only sin theta needs the floor
+        return ultrastatic_spherical_g_uu(xp, r, sin_theta)
 
     def hamiltonian_rhs(self, x_up, p_down):
         """JVFT15 (A.7a-e) for any p_t (A.7 is the case p_t = -1, lambda = t):

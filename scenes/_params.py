@@ -21,20 +21,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._context import _type_word, _unknown_key
-from ._registry import names
+from ._registry import names, param_metadata
 from ._units import Coordinates, UnitError, parse_coordinate, parse_quantity, unit_factor
 
 
-def _meta(kind, doc="", *, unit=None, min=None, max=None, choices=None, static=True):
-    return {
-        "kind": kind,
-        "doc": doc,
-        "unit": unit,
-        "min": min,
-        "max": max,
-        "choices": choices,
-        "static": static,
-    }
+def _meta(kind, doc="", *, static=True, **options):
+    """Parameter metadata for a value read outside a plugin field (``unit``, ``min``, ``max``,
+    ``choices`` as for :func:`scenes._registry.param`); static unless told otherwise."""
+    return param_metadata(kind, doc, static=static, **options)
 
 
 _TRANSFORM_OPS = ("translate", "rotate", "scale", "matrix", "look_at")

@@ -39,6 +39,29 @@ _REGISTRY: dict[str, dict[str, type]] = {}
 KINDS = ("spacetime", "camera", "shape", "bsdf", "emitter", "sky", "disk")
 
 
+def param_metadata(
+    kind: str,
+    doc: str = "",
+    *,
+    unit: str | None = None,
+    min: float | None = None,
+    max: float | None = None,
+    choices: tuple[str, ...] | None = None,
+    static: bool = False,
+) -> dict[str, Any]:
+    """The metadata dict a :func:`param` field carries (the keys of the module docstring);
+    also how values read outside a plugin field describe themselves (``scenes._params``)."""
+    return {
+        "kind": kind,
+        "doc": doc,
+        "unit": unit,
+        "min": min,
+        "max": max,
+        "choices": choices,
+        "static": static,
+    }
+
+
 def param(
     default: Any = _MISSING,
     *,
@@ -51,15 +74,9 @@ def param(
     static: bool = False,
 ):
     """A plugin parameter: a dataclass field carrying what the loader needs to read it."""
-    metadata = {
-        "kind": kind,
-        "doc": doc,
-        "unit": unit,
-        "min": min,
-        "max": max,
-        "choices": choices,
-        "static": static,
-    }
+    metadata = param_metadata(
+        kind, doc, unit=unit, min=min, max=max, choices=choices, static=static
+    )
     if default is _MISSING:
         return dataclasses.field(metadata=metadata)
     if isinstance(default, (list, dict)):

@@ -15,6 +15,7 @@ from ._diffuse_specular import mixture_eval, mixture_pdf, mixture_sample
 from ._sampling import (
     cosine_power,
     cosine_power_pdf,
+    diffuse_reflectance_param,
     flip_z,
     reflect,
     safe_divide,
@@ -60,13 +61,7 @@ class BlinnPhong(AbstractBSDF):
     ```
     """
 
-    diffuse_reflectance: object = param(
-        (0.5, 0.5, 0.5),
-        kind="rgb_or_texture",
-        doc="diffuse albedo kd, or a texture of it",
-        min=0.0,
-        max=1.0,
-    )
+    diffuse_reflectance: object = diffuse_reflectance_param()
     specular_reflectance: object = param(
         (0.2, 0.2, 0.2), kind="rgb", doc="specular reflectance ks", min=0.0, max=1.0
     )

@@ -15,6 +15,7 @@ from ._diffuse_specular import mixture_eval, mixture_pdf, mixture_sample
 from ._sampling import (
     cosine_power,
     cosine_power_pdf,
+    diffuse_reflectance_param,
     reflect_about_normal,
     rotate_to_axis,
     square_to_cosine_power,
@@ -57,13 +58,7 @@ class Phong(AbstractBSDF):
     ```
     """
 
-    diffuse_reflectance: object = param(
-        (0.5, 0.5, 0.5),
-        kind="rgb_or_texture",
-        doc="diffuse albedo kd, or a texture of it",
-        min=0.0,
-        max=1.0,
-    )
+    diffuse_reflectance: object = diffuse_reflectance_param()
     specular_reflectance: object = param(
         (0.2, 0.2, 0.2),
         kind="rgb",
