@@ -101,38 +101,20 @@ def trace(
         import torch
 
         from ._backend_torch import trace_torch
-        from ._trace import (
-            axis_beam_rows,
-            beams_requested,
-            refine_wide_beams,
-            trace_with_axis_beams,
-        )
+        from ._trace import trace_axis_and_refine
 
-        with_beams = beams_requested(beams, settings)
-        axis = axis_beam_rows(metric, beams, with_beams)
-        if axis is not None:
-            # the axis treatment is numpy: these hits carry no autograd history, so
-            # differentiate rays, not beams, through the axis
-            hits = trace_with_axis_beams(
-                beams,
-                settings,
-                axis,
-                torch.as_tensor,
-                None,
-                lambda part, part_settings, _progress: to_numpy(
-                    trace_torch(metric, part, stops, part_settings, backend)
-                ),
-            )
-        else:
-            hits = trace_torch(metric, beams, stops, settings, backend)
-        if settings.refine_footprint is None:
-            return hits
-        # numpy again: refined hits carry no autograd history
-        return refine_wide_beams(
-            hits,
+        # the axis treatment and the refinement are numpy: their hits carry no autograd
+        # history, so differentiate rays, not beams, through the axis, and unrefined
+        return trace_axis_and_refine(
+            metric,
             beams,
             settings,
             torch.as_tensor,
+            None,
+            lambda part, part_settings, _progress: to_numpy(
+                trace_torch(metric, part, stops, part_settings, backend)
+            ),
+            lambda _with_beams: trace_torch(metric, beams, stops, settings, backend),
             lambda part, part_settings: to_numpy(
                 trace(metric, part, stops, part_settings, backend=backend)
             ),

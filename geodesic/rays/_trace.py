@@ -305,28 +305,16 @@ def trace_jax(
 
     **Returns:** :class:`GeodesicHits` (jax arrays).
     """
-    with_beams = beams_requested(beams, settings)
-    axis = axis_beam_rows(metric, beams, with_beams)
-    if axis is not None:
-        hits = trace_with_axis_beams(
-            beams,
-            settings,
-            axis,
-            jax.device_put,
-            progress,
-            lambda part, part_settings, part_progress: _trace_core(
-                metric, part, stops, part_settings, part_settings.beams, part_progress
-            ),
-        )
-    else:
-        hits = _trace_core(metric, beams, stops, settings, with_beams, progress)
-    if settings.refine_footprint is None:
-        return hits
-    return refine_wide_beams(
-        hits,
+    return trace_axis_and_refine(
+        metric,
         beams,
         settings,
         jax.device_put,
+        progress,
+        lambda part, part_settings, part_progress: _trace_core(
+            metric, part, stops, part_settings, part_settings.beams, part_progress
+        ),
+        lambda with_beams: _trace_core(metric, beams, stops, settings, with_beams, progress),
         lambda part, part_settings: trace_jax(metric, part, stops, part_settings),
     )
 
@@ -431,6 +419,24 @@ def refine_wide_beams(hits, beams, settings, to_array, trace_part):
         if f.name != "event_names"
     }
     return dataclasses.replace(hits, **fields)
+
+
+def trace_axis_and_refine(
+    metric, beams, settings, to_array, progress, trace_part, trace_all, retrace
+):
+    """The trace sequence of both backends: the beams near the polar axis as rays
+    (:func:`trace_with_axis_beams`, ``trace_part``) when there are any, else
+    ``trace_all(with_beams)`` for the whole set, then the wide sky beams traced again
+    (:func:`refine_wide_beams`, ``retrace``) when ``settings.refine_footprint`` is set."""
+    with_beams = beams_requested(beams, settings)
+    axis = axis_beam_rows(metric, beams, with_beams)
+    if axis is not None:
+        hits = trace_with_axis_beams(beams, settings, axis, to_array, progress, trace_part)
+    else:
+        hits = trace_all(with_beams)
+    if settings.refine_footprint is None:
+        return hits
+    return refine_wide_beams(hits, beams, settings, to_array, retrace)
 
 
 @functools.partial(jax.jit, static_argnames=("flow", "with_beams"))

@@ -51,6 +51,31 @@ def version() -> str:
         return "0+unknown"
 
 
+def render_metadata(
+    seed, spp, backend, seconds, width, height, complete, *, settings_extra=None, timing_extra=None
+) -> dict:
+    """The run metadata of a render, keys in the order every renderer writes them: ``seed``,
+    ``spp``, the renderer's own settings (``settings_extra``), ``backend``,
+    ``render_seconds`` and ``compile_seconds`` (the pair ``seconds``), the renderer's own
+    timings (``timing_extra``), ``paths`` (pixels x spp), ``version``, ``width``, ``height``
+    and ``complete``."""
+    render_seconds, compile_seconds = seconds
+    return {
+        "seed": seed,
+        "spp": spp,
+        **(settings_extra or {}),
+        "backend": backend,
+        "render_seconds": render_seconds,
+        "compile_seconds": compile_seconds,
+        **(timing_extra or {}),
+        "paths": width * height * spp,
+        "version": version(),
+        "width": width,
+        "height": height,
+        "complete": complete,
+    }
+
+
 def pixel_sample_positions(pixel_index, sample_index, seed, width, spp):
     """Film positions (n, 2) in pixels of the samples: stratified jitter.
 
@@ -320,20 +345,16 @@ def render(
         channels[name] = rgb[..., c]
     for name, values in {**film.bounce_channels(), **film.statistics()}.items():
         channels[name] = values.reshape(height, width)
-    meta = {
-        "seed": settings.seed,
-        "spp": spp,
-        "max_depth": settings.max_depth,
-        "color": settings.color,
-        # straight lines integrate no ODE: the flat path tracer runs on jax whatever
-        # render.backend says (docs/backends.md)
-        "backend": "jax (flat path tracer: straight lines, no ODE)",
-        "render_seconds": elapsed,
-        "compile_seconds": compile_seconds,
-        "paths": width * height * spp,
-        "version": version(),
-        "width": width,
-        "height": height,
-        "complete": complete,
-    }
+    # straight lines integrate no ODE: the flat path tracer runs on jax whatever
+    # render.backend says (docs/backends.md)
+    meta = render_metadata(
+        settings.seed,
+        spp,
+        "jax (flat path tracer: straight lines, no ODE)",
+        (elapsed, compile_seconds),
+        width,
+        height,
+        complete,
+        settings_extra={"max_depth": settings.max_depth, "color": settings.color},
+    )
     return Image(channels=channels, metadata=meta)

@@ -57,7 +57,7 @@ from ._emitter_next_event import EmitterLights, emitter_hit_weight, emitter_next
 from ._light_sampling import nee_capable, on_disk
 from ._next_event import NeeStats, bsdf_hit_weight, disk_next_event, side_normal
 from ._progress import NoProgress
-from ._render import Image, _tile_order, assemble_image, jittered_positions, version
+from ._render import Image, _tile_order, assemble_image, jittered_positions, render_metadata
 from ._scatter import scatter
 
 #: a texture seen by a camera beam is filtered over an ellipse of semi-axes this many times
@@ -719,20 +719,8 @@ def render_spacetime(scene, *, progress=None, trace_settings=None) -> Image:
     maps.update(film.statistics())
     if settings.bounce_channels:
         maps.update(film.bounce_channels())
-    elapsed = time.perf_counter() - started
-    compile_seconds = _compile_clock.seconds() - compiled_before
-    meta = {
-        "seed": settings.seed,
-        "spp": spp,
-        "backend": settings.backend,
-        "render_seconds": elapsed,
-        "compile_seconds": compile_seconds,
-        "paths": width * height * spp,
-        "version": version(),
-        "width": width,
-        "height": height,
-        "complete": complete,
-    }
+    seconds = (time.perf_counter() - started, _compile_clock.seconds() - compiled_before)
+    meta = render_metadata(settings.seed, spp, settings.backend, seconds, width, height, complete)
     if nee is not None:
         meta.update(
             nee_connections=nee.connections,

@@ -67,7 +67,7 @@ from ..runtime import _compile_clock
 from ._accumulator import SampleAccumulator
 from ._base import AbstractSky
 from ._progress import NoProgress
-from ._render import Image, assemble_image, jittered_positions, version
+from ._render import Image, assemble_image, jittered_positions, render_metadata
 
 #: pixels per batch of the fast path (and per sky-lookup chunk: one compiled shape)
 BATCH_PIXELS = 1 << 15
@@ -369,20 +369,15 @@ def render_wormhole(scene, *, progress=None, trace_settings=None) -> Image:
         progress.close()
     rgb = film.mean()
     channels.update(film.statistics())
-    elapsed = time.perf_counter() - started
-    compile_seconds = _compile_clock.seconds() - compiled_before
-    meta = {
-        "seed": settings.seed,
-        "spp": spp,
-        "backend": settings.backend,
-        "render_seconds": elapsed,
-        "compile_seconds": compile_seconds,
-        "table_seconds": table_seconds,
-        "fast_path": fast,
-        "paths": n_pixels * spp,
-        "version": version(),
-        "width": width,
-        "height": height,
-        "complete": complete,
-    }
+    seconds = (time.perf_counter() - started, _compile_clock.seconds() - compiled_before)
+    meta = render_metadata(
+        settings.seed,
+        spp,
+        settings.backend,
+        seconds,
+        width,
+        height,
+        complete,
+        timing_extra={"table_seconds": table_seconds, "fast_path": fast},
+    )
     return assemble_image(rgb, channels, width, height, meta)
