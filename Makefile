@@ -43,6 +43,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_gargantua.py
 	$(BIN)/python benchmarks/bench_wormhole.py
 	$(BIN)/python benchmarks/bench_backends.py
+	$(BIN)/python benchmarks/bench_startup.py
 
 validate: $(STAMP)
 	$(BIN)/beamtracer validate --out out/validation
