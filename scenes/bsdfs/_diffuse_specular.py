@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from .._registry import param
 from ._sampling import (
     INV_PI,
     channel_mean,
@@ -67,3 +68,16 @@ def mixture_sample(bsdf, wo, u, specular_direction):
     wi_diff = square_to_cosine_hemisphere(u[..., :2])
     wi_up = jnp.where((u[..., 2] < p_spec)[..., None], wi_spec, wi_diff)
     return finish_sample(bsdf, wo, flip_z(wi_up, sign))
+
+
+def diffuse_reflectance_param():
+    """The ``diffuse_reflectance`` field kd (unitless albedo per channel, in [0, 1], default
+    grey 0.5; an rgb or a texture) of the diffuse-plus-lobe BSDFs (Phong, Blinn-Phong) whose
+    diffuse lobe kd / pi this module evaluates."""
+    return param(
+        (0.5, 0.5, 0.5),
+        kind="rgb_or_texture",
+        doc="diffuse albedo kd, or a texture of it",
+        min=0.0,
+        max=1.0,
+    )

@@ -11,11 +11,15 @@ from geodesic.rendering import dot
 from metrics import pytree_dataclass
 from scenes._registry import param, register
 
-from ._diffuse_specular import mixture_eval, mixture_pdf, mixture_sample
+from ._diffuse_specular import (
+    diffuse_reflectance_param,
+    mixture_eval,
+    mixture_pdf,
+    mixture_sample,
+)
 from ._sampling import (
     cosine_power,
     cosine_power_pdf,
-    diffuse_reflectance_param,
     reflect_about_normal,
     rotate_to_axis,
     square_to_cosine_power,

@@ -10,7 +10,6 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from geodesic.rendering import dot, orthonormal_basis, to_world
-from scenes._registry import param
 
 INV_PI = 1.0 / jnp.pi
 
@@ -102,19 +101,6 @@ def rgb(value, batch_shape):
         )
     value = jnp.asarray(value, dtype=jnp.float64)
     return jnp.broadcast_to(value, tuple(batch_shape) + (channels(value),))
-
-
-def diffuse_reflectance_param():
-    """The ``diffuse_reflectance`` field kd (unitless albedo per channel, in [0, 1], default
-    grey 0.5; an rgb or a texture) of the diffuse-plus-lobe BSDFs (Phong, Blinn-Phong) whose
-    diffuse lobe kd / pi ``_diffuse_specular`` evaluates."""
-    return param(
-        (0.5, 0.5, 0.5),
-        kind="rgb_or_texture",
-        doc="diffuse albedo kd, or a texture of it",
-        min=0.0,
-        max=1.0,
-    )
 
 
 def channels(value) -> int:

@@ -2,9 +2,8 @@
 angle of a pixel, shared by both.
 
 A pinhole film sits at unit focal distance, ``fov`` its horizontal extent; the equirectangular
-film covers the whole sky, theta from 0 (top row) to pi. A pixel's beam is the disc of the
-pixel's solid angle (DNGR, James et al. 2015, CQG 32 065001, sect. A.4: the beam's initial
-radius).
+film covers the whole sky, theta from 0 (top row) to pi. A pixel's beam starts as the disc
+of the pixel's solid angle (docs/theory/beams.md).
 """
 
 from __future__ import annotations
